@@ -1,0 +1,197 @@
+//! Small antialiased drawing helpers: polygons, strokes, ellipses, smooth
+//! curves through points, and 8×8 bitmap text (font8x8).
+//!
+//! Used by the sample-face generator, the mouth interior, `sheet` and
+//! `inspect`. Coverage comes from the signed distance to the shape, which is
+//! exact enough for one-pixel antialiasing and needs no supersampling.
+
+use glam::Vec2;
+use image::RgbaImage;
+
+/// Straight-alpha "over": paints `colour` onto `px` with `coverage` (0..1).
+pub fn blend(px: &mut [u8], colour: [u8; 4], coverage: f32) {
+    let ca = colour[3] as f32 / 255.0 * coverage.clamp(0.0, 1.0);
+    if ca <= 0.0 {
+        return;
+    }
+    let da = px[3] as f32 / 255.0;
+    let oa = ca + da * (1.0 - ca);
+    for k in 0..3 {
+        let c = colour[k] as f32 * ca + px[k] as f32 * da * (1.0 - ca);
+        px[k] = (c / oa + 0.5).min(255.0) as u8;
+    }
+    px[3] = (oa * 255.0 + 0.5).min(255.0) as u8;
+}
+
+/// Distance from `p` to segment a–b.
+pub fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * t)
+}
+
+/// Even-odd point-in-polygon.
+pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
+    let mut c = false;
+    let mut j = poly.len() - 1;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[j]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+            c = !c;
+        }
+        j = i;
+    }
+    c
+}
+
+/// Signed distance to a closed polygon's outline: negative inside.
+pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
+    let d = (0..poly.len())
+        .map(|i| segment_distance(p, poly[i], poly[(i + 1) % poly.len()]))
+        .fold(f32::INFINITY, f32::min);
+    if inside(p, poly) { -d } else { d }
+}
+
+/// Pixel bounding box of points grown by `pad`, clipped to the image.
+pub fn bbox(img: &RgbaImage, pts: &[Vec2], pad: f32) -> (u32, u32, u32, u32) {
+    let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+    for p in pts {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let x0 = (lo.x - pad).floor().max(0.0) as u32;
+    let y0 = (lo.y - pad).floor().max(0.0) as u32;
+    let x1 = ((hi.x + pad).ceil().max(0.0) as u32).min(img.width());
+    let y1 = ((hi.y + pad).ceil().max(0.0) as u32).min(img.height());
+    (x0, y0, x1, y1)
+}
+
+/// Fills a closed polygon with antialiased edges.
+pub fn fill_polygon(img: &mut RgbaImage, poly: &[Vec2], colour: [u8; 4]) {
+    let (x0, y0, x1, y1) = bbox(img, poly, 1.0);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let cov = 0.5 - signed_distance(c, poly);
+            if cov > 0.0 {
+                blend(&mut img.get_pixel_mut(x, y).0, colour, cov);
+            }
+        }
+    }
+}
+
+/// Strokes a polyline of `width` pixels.
+pub fn stroke(img: &mut RgbaImage, pts: &[Vec2], closed: bool, width: f32, colour: [u8; 4]) {
+    if pts.len() < 2 {
+        return;
+    }
+    let (x0, y0, x1, y1) = bbox(img, pts, width + 1.0);
+    let n = if closed { pts.len() } else { pts.len() - 1 };
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let d = (0..n)
+                .map(|i| segment_distance(c, pts[i], pts[(i + 1) % pts.len()]))
+                .fold(f32::INFINITY, f32::min);
+            let cov = width * 0.5 + 0.5 - d;
+            if cov > 0.0 {
+                blend(&mut img.get_pixel_mut(x, y).0, colour, cov);
+            }
+        }
+    }
+}
+
+/// A line from `a` to `b`, one pixel wide (fast: walks the line, no bbox scan).
+pub fn line(img: &mut RgbaImage, a: Vec2, b: Vec2, colour: [u8; 4]) {
+    let steps = (a.distance(b) * 1.5).ceil().max(1.0) as usize;
+    for k in 0..=steps {
+        let p = a.lerp(b, k as f32 / steps as f32);
+        if p.x >= 0.0 && p.y >= 0.0 && (p.x as u32) < img.width() && (p.y as u32) < img.height() {
+            blend(&mut img.get_pixel_mut(p.x as u32, p.y as u32).0, colour, 0.6);
+        }
+    }
+}
+
+/// An ellipse as a polygon.
+pub fn ellipse(c: Vec2, rx: f32, ry: f32) -> Vec<Vec2> {
+    (0..72)
+        .map(|k| {
+            let t = k as f32 / 72.0 * std::f32::consts::TAU;
+            c + Vec2::new(rx * t.cos(), ry * t.sin())
+        })
+        .collect()
+}
+
+/// A smooth closed curve through `pts` (centripetal-free Catmull-Rom).
+pub fn smooth_closed(pts: &[Vec2], per_span: usize) -> Vec<Vec2> {
+    let n = pts.len();
+    let mut out = Vec::with_capacity(n * per_span);
+    for i in 0..n {
+        let (p0, p1, p2, p3) = (pts[(i + n - 1) % n], pts[i], pts[(i + 1) % n], pts[(i + 2) % n]);
+        for k in 0..per_span {
+            out.push(catmull_rom(p0, p1, p2, p3, k as f32 / per_span as f32));
+        }
+    }
+    out
+}
+
+/// A smooth open curve through `pts`, ends included.
+pub fn smooth_open(pts: &[Vec2], per_span: usize) -> Vec<Vec2> {
+    let n = pts.len();
+    let mut out = Vec::new();
+    for i in 0..n - 1 {
+        let p0 = if i == 0 { pts[0] * 2.0 - pts[1] } else { pts[i - 1] };
+        let p3 = if i + 2 < n {
+            pts[i + 2]
+        } else {
+            pts[n - 1] * 2.0 - pts[n - 2]
+        };
+        for k in 0..per_span {
+            out.push(catmull_rom(p0, pts[i], pts[i + 1], p3, k as f32 / per_span as f32));
+        }
+    }
+    out.push(pts[n - 1]);
+    out
+}
+
+fn catmull_rom(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
+    let (t2, t3) = (t * t, t * t * t);
+    0.5 * ((2.0 * p1)
+        + (p2 - p0) * t
+        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
+        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
+}
+
+/// Draws `text` with its top-left corner at (x, y), each font pixel `scale`
+/// image pixels wide.
+pub fn text(img: &mut RgbaImage, x: i32, y: i32, scale: u32, colour: [u8; 4], s: &str) {
+    use font8x8::UnicodeFonts;
+    for (i, ch) in s.chars().enumerate() {
+        let glyph = font8x8::BASIC_FONTS.get(ch).unwrap_or([0; 8]);
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits & (1 << col) == 0 {
+                    continue;
+                }
+                for dy in 0..scale {
+                    for dx in 0..scale {
+                        let px = x + ((i * 8 + col) as u32 * scale + dx) as i32;
+                        let py = y + (row as u32 * scale + dy) as i32;
+                        if px >= 0 && py >= 0 && (px as u32) < img.width() && (py as u32) < img.height() {
+                            blend(&mut img.get_pixel_mut(px as u32, py as u32).0, colour, 1.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Width in pixels of `s` drawn at `scale`.
+pub fn text_width(s: &str, scale: u32) -> u32 {
+    s.chars().count() as u32 * 8 * scale
+}

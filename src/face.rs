@@ -1,0 +1,650 @@
+//! The neutral face: its 66 2D feature points (SPEC §1), the face's own axes, and
+//! the FAPU units measured on it (SPEC §2).
+//!
+//! Loads mien's FDP JSON and imports the iBUG 300-W 68-point `.pts` layout,
+//! validates the points (count, IDs, inside the image, no duplicates, units not
+//! degenerate) and returns a [`Face`] that later stages trust.
+
+use std::path::Path;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Place, Result};
+
+/// Number of 2D-FDP points (IDs 1..=66).
+pub const N_POINTS: usize = 66;
+
+/// Subject's left or right (SPEC: MPEG-4's convention, the subject's own side).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+/// The 66 feature points, indexed by ID (1-based, as in SPEC §1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Landmarks {
+    /// Pixel coordinates; pixel (i, j) covers [i, i+1) × [j, j+1).
+    pos: [Vec2; N_POINTS],
+    /// Points that were estimated rather than given (e.g. by iBUG import).
+    derived: [bool; N_POINTS],
+}
+
+impl Landmarks {
+    pub fn new(pos: [Vec2; N_POINTS], derived: [bool; N_POINTS]) -> Self {
+        Landmarks { pos, derived }
+    }
+    /// The point with SPEC ID `id` (1..=66).
+    pub fn get(&self, id: u8) -> Vec2 {
+        self.pos[id as usize - 1]
+    }
+    pub fn set(&mut self, id: u8, p: Vec2) {
+        self.pos[id as usize - 1] = p;
+    }
+    pub fn is_derived(&self, id: u8) -> bool {
+        self.derived[id as usize - 1]
+    }
+    pub fn positions(&self) -> &[Vec2; N_POINTS] {
+        &self.pos
+    }
+    pub fn mean(&self, ids: impl IntoIterator<Item = u8>) -> Vec2 {
+        let mut sum = Vec2::ZERO;
+        let mut n = 0.0;
+        for id in ids {
+            sum += self.get(id);
+            n += 1.0;
+        }
+        sum / n
+    }
+    /// The same face moved by `f` (used to test tilted heads).
+    pub fn map(&self, f: impl Fn(Vec2) -> Vec2) -> Self {
+        Landmarks {
+            pos: self.pos.map(f),
+            derived: self.derived,
+        }
+    }
+}
+
+/// The face's own frame (SPEC, "Orientation").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes {
+    /// Unit vector from the right-eye centre to the left-eye centre.
+    pub horizontal: Vec2,
+    /// Unit vector perpendicular to `horizontal`, pointing away from the chin.
+    pub up: Vec2,
+    /// A point on the face midline (between the eye centres).
+    pub mid: Vec2,
+}
+
+impl Axes {
+    pub fn from_landmarks(l: &Landmarks) -> Self {
+        let right_eye = l.mean(27..=32);
+        let left_eye = l.mean(33..=38);
+        let horizontal = (left_eye - right_eye).normalize_or(Vec2::X);
+        let mid = (left_eye + right_eye) * 0.5;
+        let perp = horizontal.perp();
+        let to_chin = l.get(9) - mid;
+        let up = if perp.dot(to_chin) > 0.0 { -perp } else { perp };
+        Axes { horizontal, up, mid }
+    }
+    /// Signed offset of `p` from the midline, positive toward the subject's left.
+    pub fn across(&self, p: Vec2) -> f32 {
+        (p - self.mid).dot(self.horizontal)
+    }
+}
+
+/// FAPU, measured on the neutral face (SPEC §2). Per-side arrays are
+/// `[left, right]` (the subject's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fapu {
+    pub irisd: [f32; 2],
+    pub brw: [f32; 2],
+    pub brh: [f32; 2],
+    pub brs: f32,
+    pub mns: f32,
+    pub mw: f32,
+    pub mh: f32,
+    pub lips: f32,
+    /// Sneer unit of points 52, 54, 60, 62 in that order.
+    pub sns: [f32; 4],
+}
+
+/// Index into per-side arrays.
+pub fn side_index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// The IDs of a lip's polygon (SPEC §1).
+pub const UPPER_LIP: [u8; 8] = [51, 52, 53, 54, 55, 56, 57, 58];
+pub const LOWER_LIP: [u8; 8] = [59, 60, 61, 62, 63, 64, 65, 66];
+/// The mouth cavity polygon (SPEC §1).
+pub const CAVITY: [u8; 10] = [51, 58, 57, 56, 55, 63, 64, 65, 66, 59];
+
+impl Fapu {
+    fn measure(l: &Landmarks) -> Self {
+        let d = |a: u8, b: u8| l.get(a).distance(l.get(b));
+        let mid = |a: u8, b: u8| (l.get(a) + l.get(b)) * 0.5;
+        let irisd = [mid(34, 35).distance(mid(37, 38)), mid(28, 29).distance(mid(31, 32))];
+        let brw = [d(22, 24), d(17, 19)];
+        let brh = [
+            l.mean(22..=26).distance(mid(34, 35)),
+            l.mean(17..=21).distance(mid(28, 29)),
+        ];
+        let mouth_centre = mid(57, 65);
+        let mh = d(53, 61);
+        let upper_c = l.mean(UPPER_LIP);
+        let lower_c = l.mean(LOWER_LIP);
+        Fapu {
+            irisd,
+            brw,
+            brh,
+            brs: d(19, 24),
+            mns: l.get(44).distance(mouth_centre),
+            mw: d(51, 55),
+            mh,
+            lips: (mh - d(57, 65)) / 2.0,
+            sns: [
+                l.get(52).distance(upper_c),
+                l.get(54).distance(upper_c),
+                l.get(60).distance(lower_c),
+                l.get(62).distance(lower_c),
+            ],
+        }
+    }
+
+    /// Each unit with its name and the points it is measured between, for
+    /// `inspect` and for error messages.
+    pub fn table(&self) -> Vec<(&'static str, f32, &'static str)> {
+        vec![
+            ("IRISD left", self.irisd[0], "mid(34,35)-mid(37,38)"),
+            ("IRISD right", self.irisd[1], "mid(28,29)-mid(31,32)"),
+            ("BRW left", self.brw[0], "22-24"),
+            ("BRW right", self.brw[1], "17-19"),
+            ("BRH left", self.brh[0], "centroid(22..26)-mid(34,35)"),
+            ("BRH right", self.brh[1], "centroid(17..21)-mid(28,29)"),
+            ("BRS", self.brs, "19-24"),
+            ("MNS", self.mns, "44-mid(57,65)"),
+            ("MW", self.mw, "51-55"),
+            ("MH", self.mh, "53-61"),
+            ("LIPS", self.lips, "(MH-|57-65|)/2"),
+            ("SNS 52", self.sns[0], "52-centroid(51..58)"),
+            ("SNS 54", self.sns[1], "54-centroid(51..58)"),
+            ("SNS 60", self.sns[2], "60-centroid(59..66)"),
+            ("SNS 62", self.sns[3], "62-centroid(59..66)"),
+        ]
+    }
+}
+
+/// A validated neutral face: points, axes and units.
+#[derive(Debug, Clone)]
+pub struct Face {
+    pub landmarks: Landmarks,
+    pub axes: Axes,
+    pub fapu: Fapu,
+    /// Image size in pixels the points refer to.
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Pairs of points that SPEC §1 allows to coincide on a closed mouth.
+const MAY_COINCIDE: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58, 66)];
+
+impl Face {
+    /// Validates `landmarks` against an image of `width` × `height`; `file` names
+    /// the landmark file in errors.
+    pub fn new(landmarks: Landmarks, width: u32, height: u32, file: &Path) -> Result<Face> {
+        let bad = |at: String, what: String, hint: &str| Err(Error::bad(Place::new(file, at), what, hint));
+        for id in 1..=N_POINTS as u8 {
+            let p = landmarks.get(id);
+            if !p.is_finite() {
+                return bad(format!("point {id}"), "coordinates are not finite numbers".into(), "");
+            }
+            if p.x < 0.0 || p.y < 0.0 || p.x > width as f32 || p.y > height as f32 {
+                return bad(
+                    format!("point {id}"),
+                    format!("({:.1}, {:.1}) lies outside the {width}×{height} image", p.x, p.y),
+                    "check that the landmarks belong to this image (and its size/scale)",
+                );
+            }
+        }
+        for a in 1..=N_POINTS as u8 {
+            for b in a + 1..=N_POINTS as u8 {
+                if MAY_COINCIDE.contains(&(a, b)) {
+                    continue;
+                }
+                if landmarks.get(a).distance(landmarks.get(b)) < 0.05 {
+                    return bad(
+                        format!("points {a} and {b}"),
+                        format!("both lie at ({:.1}, {:.1})", landmarks.get(a).x, landmarks.get(a).y),
+                        "each feature point needs its own position; only the lip corners (51/59, 55/63) and the inner lip lines may coincide",
+                    );
+                }
+            }
+        }
+        let axes = Axes::from_landmarks(&landmarks);
+        let fapu = Fapu::measure(&landmarks);
+        let l = &landmarks;
+        // Units must be positive (SPEC §2). A unit under half a pixel cannot drive
+        // a visible motion and usually means points were swapped or collapsed.
+        for (name, value, points) in fapu.table() {
+            if value.is_nan() || value < 0.5 {
+                return bad(
+                    format!("points {points}"),
+                    format!("the unit {name} is {value:.2} px, too small to animate"),
+                    "the points that measure it coincide or are out of order; check the layout in the README",
+                );
+            }
+        }
+        // Order checks, along the face's own axes.
+        let up = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.up);
+        let across = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.horizontal);
+        let checks: [(bool, &str, &str); 8] = [
+            (
+                up(28, 32) > 0.0 && up(29, 31) > 0.0,
+                "points 28,29 / 31,32",
+                "the right upper lid is not above the lower lid",
+            ),
+            (
+                up(34, 38) > 0.0 && up(35, 37) > 0.0,
+                "points 34,35 / 37,38",
+                "the left upper lid is not above the lower lid",
+            ),
+            (
+                up(18, 28) > 0.0 && up(23, 35) > 0.0,
+                "points 18 / 28, 23 / 35",
+                "a brow is not above its eye",
+            ),
+            (
+                up(44, 57) > 0.0,
+                "points 44 / 57",
+                "the nose base is not above the mouth",
+            ),
+            (
+                up(53, 61) > 0.0,
+                "points 53 / 61",
+                "the upper lip is not above the lower lip",
+            ),
+            (up(61, 9) > 0.0, "points 61 / 9", "the chin is not below the mouth"),
+            (
+                across(55, 51) > 0.0,
+                "points 51 / 55",
+                "the mouth corners are swapped (51 is the subject's right corner, on the image's left)",
+            ),
+            (
+                across(24, 19) > 0.0 && across(36, 27) > 0.0,
+                "points 19 / 24, 27 / 36",
+                "left and right features are swapped",
+            ),
+        ];
+        for (ok, at, what) in checks {
+            if !ok {
+                return bad(at.into(), what.into(), "see the point layout in the README (SPEC §1)");
+            }
+        }
+        Ok(Face {
+            landmarks,
+            axes,
+            fapu,
+            width,
+            height,
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------
+// mien's FDP JSON
+
+/// mien's own landmark file (documented in the README).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdpFile {
+    /// Always "mien-fdp".
+    pub format: String,
+    /// Size of the image the points were placed on, if known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<ImageSize>,
+    pub points: Vec<FdpPoint>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageSize {
+    pub width: u32,
+    pub height: u32,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdpPoint {
+    pub id: u8,
+    pub x: f32,
+    pub y: f32,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub derived: bool,
+}
+
+impl FdpFile {
+    pub fn from_landmarks(l: &Landmarks, width: u32, height: u32) -> Self {
+        FdpFile {
+            format: "mien-fdp".into(),
+            image: Some(ImageSize { width, height }),
+            points: (1..=N_POINTS as u8)
+                .map(|id| FdpPoint {
+                    id,
+                    x: l.get(id).x,
+                    y: l.get(id).y,
+                    derived: l.is_derived(id),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Parses mien's FDP JSON. Point 1 (forehead) may be left out: it is estimated.
+pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32, u32)>)> {
+    let raw: FdpFile = serde_json::from_str(text).map_err(|e| {
+        Error::bad(
+            Place::new(file, format!("line {}, column {}", e.line(), e.column())),
+            format!("not a valid mien FDP file: {e}"),
+            "see the FDP JSON schema in the README",
+        )
+    })?;
+    if raw.format != "mien-fdp" {
+        return Err(Error::bad(
+            Place::new(file, "key `format`"),
+            format!("format is {:?}, expected \"mien-fdp\"", raw.format),
+            "",
+        ));
+    }
+    let mut pos = [Vec2::ZERO; N_POINTS];
+    let mut seen = [false; N_POINTS];
+    let mut derived = [false; N_POINTS];
+    for (i, p) in raw.points.iter().enumerate() {
+        let at = Place::new(file, format!("points[{i}] (id {})", p.id));
+        if p.id == 0 || p.id as usize > N_POINTS {
+            return Err(Error::bad(
+                at,
+                format!("ID {} is not a 2D-FDP point", p.id),
+                "IDs run from 1 to 66",
+            ));
+        }
+        let k = p.id as usize - 1;
+        if seen[k] {
+            return Err(Error::bad(
+                at,
+                format!("point {} is given twice", p.id),
+                "each ID appears once",
+            ));
+        }
+        seen[k] = true;
+        pos[k] = Vec2::new(p.x, p.y);
+        derived[k] = p.derived;
+    }
+    let missing: Vec<String> = (1..=N_POINTS)
+        .filter(|&id| !seen[id - 1] && id != 1)
+        .map(|id| id.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::bad(
+            Place::new(file, "points"),
+            format!("{} of 66 points are missing: {}", missing.len(), missing.join(", ")),
+            "a mien FDP file lists points 1..66 (1, the forehead, may be left out)",
+        ));
+    }
+    let mut l = Landmarks::new(pos, derived);
+    if !seen[0] {
+        estimate_forehead(&mut l);
+    }
+    Ok((l, raw.image.map(|s| (s.width, s.height))))
+}
+
+// ---------------------------------------------------------------------------
+// iBUG 300-W .pts
+
+/// Parses an iBUG `.pts` file into its 68 points (0-based as in the layout).
+pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
+    let at = |line: usize| Place::new(file, format!("line {line}"));
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let mut n_points = None;
+    let mut opened = false;
+    for (no, line) in lines.by_ref() {
+        if let Some(v) = line.strip_prefix("version:") {
+            if v.trim().parse::<f32>().is_err() {
+                return Err(Error::bad(
+                    at(no),
+                    format!("bad version {:?}", v.trim()),
+                    "the header starts `version: 1`",
+                ));
+            }
+        } else if let Some(n) = line.strip_prefix("n_points:") {
+            n_points = Some(
+                n.trim()
+                    .parse::<usize>()
+                    .map_err(|_| Error::bad(at(no), format!("bad n_points {:?}", n.trim()), "write `n_points: 68`"))?,
+            );
+        } else if line == "{" {
+            opened = true;
+            break;
+        } else {
+            return Err(Error::bad(
+                at(no),
+                format!("unexpected header line {line:?}"),
+                "a .pts file starts with `version: 1`, `n_points: 68`, `{`",
+            ));
+        }
+    }
+    if !opened {
+        return Err(Error::bad(
+            Place::new(file, "header"),
+            "no `{` opening the point list",
+            "this does not look like an iBUG .pts file",
+        ));
+    }
+    let n_points = n_points.ok_or_else(|| {
+        Error::bad(
+            Place::new(file, "header"),
+            "no `n_points:` line",
+            "write `n_points: 68`",
+        )
+    })?;
+    let mut pts = Vec::new();
+    let mut closed = false;
+    for (no, line) in lines.by_ref() {
+        if line == "}" {
+            closed = true;
+            break;
+        }
+        let mut it = line.split_whitespace().map(str::parse::<f32>);
+        match (it.next(), it.next(), it.next()) {
+            (Some(Ok(x)), Some(Ok(y)), None) if x.is_finite() && y.is_finite() => pts.push(Vec2::new(x, y)),
+            _ => {
+                return Err(Error::bad(
+                    at(no),
+                    format!("expected `x y`, found {line:?}"),
+                    "each point line holds two numbers",
+                ));
+            }
+        }
+    }
+    if !closed {
+        return Err(Error::bad(
+            Place::new(file, "end"),
+            "the point list is not closed by `}` (file cut short?)",
+            "",
+        ));
+    }
+    if let Some((no, line)) = lines.next() {
+        return Err(Error::bad(at(no), format!("text after the closing `}}`: {line:?}"), ""));
+    }
+    if pts.len() != n_points {
+        return Err(Error::bad(
+            Place::new(file, "header"),
+            format!("n_points says {n_points} but the file lists {} points", pts.len()),
+            "fix the header or the point list",
+        ));
+    }
+    if n_points != 68 {
+        return Err(Error::Unsupported {
+            place: Place::new(file, "header"),
+            what: format!("{n_points} points; mien imports the iBUG 68-point layout"),
+            hint: "use a 68-point landmark model (e.g. dlib's shape_predictor_68) or mien's FDP JSON".into(),
+        });
+    }
+    Ok(pts)
+}
+
+/// Points resampled at equal arc length along a polyline, ends included.
+fn resample(line: &[Vec2], n: usize) -> Vec<Vec2> {
+    let lengths: Vec<f32> = line.windows(2).map(|w| w[0].distance(w[1])).collect();
+    let total: f32 = lengths.iter().sum();
+    (0..n)
+        .map(|k| {
+            if k == n - 1 {
+                return *line.last().unwrap();
+            }
+            let mut target = total * k as f32 / (n - 1) as f32;
+            for (i, len) in lengths.iter().enumerate() {
+                if target <= *len && *len > 0.0 {
+                    return line[i].lerp(line[i + 1], target / len);
+                }
+                target -= len;
+            }
+            *line.last().unwrap()
+        })
+        .collect()
+}
+
+/// Default brow thickness as a fraction of the brow–eye gap (SPEC §1).
+pub const BROW_THICKNESS: f32 = 0.18;
+
+/// iBUG 68 (0-based) → 2D-FDP, as SPEC §1 gives it. Derived points are marked.
+pub fn from_ibug(p: &[Vec2]) -> Landmarks {
+    assert_eq!(p.len(), 68, "from_ibug takes the 68 points parse_pts returns");
+    let mut l = Landmarks::new([Vec2::ZERO; N_POINTS], [false; N_POINTS]);
+    // Contour: each half resampled so that iBUG 8 (the chin) lands on FDP 9.
+    for (k, q) in resample(&p[0..=8], 8).into_iter().enumerate() {
+        l.set(2 + k as u8, q);
+    }
+    for (k, q) in resample(&p[8..=16], 8).into_iter().enumerate() {
+        l.set(9 + k as u8, q);
+    }
+    let direct: [(usize, u8); 35] = [
+        (17, 17),
+        (19, 18),
+        (21, 19),
+        (22, 24),
+        (24, 23),
+        (26, 22),
+        (36, 27),
+        (37, 28),
+        (38, 29),
+        (39, 30),
+        (40, 31),
+        (41, 32),
+        (42, 33),
+        (43, 34),
+        (44, 35),
+        (45, 36),
+        (46, 37),
+        (47, 38),
+        (27, 39),
+        (29, 40),
+        (30, 41),
+        (31, 42),
+        (32, 43),
+        (33, 44),
+        (34, 45),
+        (35, 46),
+        (50, 52),
+        (51, 53),
+        (52, 54),
+        (58, 60),
+        (57, 61),
+        (56, 62),
+        (63, 56),
+        (62, 57),
+        (61, 58),
+    ];
+    for (i, id) in direct {
+        l.set(id, p[i]);
+    }
+    for (i, id) in [(65, 64), (66, 65), (67, 66)] {
+        l.set(id, p[i]);
+    }
+    l.set(51, p[48]);
+    l.set(59, p[48]);
+    l.set(55, p[54]);
+    l.set(63, p[54]);
+    // Irises: the centroid of each eye.
+    l.set(47, l.mean(27..=32));
+    l.set(48, l.mean(33..=38));
+    let axes = Axes::from_landmarks(&l);
+    // Lower brow edge: the upper edge offset toward the eye by an estimated
+    // thickness (the iBUG brow is a single line).
+    let right_gap = l.mean([17, 18, 19]).distance((l.get(28) + l.get(29)) * 0.5);
+    let left_gap = l.mean([22, 23, 24]).distance((l.get(34) + l.get(35)) * 0.5);
+    l.set(20, l.get(19) - axes.up * BROW_THICKNESS * right_gap);
+    l.set(21, l.get(18) - axes.up * BROW_THICKNESS * right_gap);
+    l.set(25, l.get(24) - axes.up * BROW_THICKNESS * left_gap);
+    l.set(26, l.get(23) - axes.up * BROW_THICKNESS * left_gap);
+    // Cheeks: below each eye's centre, at the height of the nose wings.
+    for (cheek, eye, wing) in [(49, l.get(47), l.get(42)), (50, l.get(48), l.get(46))] {
+        l.set(cheek, eye + axes.up * (wing - eye).dot(axes.up));
+    }
+    estimate_forehead(&mut l);
+    for id in [1, 20, 21, 25, 26, 47, 48, 49, 50] {
+        l.derived[id as usize - 1] = true;
+    }
+    l
+}
+
+/// Forehead: the chin mirrored over the brow line at 0.6 × the chin–brow distance.
+fn estimate_forehead(l: &mut Landmarks) {
+    let axes = Axes::from_landmarks(l);
+    let brow = (l.mean(17..=21) + l.mean(22..=26)) * 0.5;
+    let chin = l.get(9);
+    let foot = brow + axes.horizontal * (chin - brow).dot(axes.horizontal);
+    let f = foot + (foot - chin) * 0.6;
+    l.set(1, f.max(Vec2::ZERO));
+    l.derived[0] = true;
+}
+
+/// Reads a landmark file: `.pts` (iBUG 68) or `.json` (mien FDP), by extension.
+pub fn load_landmarks(path: &Path) -> Result<(Landmarks, Option<(u32, u32)>)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read the landmark file", e))?;
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("pts") => Ok((from_ibug(&parse_pts(&text, path)?), None)),
+        Some("json") => parse_fdp_json(&text, path),
+        _ => Err(Error::Unsupported {
+            place: Place::new(path, ""),
+            what: "unknown landmark file type".into(),
+            hint: "use an iBUG 68-point `.pts` file or a mien FDP `.json` file".into(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resample_keeps_ends_and_spaces_evenly() {
+        let line = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(4.0, 0.0)];
+        let r = resample(&line, 5);
+        let xs: Vec<f32> = r.iter().map(|p| p.x).collect();
+        assert_eq!(xs, vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+    }
+}

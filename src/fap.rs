@@ -1,0 +1,249 @@
+//! The 31 MPEG-4 Facial Animation Parameters that mien implements (seed Table 6.2,
+//! SPEC §3): their numbers, the seed's exact names, neutral values and ranges, and
+//! [`FapVector`], one value per FAP.
+//!
+//! Pure data; what a value *does* to the points is `rig.rs`'s business.
+
+/// One of the 31 FAPs. The discriminant is the index into [`FAPS`] and
+/// [`FapVector`]; [`Fap::number`] is the MPEG-4 number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
+pub enum Fap {
+    OpenJaw,
+    LowerTMidlip,
+    RaiseBMidlip,
+    StretchLCornerlip,
+    StretchRCornerlip,
+    LowerTLipLm,
+    LowerTLipRm,
+    RaiseBLipLm,
+    RaiseBLipRm,
+    RaiseLCornerlip,
+    RaiseRCornerlip,
+    CloseTLEyelid,
+    CloseTREyelid,
+    CloseBLEyelid,
+    CloseBREyelid,
+    RaiseLIEyebrow,
+    RaiseRIEyebrow,
+    RaiseLMEyebrow,
+    RaiseRMEyebrow,
+    RaiseLOEyebrow,
+    RaiseROEyebrow,
+    SqueezeLEyebrow,
+    SqueezeREyebrow,
+    StretchLCornerlipO,
+    StretchRCornerlipO,
+    LowerTLipLmO,
+    LowerTLipRmO,
+    RaiseBLipLmO,
+    RaiseBLipRmO,
+    RaiseLCornerlipO,
+    RaiseRCornerlipO,
+}
+
+/// Number of FAPs mien implements.
+pub const N_FAPS: usize = 31;
+
+/// What the table knows about one FAP.
+#[derive(Debug, Clone, Copy)]
+pub struct FapInfo {
+    pub fap: Fap,
+    /// MPEG-4 FAP number.
+    pub number: u8,
+    /// The seed's name, used in profiles, timelines and `--set`.
+    pub name: &'static str,
+    /// The value that moves nothing.
+    pub neutral: f32,
+    /// The seed's range, where it gives one (SPEC §3).
+    pub range: Option<(f32, f32)>,
+    /// The 2D-FDP control points (seed Table 6.2).
+    pub points: &'static [u8],
+}
+
+const BROW: Option<(f32, f32)> = Some((-1.0, 1.0));
+const SQUEEZE: Option<(f32, f32)> = Some((0.5, 1.2));
+const LIDS: Option<(f32, f32)> = Some((0.0, 1.2));
+const WIDE: Option<(f32, f32)> = Some((0.3, 1.3));
+const SMILE: Option<(f32, f32)> = Some((0.7, 1.3));
+const SNEER: Option<(f32, f32)> = Some((0.5, 1.5));
+
+macro_rules! fap {
+    ($fap:ident, $num:expr, $name:expr, $neutral:expr, $range:expr, $points:expr) => {
+        FapInfo {
+            fap: Fap::$fap,
+            number: $num,
+            name: $name,
+            neutral: $neutral,
+            range: $range,
+            points: &$points,
+        }
+    };
+}
+
+/// The table, in [`Fap`] order.
+pub const FAPS: [FapInfo; N_FAPS] = [
+    fap!(OpenJaw, 3, "open_jaw", 0.0, Some((0.0, 1.0)), [8, 9, 10]),
+    fap!(LowerTMidlip, 4, "lower_t_midlip", 1.0, None, [57]),
+    fap!(RaiseBMidlip, 5, "raise_b_midlip", 1.0, None, [65]),
+    fap!(StretchLCornerlip, 6, "stretch_l_cornerlip", 1.0, WIDE, [55, 63]),
+    fap!(StretchRCornerlip, 7, "stretch_r_cornerlip", 1.0, WIDE, [51, 59]),
+    fap!(LowerTLipLm, 8, "lower_t_lip_lm", 1.0, None, [56]),
+    fap!(LowerTLipRm, 9, "lower_t_lip_rm", 1.0, None, [58]),
+    fap!(RaiseBLipLm, 10, "raise_b_lip_lm", 1.0, None, [64]),
+    fap!(RaiseBLipRm, 11, "raise_b_lip_rm", 1.0, None, [66]),
+    fap!(RaiseLCornerlip, 12, "raise_l_cornerlip", 1.0, SMILE, [55, 63]),
+    fap!(RaiseRCornerlip, 13, "raise_r_cornerlip", 1.0, SMILE, [51, 59]),
+    fap!(CloseTLEyelid, 19, "close_t_l_eyelid", 1.0, LIDS, [34, 35]),
+    fap!(CloseTREyelid, 20, "close_t_r_eyelid", 1.0, LIDS, [28, 29]),
+    fap!(CloseBLEyelid, 21, "close_b_l_eyelid", 1.0, LIDS, [37, 38]),
+    fap!(CloseBREyelid, 22, "close_b_r_eyelid", 1.0, LIDS, [31, 32]),
+    fap!(RaiseLIEyebrow, 31, "raise_l_i_eyebrow", 0.0, BROW, [24, 25]),
+    fap!(RaiseRIEyebrow, 32, "raise_r_i_eyebrow", 0.0, BROW, [19, 20]),
+    fap!(RaiseLMEyebrow, 33, "raise_l_m_eyebrow", 0.0, BROW, [23, 26]),
+    fap!(RaiseRMEyebrow, 34, "raise_r_m_eyebrow", 0.0, BROW, [18, 21]),
+    fap!(RaiseLOEyebrow, 35, "raise_l_o_eyebrow", 0.0, BROW, [22]),
+    fap!(RaiseROEyebrow, 36, "raise_r_o_eyebrow", 0.0, BROW, [17]),
+    fap!(SqueezeLEyebrow, 37, "squeeze_l_eyebrow", 1.0, SQUEEZE, [24, 25]),
+    fap!(SqueezeREyebrow, 38, "squeeze_r_eyebrow", 1.0, SQUEEZE, [19, 20]),
+    fap!(StretchLCornerlipO, 53, "stretch_l_cornerlip_o", 1.0, WIDE, [55, 63]),
+    fap!(StretchRCornerlipO, 54, "stretch_r_cornerlip_o", 1.0, WIDE, [51, 59]),
+    fap!(LowerTLipLmO, 55, "lower_t_lip_lm_o", 0.5, SNEER, [54]),
+    fap!(LowerTLipRmO, 56, "lower_t_lip_rm_o", 0.5, SNEER, [52]),
+    fap!(RaiseBLipLmO, 57, "raise_b_lip_lm_o", 0.5, SNEER, [62]),
+    fap!(RaiseBLipRmO, 58, "raise_b_lip_rm_o", 0.5, SNEER, [60]),
+    fap!(RaiseLCornerlipO, 59, "raise_l_cornerlip_o", 1.0, SMILE, [55, 63]),
+    fap!(RaiseRCornerlipO, 60, "raise_r_cornerlip_o", 1.0, SMILE, [51, 59]),
+];
+
+impl Fap {
+    /// Every FAP, in table order.
+    pub fn all() -> impl Iterator<Item = Fap> {
+        FAPS.iter().map(|i| i.fap)
+    }
+    pub fn info(self) -> &'static FapInfo {
+        &FAPS[self as usize]
+    }
+    pub fn number(self) -> u8 {
+        self.info().number
+    }
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+    pub fn neutral(self) -> f32 {
+        self.info().neutral
+    }
+    /// Looks a FAP up by its seed name (`open_jaw`) or its number (`F3`, `3`).
+    pub fn from_name(name: &str) -> Option<Fap> {
+        let n = name.trim();
+        if let Some(i) = FAPS.iter().find(|i| i.name == n) {
+            return Some(i.fap);
+        }
+        let digits = n.strip_prefix(['F', 'f']).unwrap_or(n);
+        let number: u8 = digits.parse().ok()?;
+        FAPS.iter().find(|i| i.number == number).map(|i| i.fap)
+    }
+    /// All seed names, for hints.
+    pub fn names() -> Vec<&'static str> {
+        FAPS.iter().map(|i| i.name).collect()
+    }
+}
+
+/// One value per FAP, in the FAPs' own units (SPEC §3: a value equal to the
+/// FAP's neutral value moves nothing).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FapVector(pub [f32; N_FAPS]);
+
+impl Default for FapVector {
+    fn default() -> Self {
+        Self::neutral()
+    }
+}
+
+impl FapVector {
+    /// Every FAP at its neutral value.
+    pub fn neutral() -> Self {
+        let mut v = [0.0; N_FAPS];
+        for (slot, info) in v.iter_mut().zip(FAPS.iter()) {
+            *slot = info.neutral;
+        }
+        FapVector(v)
+    }
+    pub fn get(&self, fap: Fap) -> f32 {
+        self.0[fap as usize]
+    }
+    pub fn set(&mut self, fap: Fap, value: f32) {
+        self.0[fap as usize] = value;
+    }
+    /// The value minus the neutral value.
+    pub fn delta(&self, fap: Fap) -> f32 {
+        self.get(fap) - fap.neutral()
+    }
+    /// True when every FAP sits at its neutral value.
+    pub fn is_neutral(&self) -> bool {
+        Fap::all().all(|f| self.delta(f) == 0.0)
+    }
+    /// `self` scaled toward neutral: 0 gives neutral, 1 gives `self`, above 1
+    /// exaggerates (SPEC §5 `amount`).
+    pub fn scaled(&self, amount: f32) -> Self {
+        let mut out = *self;
+        for f in Fap::all() {
+            out.set(f, f.neutral() + amount * self.delta(f));
+        }
+        out
+    }
+    /// Linear blend: `t = 0` gives `self`, `t = 1` gives `other`.
+    pub fn lerp(&self, other: &Self, t: f32) -> Self {
+        let mut out = *self;
+        for (o, (a, b)) in out.0.iter_mut().zip(self.0.iter().zip(other.0.iter())) {
+            *o = a + (b - a) * t;
+        }
+        out
+    }
+    /// The FAPs that differ from neutral, with their values.
+    pub fn non_neutral(&self) -> impl Iterator<Item = (Fap, f32)> + '_ {
+        Fap::all().filter(|f| self.delta(*f) != 0.0).map(|f| (f, self.get(f)))
+    }
+}
+
+/// The mouth-and-jaw group that a viseme defines (SPEC §4): jaw, inner lips,
+/// WIDE, SMILE and SNEER.
+pub fn is_mouth(fap: Fap) -> bool {
+    matches!(fap.number(), 3..=13 | 53..=60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_in_enum_order_and_has_31_distinct_faps() {
+        for (i, info) in FAPS.iter().enumerate() {
+            assert_eq!(info.fap as usize, i, "{} out of order", info.name);
+        }
+        let mut numbers: Vec<u8> = FAPS.iter().map(|i| i.number).collect();
+        numbers.dedup();
+        assert_eq!(numbers.len(), 31);
+        let expected: Vec<u8> = (3..=13).chain(19..=22).chain(31..=38).chain(53..=60).collect();
+        assert_eq!(numbers, expected);
+    }
+
+    #[test]
+    fn names_and_numbers_resolve() {
+        assert_eq!(Fap::from_name("open_jaw"), Some(Fap::OpenJaw));
+        assert_eq!(Fap::from_name("F56"), Some(Fap::LowerTLipRmO));
+        assert_eq!(Fap::from_name("38"), Some(Fap::SqueezeREyebrow));
+        assert_eq!(Fap::from_name("F14"), None);
+        assert_eq!(Fap::from_name("open_jaws"), None);
+    }
+
+    #[test]
+    fn scaling_hits_neutral_and_profile() {
+        let mut v = FapVector::neutral();
+        v.set(Fap::OpenJaw, 0.6);
+        v.set(Fap::LowerTLipRmO, 1.2);
+        assert!(v.scaled(0.0).is_neutral());
+        assert_eq!(v.scaled(1.0), v);
+        assert!((v.scaled(0.5).get(Fap::LowerTLipRmO) - 0.85).abs() < 1e-6);
+    }
+}

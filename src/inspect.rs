@@ -1,0 +1,59 @@
+//! The inspection overlay: the face with its mesh, feature points and their
+//! IDs drawn over it (derived points in orange, anchors in blue), for checking
+//! a landmark file by eye. The FAPU table is printed by `main.rs`.
+
+use glam::Vec2;
+use image::RgbaImage;
+use image::imageops::{FilterType, resize};
+
+use crate::Subject;
+use crate::draw::{blend, ellipse, fill_polygon, line, text};
+use crate::mesh::VertexKind;
+
+const MESH: [u8; 4] = [40, 90, 220, 150];
+const POINT: [u8; 4] = [220, 30, 30, 255];
+const DERIVED: [u8; 4] = [240, 140, 0, 255];
+const ANCHOR: [u8; 4] = [40, 90, 220, 255];
+const ID: [u8; 4] = [0, 0, 0, 255];
+
+/// The overlay, scaled so the face is at least 1024 pixels wide (IDs stay
+/// legible on small faces).
+pub fn overlay(subject: &Subject) -> RgbaImage {
+    let (w, h) = subject.image().dimensions();
+    let s = (1024.0 / w as f32).max(1.0);
+    let (ow, oh) = ((w as f32 * s) as u32, (h as f32 * s) as u32);
+    let mut img = RgbaImage::from_pixel(ow, oh, image::Rgba([200, 200, 200, 255]));
+    let scaled = resize(subject.image(), ow, oh, FilterType::Triangle);
+    for (d, p) in img.pixels_mut().zip(scaled.pixels()) {
+        blend(&mut d.0, p.0, 1.0);
+        // Fade the picture so the drawing stands out.
+        blend(&mut d.0, [255, 255, 255, 255], 0.35);
+    }
+    let m = &subject.mesh;
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (a, b) = (m.vertices[t[k] as usize] * s, m.vertices[t[(k + 1) % 3] as usize] * s);
+            line(&mut img, a, b, MESH);
+        }
+    }
+    for (v, kind) in m.vertices.iter().zip(&m.kinds) {
+        if *kind == VertexKind::Anchor {
+            fill_polygon(&mut img, &ellipse(*v * s, 3.0, 3.0), ANCHOR);
+        }
+    }
+    let l = &subject.face.landmarks;
+    for id in 1..=crate::face::N_POINTS as u8 {
+        let p = l.get(id) * s;
+        let colour = if l.is_derived(id) { DERIVED } else { POINT };
+        fill_polygon(&mut img, &ellipse(p, 3.0, 3.0), colour);
+        let label = id.to_string();
+        // IDs of the left half go right of the point, others left.
+        let off = if p.x > ow as f32 / 2.0 {
+            Vec2::new(4.0, -10.0)
+        } else {
+            Vec2::new(-4.0 - 8.0 * label.len() as f32, -10.0)
+        };
+        text(&mut img, (p.x + off.x) as i32, (p.y + off.y) as i32, 1, ID, &label);
+    }
+    img
+}

@@ -1,0 +1,167 @@
+//! mien makes one face picture talk and emote, with MPEG-4 Facial Animation
+//! Parameters and a piecewise-affine mesh warp. No neural network, no GPU.
+//!
+//! The pipeline, and the file that owns each step:
+//!
+//! ```text
+//!  image + landmarks ──load──▶ Face (face.rs: points, axes, FAPU)
+//!                                 │
+//!  profiles/*.toml ──resolve──▶ FapVector (profile.rs, fap.rs)
+//!                                 │
+//!                     pose ──▶ 66 posed points (rig.rs, SPEC §3)
+//!                                 │   fold guard (mesh.rs)
+//!                     warp ──▶ frame (warp.rs over mesh.rs; mouth.rs paints
+//!                                 │    the open mouth's interior)
+//!                   encode ──▶ PNG still, contact sheet (sheet.rs), overlay
+//!                              (inspect.rs); written atomically (output.rs)
+//! ```
+//!
+//! [`Subject`] holds what is built once per face (image, validated face,
+//! mesh); [`Subject::render`] turns a FAP vector into a frame and cannot fail.
+#![forbid(unsafe_code)]
+
+pub mod draw;
+pub mod error;
+pub mod face;
+pub mod fap;
+pub mod inspect;
+pub mod mesh;
+pub mod mouth;
+pub mod output;
+pub mod profile;
+pub mod rig;
+pub mod sample;
+pub mod sheet;
+pub mod warp;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+use image::RgbaImage;
+
+pub use error::{Error, Result};
+use face::{Face, Landmarks, N_POINTS};
+use fap::FapVector;
+use mesh::{Limited, Mesh};
+use rig::RigParams;
+
+/// A face ready to animate: the input picture, its validated neutral face and
+/// the mesh built on it.
+#[derive(Debug, Clone)]
+pub struct Subject {
+    /// The input picture, as loaded and as the warp samples it.
+    pub source: warp::Source,
+    pub face: Face,
+    pub mesh: Mesh,
+    pub image_file: PathBuf,
+    pub landmarks_file: PathBuf,
+}
+
+/// A posed face: where the points went, and whether the fold guard had to
+/// hold the pose back.
+#[derive(Debug, Clone)]
+pub struct Pose {
+    pub points: [Vec2; N_POINTS],
+    pub vertices: Vec<Vec2>,
+    pub limited: Limited,
+}
+
+/// Largest input image mien accepts by default (pixels).
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+
+/// Reads an image (PNG or JPEG) as RGBA.
+pub fn load_image(path: &Path) -> Result<RgbaImage> {
+    let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, "cannot open the face image", e))?;
+    let reader = reader
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, "cannot read the face image", e))?;
+    if reader.format().is_none() {
+        return Err(Error::Unsupported {
+            place: error::Place::new(path, ""),
+            what: "not a PNG or JPEG image".into(),
+            hint: "give the face as a .png or .jpg file".into(),
+        });
+    }
+    let img = reader.decode().map_err(|e| Error::Image {
+        file: path.to_path_buf(),
+        action: "cannot decode the face image",
+        source: e,
+    })?;
+    let pixels = img.width() as u64 * img.height() as u64;
+    if pixels > MAX_IMAGE_PIXELS {
+        return Err(Error::Limit {
+            place: error::Place::new(path, ""),
+            what: format!("{}×{} pixels", img.width(), img.height()),
+            limit: format!("{MAX_IMAGE_PIXELS} pixels"),
+            hint: "scale the picture down first".into(),
+        });
+    }
+    Ok(img.to_rgba8())
+}
+
+impl Subject {
+    /// Loads a face image and its landmark file and builds the mesh.
+    pub fn load(image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
+        let image = load_image(image_file)?;
+        let (landmarks, size) = face::load_landmarks(landmarks_file)?;
+        if let Some((w, h)) = size
+            && (w, h) != image.dimensions()
+        {
+            return Err(Error::bad(
+                error::Place::new(landmarks_file, "key `image`"),
+                format!(
+                    "the points were placed on a {w}×{h} image, but {} is {}×{}",
+                    image_file.display(),
+                    image.width(),
+                    image.height()
+                ),
+                "use the landmarks made for this image, or scale them",
+            ));
+        }
+        Self::new(image, landmarks, image_file, landmarks_file)
+    }
+
+    /// Builds a subject from an image in memory.
+    pub fn new(image: RgbaImage, landmarks: Landmarks, image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
+        let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
+        let mesh = Mesh::build(&face);
+        Ok(Subject {
+            source: warp::Source::new(image),
+            face,
+            mesh,
+            image_file: image_file.into(),
+            landmarks_file: landmarks_file.into(),
+        })
+    }
+
+    /// The input picture.
+    pub fn image(&self) -> &RgbaImage {
+        &self.source.image
+    }
+
+    /// Poses the face for `faps`, held back by the fold guard if needed.
+    pub fn pose(&self, rig: &RigParams, faps: &FapVector) -> Pose {
+        let mut points = rig::pose(&self.face, rig, faps);
+        let limited = mesh::limit_folds(&self.mesh, self.face.landmarks.positions(), &mut points);
+        let vertices = self.mesh.posed_vertices(&points);
+        Pose {
+            points,
+            vertices,
+            limited,
+        }
+    }
+
+    /// Draws `pose` into `out` (same size as the input image).
+    pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
+        warp::warp(&self.source, &self.mesh, &pose.vertices, out);
+        mouth::paint(&self.face, &pose.points, out);
+    }
+
+    /// Renders `faps` as a new frame.
+    pub fn render(&self, rig: &RigParams, faps: &FapVector) -> (RgbaImage, Limited) {
+        let pose = self.pose(rig, faps);
+        let mut out = RgbaImage::new(self.image().width(), self.image().height());
+        self.render_pose(&pose, &mut out);
+        (out, pose.limited)
+    }
+}

@@ -1,0 +1,336 @@
+//! The `mien` command: clap arguments → library calls → files, with one clear
+//! message and a non-zero exit status on any error.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use mien::error::Place;
+use mien::fap::{Fap, FapVector};
+use mien::output::{check_target, write_atomic, write_png};
+use mien::profile::Profiles;
+use mien::{Subject, face, inspect, sample, sheet};
+
+#[derive(Parser)]
+#[command(
+    name = "mien",
+    version,
+    about = "Make one face picture talk and emote (MPEG-4 FAPs + mesh warp).",
+    after_help = "Examples:\n  \
+      mien sheet   --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
+      mien still   --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
+      mien still   --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
+      mien inspect --face me.jpg --landmarks me.pts -o out/me-points.png\n  \
+      mien profiles\n  \
+      mien bench"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render one expression profile or viseme as a PNG still.
+    Still(StillArgs),
+    /// Render every profile and viseme on one labelled grid.
+    Sheet(SheetArgs),
+    /// Draw the points, their IDs and the mesh over the face; print the FAPU.
+    Inspect(InspectArgs),
+    /// List the profiles, visemes and FAP names.
+    Profiles(ProfilesArg),
+    /// Measure warp speed (frames per second) on the built-in sample face.
+    Bench(BenchArgs),
+    /// Draw the sample cartoon face and its landmarks (faces/sample.*).
+    SampleFace {
+        /// Folder to write sample.png and sample.json into.
+        #[arg(long, default_value = "faces")]
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct FaceArgs {
+    /// The face picture (PNG or JPEG; alpha is kept).
+    #[arg(long)]
+    face: PathBuf,
+    /// Its feature points: iBUG 68-point .pts, or mien FDP .json.
+    #[arg(long)]
+    landmarks: PathBuf,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct ProfilesArg {
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct StillArgs {
+    #[command(flatten)]
+    face: FaceArgs,
+    /// Expression profile (see `mien profiles`).
+    #[arg(long, conflicts_with = "viseme")]
+    profile: Option<String>,
+    /// 0 = neutral, 1 = the profile, above 1 exaggerates.
+    #[arg(long, default_value_t = 1.0)]
+    amount: f32,
+    /// Viseme: mm, eh, ah or oh.
+    #[arg(long)]
+    viseme: Option<String>,
+    /// Set a FAP by its seed name or number, e.g. open_jaw=0.5 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Output PNG.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Args)]
+struct SheetArgs {
+    #[command(flatten)]
+    face: FaceArgs,
+    /// Output PNG.
+    #[arg(short, long, default_value = "out/sheet.png")]
+    output: PathBuf,
+    /// Tile width in pixels.
+    #[arg(long, default_value_t = 256)]
+    tile: u32,
+    /// Amount every profile is rendered at.
+    #[arg(long, default_value_t = 1.0)]
+    amount: f32,
+}
+
+#[derive(Args)]
+struct InspectArgs {
+    #[command(flatten)]
+    face: FaceArgs,
+    /// Output PNG.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Frames to time per run.
+    #[arg(long, default_value_t = 200)]
+    frames: usize,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mien: error: {e}");
+            let mut source = e.source();
+            while let Some(s) = source {
+                // The library's errors already carry their cause in the message.
+                if !e.to_string().contains(&s.to_string()) {
+                    eprintln!("  caused by: {s}");
+                }
+                source = s.source();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load_profiles(dir: &Option<PathBuf>) -> Result<Profiles> {
+    Ok(match dir {
+        Some(d) => Profiles::load_dir(d)?,
+        None => Profiles::builtin()?,
+    })
+}
+
+fn load_subject(a: &FaceArgs) -> Result<Subject> {
+    Ok(Subject::load(&a.face, &a.landmarks)?)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Still(a) => still(a),
+        Command::Sheet(a) => {
+            check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
+            let profiles = load_profiles(&a.face.profiles)?;
+            let subject = load_subject(&a.face)?;
+            if a.tile < 16 {
+                bail!("--tile {}: tiles must be at least 16 pixels wide", a.tile);
+            }
+            let (img, held) = sheet::contact_sheet(&subject, &profiles, a.amount, a.tile);
+            if !held.is_empty() {
+                eprintln!(
+                    "mien: note: these poses would fold the mesh and were held back (*): {}",
+                    held.join(", ")
+                );
+            }
+            write_png(&a.output, &img)?;
+            println!("wrote {} ({}×{})", a.output.display(), img.width(), img.height());
+            Ok(())
+        }
+        Command::Inspect(a) => {
+            check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
+            let subject = load_subject(&a.face)?;
+            println!("FAPU of {} (pixels):", a.face.landmarks.display());
+            for (name, value, points) in subject.face.fapu.table() {
+                println!("  {name:<12} {value:8.2}   {points}");
+            }
+            let derived: Vec<String> = (1..=face::N_POINTS as u8)
+                .filter(|&id| subject.face.landmarks.is_derived(id))
+                .map(|id| id.to_string())
+                .collect();
+            println!(
+                "derived points: {}",
+                if derived.is_empty() {
+                    "none".into()
+                } else {
+                    derived.join(", ")
+                }
+            );
+            println!(
+                "mesh: {} vertices, {} triangles",
+                subject.mesh.vertices.len(),
+                subject.mesh.triangles.len()
+            );
+            write_png(&a.output, &inspect::overlay(&subject))?;
+            println!("wrote {}", a.output.display());
+            Ok(())
+        }
+        Command::Profiles(a) => {
+            let p = load_profiles(&a.profiles)?;
+            println!("Expressions:");
+            for e in &p.expressions {
+                println!("  {:<15} {}", e.name, e.description);
+            }
+            println!("Visemes:");
+            for v in &p.visemes {
+                println!("  {:<15} {}", v.name, v.description);
+            }
+            println!("FAPs (name, number, neutral, range):");
+            for f in Fap::all() {
+                let i = f.info();
+                let range = i.range.map_or("-".to_string(), |(a, b)| format!("[{a}, {b}]"));
+                println!("  {:<22} F{:<3} {:<5} {range}", i.name, i.number, i.neutral);
+            }
+            Ok(())
+        }
+        Command::Bench(a) => bench(a),
+        Command::SampleFace { dir } => {
+            let img = sample::draw();
+            let l = sample::landmarks();
+            let json = serde_json::to_string_pretty(&face::FdpFile::from_landmarks(&l, sample::SIZE, sample::SIZE))?;
+            write_png(&dir.join("sample.png"), &img)?;
+            write_atomic(&dir.join("sample.json"), (json + "\n").as_bytes())?;
+            println!("wrote {0}/sample.png and {0}/sample.json", dir.display());
+            Ok(())
+        }
+    }
+}
+
+/// Parses `--set NAME=VALUE` into `faps`.
+fn apply_sets(sets: &[String], faps: &mut FapVector) -> Result<()> {
+    for s in sets {
+        let place = Place::new("--set", s.clone());
+        let Some((name, value)) = s.split_once('=') else {
+            return Err(mien::Error::bad(place, "expected NAME=VALUE", "e.g. --set open_jaw=0.5").into());
+        };
+        let fap = Fap::from_name(name).ok_or_else(|| {
+            mien::Error::bad(
+                place.clone(),
+                format!("unknown FAP name {name:?}"),
+                mien::error::unknown_name_hint(name, &Fap::names()),
+            )
+        })?;
+        let v: f32 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|v: &f32| v.is_finite())
+            .ok_or_else(|| mien::Error::bad(place.clone(), format!("{value:?} is not a finite number"), ""))?;
+        faps.set(fap, v);
+    }
+    Ok(())
+}
+
+fn still(a: StillArgs) -> Result<()> {
+    check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
+    if !a.amount.is_finite() {
+        bail!("--amount {}: must be a finite number", a.amount);
+    }
+    let profiles = load_profiles(&a.face.profiles)?;
+    let mut faps = match (&a.profile, &a.viseme) {
+        (Some(p), _) => profiles
+            .expression(p, Place::new("--profile", ""))?
+            .faps
+            .scaled(a.amount),
+        (None, Some(v)) => profiles.viseme(v, Place::new("--viseme", ""))?.faps.scaled(a.amount),
+        (None, None) if !a.set.is_empty() => FapVector::neutral(),
+        (None, None) => bail!("give --profile NAME, --viseme V or --set NAME=VALUE (see `mien profiles`)"),
+    };
+    apply_sets(&a.set, &mut faps)?;
+    let subject = load_subject(&a.face)?;
+    let (img, limited) = subject.render(&profiles.rig, &faps);
+    if limited.scale < 1.0 {
+        eprintln!(
+            "mien: note: this pose would fold the mesh; it was held to {:.0}% of its displacement",
+            limited.scale * 100.0
+        );
+    }
+    write_png(&a.output, &img)?;
+    println!("wrote {}", a.output.display());
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> Result<()> {
+    let profiles = Profiles::builtin()?;
+    let l = sample::landmarks();
+    let subject = Subject::new(sample::draw(), l, Path::new("<sample>"), Path::new("<sample>"))
+        .context("the built-in sample face")?;
+    let poses: Vec<_> = ["happiness", "surprise", "laugh", "angry"]
+        .iter()
+        .map(|n| {
+            let p = profiles
+                .expression(n, Place::new("bench", ""))
+                .expect("built-in profile");
+            subject.pose(&profiles.rig, &p.faps)
+        })
+        .collect();
+    let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "warp of a {}×{} frame (sample face, 4 expressions in turn), {} frames per run:",
+        subject.image().width(),
+        subject.image().height(),
+        a.frames
+    );
+    for threads in [1, cores] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        pool.install(|| {
+            for p in &poses {
+                subject.render_pose(p, &mut out); // warm-up
+            }
+            let t = Instant::now();
+            for k in 0..a.frames {
+                subject.render_pose(&poses[k % poses.len()], &mut out);
+            }
+            let s = t.elapsed().as_secs_f64();
+            println!(
+                "  {threads} thread{}: {:.3} ms per frame, {:.0} frames per second",
+                if threads == 1 { " " } else { "s" },
+                s * 1000.0 / a.frames as f64,
+                a.frames as f64 / s
+            );
+        });
+        if cores == 1 {
+            break;
+        }
+    }
+    Ok(())
+}

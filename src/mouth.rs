@@ -1,0 +1,150 @@
+//! The mouth interior (SPEC §6): when a pose opens the mouth, the cavity between
+//! the inner lip lines is painted as a dark mouth with a band of upper teeth and
+//! a hint of tongue, with an antialiased edge, instead of showing the lip pixels
+//! that the warp stretched across the gap.
+//!
+//! Takes the posed points and the neutral face; paints into the warped frame.
+//! Nothing is painted while the mouth is no more open than as drawn, so neutral
+//! stays exactly neutral.
+
+use glam::Vec2;
+use image::RgbaImage;
+
+use crate::draw::{bbox, blend};
+use crate::face::{CAVITY, Face, N_POINTS};
+
+/// Cavity colour: a dark, warm red-brown, as cartoon mouths are drawn.
+const CAVITY_COLOUR: [u8; 4] = [62, 18, 24, 255];
+const TEETH_COLOUR: [u8; 4] = [240, 236, 228, 255];
+const TONGUE_COLOUR: [u8; 4] = [178, 72, 84, 255];
+/// Opening (px beyond the drawn gap) over which the interior fades in.
+const FADE_IN_PX: f32 = 2.0;
+
+/// How far the inner lips are apart beyond the neutral gap, in pixels (the
+/// largest of the three inner pairs).
+pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
+    let up = face.axes.up;
+    let l = &face.landmarks;
+    [(57, 65), (56, 64), (58, 66)]
+        .iter()
+        .map(|&(a, b)| {
+            let gap = |p: Vec2, q: Vec2| (p - q).dot(up);
+            gap(points[a as usize - 1], points[b as usize - 1]) - gap(l.get(a), l.get(b))
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Paints the interior into `frame` for posed `points`.
+pub fn paint(face: &Face, points: &[Vec2; N_POINTS], frame: &mut RgbaImage) {
+    let open = opening(face, points);
+    let fade = (open / FADE_IN_PX).clamp(0.0, 1.0);
+    if fade <= 0.0 {
+        return;
+    }
+    let p = |id: u8| points[id as usize - 1];
+    let poly: Vec<Vec2> = CAVITY.iter().map(|&id| p(id)).collect();
+    let (h_axis, up) = (face.axes.horizontal, face.axes.up);
+    let centre = (p(57) + p(65)) * 0.5;
+    // The inner lip lines as heights over the across-axis, in the face's frame.
+    let to_face = |q: Vec2| Vec2::new((q - centre).dot(h_axis), (q - centre).dot(up));
+    let upper: Vec<Vec2> = [51, 58, 57, 56, 55].iter().map(|&id| to_face(p(id))).collect();
+    let lower: Vec<Vec2> = [59, 66, 65, 64, 63].iter().map(|&id| to_face(p(id))).collect();
+    let gap = (p(57) - p(65)).dot(up).max(0.0);
+    let teeth = (0.6 * face.fapu.lips).min(0.3 * gap);
+    let tongue = 0.3 * gap;
+    let half_width = (p(55) - p(51)).dot(h_axis).abs() * 0.5;
+    let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
+    let mut cover = vec![0.0f32; (x1 - x0) as usize];
+    for y in y0..y1 {
+        row_coverage(&poly, y, x0, &mut cover);
+        for (k, &c) in cover.iter().enumerate() {
+            if c <= 0.0 {
+                continue;
+            }
+            let x = x0 + k as u32;
+            let q = to_face(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
+            // Teeth hang from the upper lip, the tongue rests on the lower;
+            // both taper toward the corners, with 1 px ramps.
+            let across = (q.x / half_width.max(1.0)).clamp(-1.0, 1.0);
+            let taper = (1.0 - across * across).sqrt();
+            let mut colour = CAVITY_COLOUR;
+            let above_lower = q.y - height_at(&lower, q.x);
+            mix(
+                &mut colour,
+                TONGUE_COLOUR,
+                0.7 * (tongue * taper - above_lower + 0.5).clamp(0.0, 1.0),
+            );
+            let below_upper = height_at(&upper, q.x) - q.y;
+            mix(
+                &mut colour,
+                TEETH_COLOUR,
+                (teeth * taper - below_upper + 0.5).clamp(0.0, 1.0),
+            );
+            blend(&mut frame.get_pixel_mut(x, y).0, colour, c * fade);
+        }
+    }
+}
+
+/// Height of a polyline (points sorted by x, in either direction) at `x`,
+/// held flat beyond its ends.
+fn height_at(line: &[Vec2], x: f32) -> f32 {
+    let (first, last) = (line[0], line[line.len() - 1]);
+    let (lo, hi) = if first.x <= last.x {
+        (first, last)
+    } else {
+        (last, first)
+    };
+    if x <= lo.x {
+        return lo.y;
+    }
+    if x >= hi.x {
+        return hi.y;
+    }
+    for s in line.windows(2) {
+        let (a, b) = if s[0].x <= s[1].x { (s[0], s[1]) } else { (s[1], s[0]) };
+        if x >= a.x && x <= b.x {
+            return if b.x > a.x {
+                a.y + (b.y - a.y) * (x - a.x) / (b.x - a.x)
+            } else {
+                a.y
+            };
+        }
+    }
+    lo.y
+}
+
+/// Area coverage of the pixels of row `y` (from column `x0`) by the polygon:
+/// four sub-scanlines, each span credited to the pixels it overlaps by length.
+fn row_coverage(poly: &[Vec2], y: u32, x0: u32, cover: &mut [f32]) {
+    cover.fill(0.0);
+    const SUB: usize = 4;
+    let mut xs: Vec<f32> = Vec::with_capacity(poly.len());
+    for s in 0..SUB {
+        let yc = y as f32 + (s as f32 + 0.5) / SUB as f32;
+        xs.clear();
+        for i in 0..poly.len() {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            if (a.y > yc) != (b.y > yc) {
+                xs.push(a.x + (yc - a.y) * (b.x - a.x) / (b.y - a.y));
+            }
+        }
+        xs.sort_by(f32::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            let (l, r) = (pair[0] - x0 as f32, pair[1] - x0 as f32);
+            let (first, last) = (
+                l.floor().max(0.0) as usize,
+                (r.ceil().max(0.0) as usize).min(cover.len()),
+            );
+            for (k, c) in cover.iter_mut().enumerate().take(last).skip(first) {
+                let overlap = (r.min(k as f32 + 1.0) - l.max(k as f32)).max(0.0);
+                *c += overlap / SUB as f32;
+            }
+        }
+    }
+}
+
+fn mix(a: &mut [u8; 4], b: [u8; 4], t: f32) {
+    for k in 0..4 {
+        a[k] = (a[k] as f32 + (b[k] as f32 - a[k] as f32) * t + 0.5) as u8;
+    }
+}

@@ -1,0 +1,70 @@
+//! Writing outputs without losing anything: every file is written to a
+//! temporary file beside its target and renamed into place, so a failed run
+//! leaves the previous file intact and no half-written file behind. An output
+//! that is one of the run's inputs is refused.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Place, Result};
+
+/// Refuses an output path that would overwrite an input or is a folder.
+pub fn check_target(target: &Path, inputs: &[&Path]) -> Result<()> {
+    if target.is_dir() {
+        return Err(Error::bad(
+            Place::new(target, ""),
+            "the output is a folder",
+            "give a file name, e.g. out/face.png",
+        ));
+    }
+    for input in inputs {
+        let same = match (std::fs::canonicalize(target), std::fs::canonicalize(input)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        if same {
+            return Err(Error::bad(
+                Place::new(target, ""),
+                format!("the output is the input {}", input.display()),
+                "write the output somewhere else",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `target` atomically (temporary file + rename).
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, "cannot create the output folder", e))?;
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, target)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(target, "cannot write the output", e)
+    })
+}
+
+/// Encodes `img` as PNG and writes it atomically.
+pub fn write_png(target: &Path, img: &image::RgbaImage) -> Result<()> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|e| Error::Image {
+            file: target.to_path_buf(),
+            action: "cannot encode PNG",
+            source: e,
+        })?;
+    write_atomic(target, &bytes)
+}

@@ -1,0 +1,445 @@
+//! `profiles/` files → named FAP vectors: expressions (SPEC §5), visemes (§4) and
+//! the FCAD named states they are written in, plus the rig constants.
+//!
+//! The files are TOML, meant to be edited by hand. The copies in the repository
+//! are compiled in, so mien works from any folder; `--profiles DIR` reads a
+//! folder of the same layout instead. Names are resolved here: later stages get
+//! plain [`FapVector`]s.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::fap::{Fap, FapVector, is_mouth};
+use crate::rig::RigParams;
+
+/// The expressions in SPEC order; `sheet` and `profiles` list them so.
+pub const EXPRESSIONS: [&str; 14] = [
+    "neutral",
+    "angry",
+    "annoyed",
+    "smile",
+    "sadness",
+    "happiness",
+    "surprise",
+    "blink",
+    "kiss",
+    "laugh",
+    "sleepy",
+    "sinister-smile",
+    "fear",
+    "disgust",
+];
+pub const VISEMES: [&str; 4] = ["mm", "eh", "ah", "oh"];
+
+macro_rules! builtin {
+    ($($path:literal),* $(,)?) => {
+        &[$(($path, include_str!(concat!("../profiles/", $path)))),*]
+    };
+}
+
+/// The repository's `profiles/`, compiled in.
+const BUILTIN: &[(&str, &str)] = builtin!(
+    "rig.toml",
+    "states.toml",
+    "visemes/mm.toml",
+    "visemes/eh.toml",
+    "visemes/ah.toml",
+    "visemes/oh.toml",
+    "expressions/neutral.toml",
+    "expressions/angry.toml",
+    "expressions/annoyed.toml",
+    "expressions/smile.toml",
+    "expressions/sadness.toml",
+    "expressions/happiness.toml",
+    "expressions/surprise.toml",
+    "expressions/blink.toml",
+    "expressions/kiss.toml",
+    "expressions/laugh.toml",
+    "expressions/sleepy.toml",
+    "expressions/sinister-smile.toml",
+    "expressions/fear.toml",
+    "expressions/disgust.toml",
+);
+
+/// A named FAP vector with a one-line description.
+#[derive(Debug, Clone)]
+pub struct Profile {
+    pub name: String,
+    pub description: String,
+    pub faps: FapVector,
+}
+
+/// Everything `profiles/` defines, resolved.
+#[derive(Debug, Clone)]
+pub struct Profiles {
+    pub rig: RigParams,
+    pub expressions: Vec<Profile>,
+    pub visemes: Vec<Profile>,
+}
+
+// --- raw file shapes -------------------------------------------------------
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BrowState {
+    raise: f32,
+    squeeze: f32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStates {
+    brow: BTreeMap<String, BrowState>,
+    lids: BTreeMap<String, f32>,
+    wide: BTreeMap<String, f32>,
+    smile: BTreeMap<String, f32>,
+    sneer: BTreeMap<String, f32>,
+}
+
+/// A state's name (`"down"`) or a plain value (`0.8`).
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum StateOr {
+    Name(String),
+    Value(f32),
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawProfile {
+    #[serde(default)]
+    description: String,
+    /// A viseme whose mouth-and-jaw FAPs this profile takes.
+    mouth: Option<String>,
+    brow: Option<String>,
+    brow_left: Option<String>,
+    brow_right: Option<String>,
+    brow_raise: Option<f32>,
+    brow_squeeze: Option<f32>,
+    lids: Option<StateOr>,
+    lids_left: Option<StateOr>,
+    lids_right: Option<StateOr>,
+    lids_upper: Option<StateOr>,
+    wide: Option<StateOr>,
+    smile: Option<StateOr>,
+    smile_left: Option<StateOr>,
+    smile_right: Option<StateOr>,
+    sneer: Option<StateOr>,
+    jaw: Option<f32>,
+    upper_inner_lip: Option<f32>,
+    lower_inner_lip: Option<f32>,
+    #[serde(default)]
+    set: BTreeMap<String, f32>,
+}
+
+fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    toml::from_str(text).map_err(|e| {
+        let at = match e.span() {
+            Some(span) => {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!("line {line}, column {col}")
+            }
+            None => String::new(),
+        };
+        Error::bad(Place::new(file, at), e.message().to_string(), "")
+    })
+}
+
+struct States {
+    raw: RawStates,
+}
+
+use Fap::*;
+
+const BROW_RAISE_L: [Fap; 3] = [RaiseLIEyebrow, RaiseLMEyebrow, RaiseLOEyebrow];
+const BROW_RAISE_R: [Fap; 3] = [RaiseRIEyebrow, RaiseRMEyebrow, RaiseROEyebrow];
+const LIDS_L: [Fap; 2] = [CloseTLEyelid, CloseBLEyelid];
+const LIDS_R: [Fap; 2] = [CloseTREyelid, CloseBREyelid];
+const WIDE: [Fap; 4] = [
+    StretchLCornerlip,
+    StretchRCornerlip,
+    StretchLCornerlipO,
+    StretchRCornerlipO,
+];
+const SMILE_L: [Fap; 2] = [RaiseLCornerlip, RaiseLCornerlipO];
+const SMILE_R: [Fap; 2] = [RaiseRCornerlip, RaiseRCornerlipO];
+const SNEER: [Fap; 4] = [LowerTLipLmO, LowerTLipRmO, RaiseBLipLmO, RaiseBLipRmO];
+
+impl States {
+    fn value(&self, group: &str, v: &StateOr, file: &Path, key: &str) -> Result<f32> {
+        let table = match group {
+            "lids" => &self.raw.lids,
+            "wide" => &self.raw.wide,
+            "smile" => &self.raw.smile,
+            _ => &self.raw.sneer,
+        };
+        match v {
+            StateOr::Value(x) => finite(*x, file, key),
+            StateOr::Name(n) => table.get(n).copied().ok_or_else(|| {
+                let known: Vec<&str> = table.keys().map(String::as_str).collect();
+                Error::bad(
+                    Place::new(file, format!("key `{key}`")),
+                    format!("unknown {group} state {n:?}"),
+                    unknown_name_hint(n, &known),
+                )
+            }),
+        }
+    }
+    fn brow(&self, n: &str, file: &Path, key: &str) -> Result<&BrowState> {
+        self.raw.brow.get(n).ok_or_else(|| {
+            let known: Vec<&str> = self.raw.brow.keys().map(String::as_str).collect();
+            Error::bad(
+                Place::new(file, format!("key `{key}`")),
+                format!("unknown brow state {n:?}"),
+                unknown_name_hint(n, &known),
+            )
+        })
+    }
+}
+
+fn finite(x: f32, file: &Path, key: &str) -> Result<f32> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(Error::bad(
+            Place::new(file, format!("key `{key}`")),
+            format!("{x} is not a finite number"),
+            "",
+        ))
+    }
+}
+
+fn set_all(v: &mut FapVector, faps: &[Fap], x: f32) {
+    for &f in faps {
+        v.set(f, x);
+    }
+}
+
+fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) -> Result<FapVector> {
+    let mut v = FapVector::neutral();
+    if let Some(m) = &raw.mouth {
+        let vis = visemes.iter().find(|p| &p.name == m).ok_or_else(|| {
+            let known: Vec<&str> = visemes.iter().map(|p| p.name.as_str()).collect();
+            Error::bad(
+                Place::new(file, "key `mouth`"),
+                format!("unknown viseme {m:?}"),
+                unknown_name_hint(m, &known),
+            )
+        })?;
+        for f in Fap::all().filter(|f| is_mouth(*f)) {
+            v.set(f, vis.faps.get(f));
+        }
+    }
+    for (key, state, raises, squeeze) in [
+        (
+            "brow",
+            &raw.brow,
+            &[BROW_RAISE_L, BROW_RAISE_R][..],
+            &[SqueezeLEyebrow, SqueezeREyebrow][..],
+        ),
+        ("brow_left", &raw.brow_left, &[BROW_RAISE_L][..], &[SqueezeLEyebrow][..]),
+        (
+            "brow_right",
+            &raw.brow_right,
+            &[BROW_RAISE_R][..],
+            &[SqueezeREyebrow][..],
+        ),
+    ] {
+        if let Some(n) = state {
+            let s = states.brow(n, file, key)?;
+            for r in raises {
+                set_all(&mut v, r, s.raise);
+            }
+            set_all(&mut v, squeeze, s.squeeze);
+        }
+    }
+    if let Some(x) = raw.brow_raise {
+        let x = finite(x, file, "brow_raise")?;
+        set_all(&mut v, &BROW_RAISE_L, x);
+        set_all(&mut v, &BROW_RAISE_R, x);
+    }
+    if let Some(x) = raw.brow_squeeze {
+        set_all(
+            &mut v,
+            &[SqueezeLEyebrow, SqueezeREyebrow],
+            finite(x, file, "brow_squeeze")?,
+        );
+    }
+    let groups: [(&str, &str, &Option<StateOr>, &[Fap]); 9] = [
+        (
+            "lids",
+            "lids",
+            &raw.lids,
+            &[CloseTLEyelid, CloseBLEyelid, CloseTREyelid, CloseBREyelid],
+        ),
+        ("lids", "lids_left", &raw.lids_left, &LIDS_L),
+        ("lids", "lids_right", &raw.lids_right, &LIDS_R),
+        ("lids", "lids_upper", &raw.lids_upper, &[CloseTLEyelid, CloseTREyelid]),
+        ("wide", "wide", &raw.wide, &WIDE),
+        (
+            "smile",
+            "smile",
+            &raw.smile,
+            &[RaiseLCornerlip, RaiseLCornerlipO, RaiseRCornerlip, RaiseRCornerlipO],
+        ),
+        ("smile", "smile_left", &raw.smile_left, &SMILE_L),
+        ("smile", "smile_right", &raw.smile_right, &SMILE_R),
+        ("sneer", "sneer", &raw.sneer, &SNEER),
+    ];
+    for (group, key, state, faps) in groups {
+        if let Some(s) = state {
+            set_all(&mut v, faps, states.value(group, s, file, key)?);
+        }
+    }
+    let numbers: [(&str, Option<f32>, &[Fap]); 3] = [
+        ("jaw", raw.jaw, &[OpenJaw]),
+        (
+            "upper_inner_lip",
+            raw.upper_inner_lip,
+            &[LowerTMidlip, LowerTLipLm, LowerTLipRm],
+        ),
+        (
+            "lower_inner_lip",
+            raw.lower_inner_lip,
+            &[RaiseBMidlip, RaiseBLipLm, RaiseBLipRm],
+        ),
+    ];
+    for (key, x, faps) in numbers {
+        if let Some(x) = x {
+            set_all(&mut v, faps, finite(x, file, key)?);
+        }
+    }
+    for (name, x) in &raw.set {
+        let fap = Fap::from_name(name).ok_or_else(|| {
+            Error::bad(
+                Place::new(file, format!("key `set.{name}`")),
+                format!("unknown FAP name {name:?}"),
+                unknown_name_hint(name, &Fap::names()),
+            )
+        })?;
+        v.set(fap, finite(*x, file, &format!("set.{name}"))?);
+    }
+    Ok(v)
+}
+
+impl Profiles {
+    /// The profiles compiled in from the repository's `profiles/`.
+    pub fn builtin() -> Result<Profiles> {
+        let files: Vec<(PathBuf, String)> = BUILTIN
+            .iter()
+            .map(|(p, t)| (Path::new("profiles").join(p), t.to_string()))
+            .collect();
+        Self::from_files(&files)
+    }
+
+    /// Reads a folder laid out like the repository's `profiles/`. Extra
+    /// expressions in `expressions/` are added after the built-in ones.
+    pub fn load_dir(dir: &Path) -> Result<Profiles> {
+        let mut files = Vec::new();
+        let read = |p: PathBuf| -> Result<(PathBuf, String)> {
+            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, "cannot read the profile file", e))?;
+            Ok((p, t))
+        };
+        files.push(read(dir.join("rig.toml"))?);
+        files.push(read(dir.join("states.toml"))?);
+        for sub in ["visemes", "expressions"] {
+            let folder = dir.join(sub);
+            let entries =
+                std::fs::read_dir(&folder).map_err(|e| Error::io(&folder, "cannot list the profile folder", e))?;
+            let mut paths: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect();
+            paths.sort();
+            for p in paths {
+                files.push(read(p)?);
+            }
+        }
+        Self::from_files(&files)
+    }
+
+    fn from_files(files: &[(PathBuf, String)]) -> Result<Profiles> {
+        let find = |name: &str| files.iter().find(|(p, _)| p.ends_with(name));
+        let (rig_path, rig_text) = find("rig.toml").expect("rig.toml is read first");
+        let rig: RigParams = parse_toml(rig_text, rig_path)?;
+        let (states_path, states_text) = find("states.toml").expect("states.toml is read second");
+        let states = States {
+            raw: parse_toml(states_text, states_path)?,
+        };
+        fn in_folder<'a>(
+            files: &'a [(PathBuf, String)],
+            folder: &'a str,
+        ) -> impl Iterator<Item = &'a (PathBuf, String)> {
+            files
+                .iter()
+                .filter(move |(p, _)| p.parent().and_then(|d| d.file_name()).is_some_and(|d| d == folder))
+        }
+        let stem = |p: &Path| p.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
+        let mut visemes = Vec::new();
+        for (path, text) in in_folder(files, "visemes") {
+            let raw: RawProfile = parse_toml(text, path)?;
+            if raw.mouth.is_some() {
+                return Err(Error::bad(
+                    Place::new(path, "key `mouth`"),
+                    "a viseme cannot take another viseme's mouth",
+                    "",
+                ));
+            }
+            let faps = resolve(&raw, path, &states, &[])?;
+            if let Some(f) = Fap::all().find(|f| !is_mouth(*f) && faps.delta(*f) != 0.0) {
+                return Err(Error::bad(
+                    Place::new(path, format!("FAP {}", f.name())),
+                    "a viseme sets only mouth-and-jaw FAPs",
+                    "move brows and lids into an expression",
+                ));
+            }
+            visemes.push(Profile {
+                name: stem(path),
+                description: raw.description,
+                faps,
+            });
+        }
+        let mut expressions = Vec::new();
+        for (path, text) in in_folder(files, "expressions") {
+            let raw: RawProfile = parse_toml(text, path)?;
+            let faps = resolve(&raw, path, &states, &visemes)?;
+            expressions.push(Profile {
+                name: stem(path),
+                description: raw.description,
+                faps,
+            });
+        }
+        let rank = |known: &[&str], n: &str| known.iter().position(|k| *k == n).unwrap_or(usize::MAX);
+        visemes.sort_by(|a, b| (rank(&VISEMES, &a.name), &a.name).cmp(&(rank(&VISEMES, &b.name), &b.name)));
+        expressions.sort_by(|a, b| (rank(&EXPRESSIONS, &a.name), &a.name).cmp(&(rank(&EXPRESSIONS, &b.name), &b.name)));
+        Ok(Profiles {
+            rig,
+            expressions,
+            visemes,
+        })
+    }
+
+    /// The expression `name`; `place` names where the name was written.
+    pub fn expression(&self, name: &str, place: Place) -> Result<&Profile> {
+        find(&self.expressions, name, place, "expression profile")
+    }
+    pub fn viseme(&self, name: &str, place: Place) -> Result<&Profile> {
+        find(&self.visemes, name, place, "viseme")
+    }
+}
+
+fn find<'a>(list: &'a [Profile], name: &str, place: Place, what: &str) -> Result<&'a Profile> {
+    list.iter().find(|p| p.name == name).ok_or_else(|| {
+        let known: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
+        Error::bad(
+            place,
+            format!("unknown {what} {name:?}"),
+            unknown_name_hint(name, &known),
+        )
+    })
+}

@@ -1,0 +1,244 @@
+//! FAP values → displaced feature points: the rules of SPEC §3.
+//!
+//! Takes a validated neutral [`Face`], the tunable [`RigParams`] (from
+//! `profiles/rig.toml`) and a [`FapVector`]; returns the 66 posed points. Every
+//! displacement is linear in the FAP value and measured in the face's own units
+//! (FAPU) along the face's own axes, so a tilted head animates correctly. Pure:
+//! no I/O, no mesh (the fold guard is `mesh.rs`'s).
+
+use glam::Vec2;
+use serde::Deserialize;
+
+use crate::face::{Face, LOWER_LIP, N_POINTS, UPPER_LIP};
+use crate::fap::{Fap, FapVector};
+
+/// The rig's constants. Defaults are SPEC §3's; `profiles/rig.toml` records the
+/// tuned values and why they differ.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RigParams {
+    /// Brow raise of 1 moves the brow by this × BRH.
+    pub k_brow: f32,
+    /// Smile of v moves the corner by (v − 1) × this × MH.
+    pub k_smile: f32,
+    /// Inner lip value v moves the inner lip by (v − 1) × this × LIPS.
+    pub k_lip: f32,
+    /// Sneer of v moves its point by (v − 0.5) × this × SNS.
+    pub k_sneer: f32,
+    /// Jaw weights: chin 8, 9, 10; contour 7 and 11; contour 6 and 12.
+    pub jaw_chin: f32,
+    pub jaw_contour_near: f32,
+    pub jaw_contour_far: f32,
+    /// Lower lip on the jaw: mid points 61, 65; 60, 62, 64, 66; corners 59, 63.
+    pub jaw_lip_mid: f32,
+    pub jaw_lip_side: f32,
+    pub jaw_lip_corner: f32,
+    /// A smile lifts the cheek on its side by this × the corner's lift.
+    pub cheek_follow: f32,
+    /// Share of a corner's horizontal scaling (WIDE) that the lip mid points
+    /// on its side follow. SPEC moves only the corners (0).
+    pub wide_follow: f32,
+    /// Share of a corner's lift (SMILE) that the lip mid points on its side
+    /// follow. SPEC moves only the corners (0).
+    pub smile_follow: f32,
+    /// Whether the iris points close with the lids (SPEC leaves them put).
+    pub iris_follow_lids: bool,
+}
+
+impl Default for RigParams {
+    fn default() -> Self {
+        RigParams {
+            k_brow: 0.5,
+            k_smile: 1.0,
+            k_lip: 0.5,
+            k_sneer: 1.0,
+            jaw_chin: 1.0,
+            jaw_contour_near: 0.6,
+            jaw_contour_far: 0.25,
+            jaw_lip_mid: 1.0,
+            jaw_lip_side: 0.75,
+            jaw_lip_corner: 0.15,
+            cheek_follow: 0.3,
+            wide_follow: 0.0,
+            smile_follow: 0.0,
+            iris_follow_lids: false,
+        }
+    }
+}
+
+/// SPEC §3: the seed lists pairs of FAPs on the same 2D points (6/53, 7/54,
+/// 12/59, 13/60); they act as one control. Where both differ from neutral
+/// their mean is used, otherwise the one that is set.
+fn paired(v: &FapVector, a: Fap, b: Fap) -> f32 {
+    let (da, db) = (v.delta(a), v.delta(b));
+    if da != 0.0 && db != 0.0 {
+        (da + db) * 0.5
+    } else {
+        da + db
+    }
+}
+
+/// Displacements being built up, by point ID.
+struct Moves([Vec2; N_POINTS]);
+
+impl Moves {
+    fn add(&mut self, id: u8, d: Vec2) {
+        self.0[id as usize - 1] += d;
+    }
+    fn get(&self, id: u8) -> Vec2 {
+        self.0[id as usize - 1]
+    }
+}
+
+/// The posed positions of the 66 points for FAP values `v`.
+pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] {
+    let l = &face.landmarks;
+    let u = &face.fapu;
+    let up = face.axes.up;
+    let horizontal = face.axes.horizontal;
+    let mut own = Moves([Vec2::ZERO; N_POINTS]);
+    let mut jaw = Moves([Vec2::ZERO; N_POINTS]);
+
+    // Brow raise: up by v × k_brow × BRH of that brow.
+    let raises: [(Fap, &[u8], usize); 6] = [
+        (Fap::RaiseLIEyebrow, &[24, 25], 0),
+        (Fap::RaiseRIEyebrow, &[19, 20], 1),
+        (Fap::RaiseLMEyebrow, &[23, 26], 0),
+        (Fap::RaiseRMEyebrow, &[18, 21], 1),
+        (Fap::RaiseLOEyebrow, &[22], 0),
+        (Fap::RaiseROEyebrow, &[17], 1),
+    ];
+    for (fap, ids, side) in raises {
+        let d = up * (v.delta(fap) * params.k_brow * u.brh[side]);
+        for &id in ids {
+            own.add(id, d);
+        }
+    }
+    // Brow squeeze: the inner tip's distance to the midline becomes v × neutral;
+    // the lower inner point moves with it.
+    for (fap, tip, lower) in [(Fap::SqueezeLEyebrow, 24, 25), (Fap::SqueezeREyebrow, 19, 20)] {
+        let d = horizontal * (v.delta(fap) * face.axes.across(l.get(tip)));
+        own.add(tip, d);
+        own.add(lower, d);
+    }
+    // Lids: p' = f + v (p − f), f = p projected on the eye's corner line. A lid
+    // cannot close past shut, so v is clamped at 0.
+    let lids: [(Fap, [u8; 2], (u8, u8)); 4] = [
+        (Fap::CloseTLEyelid, [34, 35], (33, 36)),
+        (Fap::CloseTREyelid, [28, 29], (27, 30)),
+        (Fap::CloseBLEyelid, [37, 38], (33, 36)),
+        (Fap::CloseBREyelid, [31, 32], (27, 30)),
+    ];
+    for (fap, ids, (a, b)) in lids {
+        let delta = v.get(fap).max(0.0) - fap.neutral();
+        let (a, b) = (l.get(a), l.get(b));
+        let dir = (b - a).normalize_or(horizontal);
+        for id in ids {
+            let p = l.get(id);
+            let f = a + dir * (p - a).dot(dir);
+            own.add(id, (p - f) * delta);
+        }
+    }
+    // Irises follow the closing lids (rig.toml `iris_follow_lids`): a shut eye
+    // brings both lids onto the corner line, and an iris point left above it
+    // would turn its triangles over.
+    if params.iris_follow_lids {
+        for (iris, top, bottom, (a, b)) in [
+            (48, Fap::CloseTLEyelid, Fap::CloseBLEyelid, (33, 36)),
+            (47, Fap::CloseTREyelid, Fap::CloseBREyelid, (27, 30)),
+        ] {
+            let v_min = v.get(top).min(v.get(bottom)).clamp(0.0, 1.0);
+            let (a, b) = (l.get(a), l.get(b));
+            let dir = (b - a).normalize_or(horizontal);
+            let p = l.get(iris);
+            let f = a + dir * (p - a).dot(dir);
+            own.add(iris, (p - f) * (v_min - 1.0));
+        }
+    }
+    // Mouth: corners' horizontal offset from the mouth centre scales (WIDE) and
+    // the corners lift (SMILE); mid points on that side follow by a share.
+    let centre = face.axes.across((l.get(57) + l.get(65)) * 0.5);
+    type Side = (Fap, Fap, Fap, Fap, [u8; 2], [u8; 4], u8);
+    let sides: [Side; 2] = [
+        (
+            Fap::StretchLCornerlip,
+            Fap::StretchLCornerlipO,
+            Fap::RaiseLCornerlip,
+            Fap::RaiseLCornerlipO,
+            [55, 63],
+            [54, 56, 62, 64],
+            50,
+        ),
+        (
+            Fap::StretchRCornerlip,
+            Fap::StretchRCornerlipO,
+            Fap::RaiseRCornerlip,
+            Fap::RaiseRCornerlipO,
+            [51, 59],
+            [52, 58, 60, 66],
+            49,
+        ),
+    ];
+    for (wide_a, wide_b, smile_a, smile_b, corners, mids, cheek) in sides {
+        let wide = paired(v, wide_a, wide_b);
+        let lift = up * (paired(v, smile_a, smile_b) * params.k_smile * u.mh);
+        for id in corners {
+            own.add(id, horizontal * (wide * (face.axes.across(l.get(id)) - centre)));
+            own.add(id, lift);
+        }
+        for id in mids {
+            own.add(
+                id,
+                horizontal * (params.wide_follow * wide * (face.axes.across(l.get(id)) - centre)),
+            );
+            own.add(id, lift * params.smile_follow);
+        }
+        own.add(cheek, lift * params.cheek_follow);
+    }
+    // Sneer: away from its lip's centroid by (v − 0.5) × k_sneer × SNS of that point.
+    let upper_c = l.mean(UPPER_LIP);
+    let lower_c = l.mean(LOWER_LIP);
+    let sneers = [
+        (Fap::LowerTLipRmO, 52, upper_c, 0),
+        (Fap::LowerTLipLmO, 54, upper_c, 1),
+        (Fap::RaiseBLipRmO, 60, lower_c, 2),
+        (Fap::RaiseBLipLmO, 62, lower_c, 3),
+    ];
+    for (fap, id, c, k) in sneers {
+        let dir = (l.get(id) - c).normalize_or(up);
+        own.add(id, dir * (v.delta(fap) * params.k_sneer * u.sns[k]));
+    }
+    // Inner lips: the upper moves down, the lower up, by (v − 1) × k_lip × LIPS.
+    for (fap, id) in [(Fap::LowerTMidlip, 57), (Fap::LowerTLipLm, 56), (Fap::LowerTLipRm, 58)] {
+        own.add(id, -up * (v.delta(fap) * params.k_lip * u.lips));
+    }
+    for (fap, id) in [(Fap::RaiseBMidlip, 65), (Fap::RaiseBLipLm, 64), (Fap::RaiseBLipRm, 66)] {
+        own.add(id, up * (v.delta(fap) * params.k_lip * u.lips));
+    }
+    // Outer mid points 53 and 61 follow their lip neighbours and the inner mid
+    // point next to them (SPEC §3, unnamed points).
+    for (id, a, b, inner) in [(53, 52, 54, 57), (61, 60, 62, 65)] {
+        let d = (own.get(a) + own.get(b)) * 0.5 + up * own.get(inner).dot(up);
+        own.add(id, d);
+    }
+    // Jaw: the chin drops by v × MNS; the contour and the lower lip ride on it.
+    let drop = -up * (v.delta(Fap::OpenJaw) * u.mns);
+    let weights: [(&[u8], f32); 6] = [
+        (&[8, 9, 10], params.jaw_chin),
+        (&[7, 11], params.jaw_contour_near),
+        (&[6, 12], params.jaw_contour_far),
+        (&[61, 65], params.jaw_lip_mid),
+        (&[60, 62, 64, 66], params.jaw_lip_side),
+        (&[59, 63], params.jaw_lip_corner),
+    ];
+    for (ids, w) in weights {
+        for &id in ids {
+            jaw.add(id, drop * w);
+        }
+    }
+    let mut out = *l.positions();
+    for (i, p) in out.iter_mut().enumerate() {
+        *p += own.0[i] + jaw.0[i];
+    }
+    out
+}

@@ -1,0 +1,69 @@
+//! The contact sheet: every expression profile and every viseme rendered on
+//! one face, labelled, on one grid — the picture to look at before calling a
+//! profile done.
+
+use image::RgbaImage;
+use image::imageops::{FilterType, resize};
+use rayon::prelude::*;
+
+use crate::Subject;
+use crate::draw::{blend, text, text_width};
+use crate::profile::Profiles;
+
+const BACKGROUND: [u8; 4] = [236, 236, 232, 255];
+const LABEL: [u8; 4] = [30, 30, 30, 255];
+const LABEL_H: u32 = 28;
+const COLUMNS: u32 = 6;
+
+/// One tile per expression and viseme at `tile` pixels wide. Tiles whose pose
+/// the fold guard had to hold back are marked with a `*` and listed in the
+/// returned names.
+pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: u32) -> (RgbaImage, Vec<String>) {
+    let entries: Vec<(String, &crate::fap::FapVector)> = profiles
+        .expressions
+        .iter()
+        .map(|p| (p.name.clone(), &p.faps))
+        .chain(profiles.visemes.iter().map(|p| (format!("viseme {}", p.name), &p.faps)))
+        .collect();
+    let (w, h) = subject.image().dimensions();
+    let tile_h = (tile as f32 * h as f32 / w as f32).round().max(1.0) as u32;
+    let tiles: Vec<(RgbaImage, bool)> = entries
+        .par_iter()
+        .map(|(_, faps)| {
+            let (frame, limited) = subject.render(&profiles.rig, &faps.scaled(amount));
+            let mut flat = RgbaImage::from_pixel(w, h, image::Rgba(BACKGROUND));
+            for (d, s) in flat.pixels_mut().zip(frame.pixels()) {
+                blend(&mut d.0, s.0, 1.0);
+            }
+            (resize(&flat, tile, tile_h, FilterType::Triangle), limited.scale < 1.0)
+        })
+        .collect();
+    let rows = (tiles.len() as u32).div_ceil(COLUMNS);
+    let mut sheet = RgbaImage::from_pixel(
+        COLUMNS * tile,
+        rows * (tile_h + LABEL_H),
+        image::Rgba([255, 255, 255, 255]),
+    );
+    let mut held = Vec::new();
+    for (k, ((img, limited), (name, _))) in tiles.iter().zip(&entries).enumerate() {
+        let (cx, cy) = ((k as u32 % COLUMNS) * tile, (k as u32 / COLUMNS) * (tile_h + LABEL_H));
+        image::imageops::overlay(&mut sheet, img, cx as i64, cy as i64);
+        let label = if *limited {
+            held.push(name.clone());
+            format!("{name} *")
+        } else {
+            name.clone()
+        };
+        let scale = if text_width(&label, 2) + 8 <= tile { 2 } else { 1 };
+        let x = cx + (tile.saturating_sub(text_width(&label, scale))) / 2;
+        text(
+            &mut sheet,
+            x as i32,
+            (cy + tile_h + (LABEL_H - 8 * scale) / 2) as i32,
+            scale,
+            LABEL,
+            &label,
+        );
+    }
+    (sheet, held)
+}
