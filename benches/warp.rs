@@ -63,7 +63,7 @@ fn warp_only_1_thread(bencher: divan::Bencher) {
 fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let mut out = subject.image().clone();
-    bencher.bench_local(|| mien::mouth::paint(&subject.face, &pose.points, &mut out));
+    bencher.bench_local(|| mien::mouth::paint(&subject.face, &subject.mesh, &pose.points, &pose.vertices, &mut out));
 }
 
 /// Posing (rig + fold guard), no pixels.

@@ -127,6 +127,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// A hint that names the closest known name, or lists them all.
 pub fn unknown_name_hint(name: &str, known: &[&str]) -> String {
     match closest(name, known.iter().copied()) {
+        Some(c) if known.len() > 16 => format!("did you mean `{c}`? (`mien profiles` lists all {})", known.len()),
         Some(c) => format!("did you mean `{c}`? known: {}", known.join(", ")),
         None => format!("known: {}", known.join(", ")),
     }

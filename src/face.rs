@@ -196,7 +196,7 @@ const MAY_COINCIDE: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58
 impl Face {
     /// Validates `landmarks` against an image of `width` × `height`; `file` names
     /// the landmark file in errors.
-    pub fn new(landmarks: Landmarks, width: u32, height: u32, file: &Path) -> Result<Face> {
+    pub fn new(mut landmarks: Landmarks, width: u32, height: u32, file: &Path) -> Result<Face> {
         let bad = |at: String, what: String, hint: &str| Err(Error::bad(Place::new(file, at), what, hint));
         for id in 1..=N_POINTS as u8 {
             let p = landmarks.get(id);
@@ -226,6 +226,16 @@ impl Face {
             }
         }
         let axes = Axes::from_landmarks(&landmarks);
+        // Landmark tools often draw a closed mouth's inner lines crossed by a
+        // pixel (the lower above the upper). Such a pair is the same closed
+        // seam: put both on their midpoint, so opening the mouth opens it.
+        for (a, b) in [(56, 64), (57, 65), (58, 66)] {
+            let (pa, pb) = (landmarks.get(a), landmarks.get(b));
+            if (pa - pb).dot(axes.up) < 0.0 {
+                landmarks.set(a, (pa + pb) * 0.5);
+                landmarks.set(b, (pa + pb) * 0.5);
+            }
+        }
         let fapu = Fapu::measure(&landmarks);
         let l = &landmarks;
         // Units must be positive (SPEC §2). A unit under half a pixel cannot drive
@@ -292,6 +302,24 @@ impl Face {
             width,
             height,
         })
+    }
+}
+
+impl Face {
+    /// A square around the face (its points grown by `margin` × their extent
+    /// on each side), kept inside the image: `(x, y, side)` in pixels. Used to
+    /// frame contact-sheet tiles and the inspection overlay on big pictures.
+    pub fn frame(&self, margin: f32) -> (u32, u32, u32) {
+        let pts = self.landmarks.positions();
+        let lo = pts.iter().fold(Vec2::splat(f32::INFINITY), |a, p| a.min(*p));
+        let hi = pts.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, p| a.max(*p));
+        let centre = (lo + hi) * 0.5;
+        let side = ((hi - lo).max_element() * (1.0 + 2.0 * margin))
+            .min(self.width.min(self.height) as f32)
+            .max(1.0);
+        let x = (centre.x - side / 2.0).clamp(0.0, self.width as f32 - side);
+        let y = (centre.y - side / 2.0).clamp(0.0, self.height as f32 - side);
+        (x as u32, y as u32, side as u32)
     }
 }
 

@@ -16,14 +16,16 @@ const DERIVED: [u8; 4] = [240, 140, 0, 255];
 const ANCHOR: [u8; 4] = [40, 90, 220, 255];
 const ID: [u8; 4] = [0, 0, 0, 255];
 
-/// The overlay, scaled so the face is at least 1024 pixels wide (IDs stay
-/// legible on small faces).
+/// The overlay: the face framed and scaled to 1024 pixels, so IDs stay
+/// legible on small faces.
 pub fn overlay(subject: &Subject) -> RgbaImage {
-    let (w, h) = subject.image().dimensions();
-    let s = (1024.0 / w as f32).max(1.0);
-    let (ow, oh) = ((w as f32 * s) as u32, (h as f32 * s) as u32);
+    let (fx, fy, side) = subject.face.frame(0.3);
+    let s = 1024.0 / side as f32;
+    let origin = Vec2::new(fx as f32, fy as f32);
+    let (ow, oh) = (1024u32, 1024u32);
     let mut img = RgbaImage::from_pixel(ow, oh, image::Rgba([200, 200, 200, 255]));
-    let scaled = resize(subject.image(), ow, oh, FilterType::Triangle);
+    let framed = image::imageops::crop_imm(subject.image(), fx, fy, side, side).to_image();
+    let scaled = resize(&framed, ow, oh, FilterType::Triangle);
     for (d, p) in img.pixels_mut().zip(scaled.pixels()) {
         blend(&mut d.0, p.0, 1.0);
         // Fade the picture so the drawing stands out.
@@ -32,18 +34,23 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
     let m = &subject.mesh;
     for t in &m.triangles {
         for k in 0..3 {
-            let (a, b) = (m.vertices[t[k] as usize] * s, m.vertices[t[(k + 1) % 3] as usize] * s);
+            let (a, b) = (
+                (m.vertices[t[k] as usize] - origin) * s,
+                (m.vertices[t[(k + 1) % 3] as usize] - origin) * s,
+            );
             line(&mut img, a, b, MESH);
         }
     }
     for (v, kind) in m.vertices.iter().zip(&m.kinds) {
-        if *kind == VertexKind::Anchor {
-            fill_polygon(&mut img, &ellipse(*v * s, 3.0, 3.0), ANCHOR);
+        match kind {
+            VertexKind::Anchor => fill_polygon(&mut img, &ellipse((*v - origin) * s, 3.0, 3.0), ANCHOR),
+            VertexKind::Curve(..) => fill_polygon(&mut img, &ellipse((*v - origin) * s, 1.5, 1.5), MESH),
+            VertexKind::Feature(_) => {}
         }
     }
     let l = &subject.face.landmarks;
     for id in 1..=crate::face::N_POINTS as u8 {
-        let p = l.get(id) * s;
+        let p = (l.get(id) - origin) * s;
         let colour = if l.is_derived(id) { DERIVED } else { POINT };
         fill_polygon(&mut img, &ellipse(p, 3.0, 3.0), colour);
         let label = id.to_string();

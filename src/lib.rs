@@ -126,7 +126,7 @@ impl Subject {
         let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
         let mesh = Mesh::build(&face);
         Ok(Subject {
-            source: warp::Source::new(image),
+            source: warp::Source::new(image, &mesh),
             face,
             mesh,
             image_file: image_file.into(),
@@ -154,7 +154,7 @@ impl Subject {
     /// Draws `pose` into `out` (same size as the input image).
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
-        mouth::paint(&self.face, &pose.points, out);
+        mouth::paint(&self.face, &self.mesh, &pose.points, &pose.vertices, out);
     }
 
     /// Renders `faps` as a new frame.

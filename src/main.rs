@@ -14,6 +14,17 @@ use mien::output::{check_target, write_atomic, write_png};
 use mien::profile::Profiles;
 use mien::{Subject, face, inspect, sample, sheet};
 
+/// Prints a line on stdout; a closed pipe (`mien profiles | head`) is not an
+/// error worth a panic.
+fn say_line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout(), "{args}");
+}
+
+macro_rules! say {
+    ($($t:tt)*) => { say_line(format_args!($($t)*)) };
+}
+
 #[derive(Parser)]
 #[command(
     name = "mien",
@@ -172,21 +183,21 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
             write_png(&a.output, &img)?;
-            println!("wrote {} ({}×{})", a.output.display(), img.width(), img.height());
+            say!("wrote {} ({}×{})", a.output.display(), img.width(), img.height());
             Ok(())
         }
         Command::Inspect(a) => {
             check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
             let subject = load_subject(&a.face)?;
-            println!("FAPU of {} (pixels):", a.face.landmarks.display());
+            say!("FAPU of {} (pixels):", a.face.landmarks.display());
             for (name, value, points) in subject.face.fapu.table() {
-                println!("  {name:<12} {value:8.2}   {points}");
+                say!("  {name:<12} {value:8.2}   {points}");
             }
             let derived: Vec<String> = (1..=face::N_POINTS as u8)
                 .filter(|&id| subject.face.landmarks.is_derived(id))
                 .map(|id| id.to_string())
                 .collect();
-            println!(
+            say!(
                 "derived points: {}",
                 if derived.is_empty() {
                     "none".into()
@@ -194,30 +205,30 @@ fn run(cli: Cli) -> Result<()> {
                     derived.join(", ")
                 }
             );
-            println!(
+            say!(
                 "mesh: {} vertices, {} triangles",
                 subject.mesh.vertices.len(),
                 subject.mesh.triangles.len()
             );
             write_png(&a.output, &inspect::overlay(&subject))?;
-            println!("wrote {}", a.output.display());
+            say!("wrote {}", a.output.display());
             Ok(())
         }
         Command::Profiles(a) => {
             let p = load_profiles(&a.profiles)?;
-            println!("Expressions:");
+            say!("Expressions:");
             for e in &p.expressions {
-                println!("  {:<15} {}", e.name, e.description);
+                say!("  {:<15} {}", e.name, e.description);
             }
-            println!("Visemes:");
+            say!("Visemes:");
             for v in &p.visemes {
-                println!("  {:<15} {}", v.name, v.description);
+                say!("  {:<15} {}", v.name, v.description);
             }
-            println!("FAPs (name, number, neutral, range):");
+            say!("FAPs (name, number, neutral, range):");
             for f in Fap::all() {
                 let i = f.info();
                 let range = i.range.map_or("-".to_string(), |(a, b)| format!("[{a}, {b}]"));
-                println!("  {:<22} F{:<3} {:<5} {range}", i.name, i.number, i.neutral);
+                say!("  {:<22} F{:<3} {:<5} {range}", i.name, i.number, i.neutral);
             }
             Ok(())
         }
@@ -228,7 +239,7 @@ fn run(cli: Cli) -> Result<()> {
             let json = serde_json::to_string_pretty(&face::FdpFile::from_landmarks(&l, sample::SIZE, sample::SIZE))?;
             write_png(&dir.join("sample.png"), &img)?;
             write_atomic(&dir.join("sample.json"), (json + "\n").as_bytes())?;
-            println!("wrote {0}/sample.png and {0}/sample.json", dir.display());
+            say!("wrote {0}/sample.png and {0}/sample.json", dir.display());
             Ok(())
         }
     }
@@ -284,7 +295,7 @@ fn still(a: StillArgs) -> Result<()> {
         );
     }
     write_png(&a.output, &img)?;
-    println!("wrote {}", a.output.display());
+    say!("wrote {}", a.output.display());
     Ok(())
 }
 
@@ -304,7 +315,7 @@ fn bench(a: BenchArgs) -> Result<()> {
         .collect();
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
+    say!(
         "warp of a {}×{} frame (sample face, 4 expressions in turn), {} frames per run:",
         subject.image().width(),
         subject.image().height(),
@@ -321,7 +332,7 @@ fn bench(a: BenchArgs) -> Result<()> {
                 subject.render_pose(&poses[k % poses.len()], &mut out);
             }
             let s = t.elapsed().as_secs_f64();
-            println!(
+            say!(
                 "  {threads} thread{}: {:.3} ms per frame, {:.0} frames per second",
                 if threads == 1 { " " } else { "s" },
                 s * 1000.0 / a.frames as f64,

@@ -3,39 +3,57 @@
 //! pose; and the fold-over guard.
 //!
 //! Anchors sit on the image border and on a ring around the face; they never
-//! move, so hair and background stay still (SPEC §6). Constraint edges follow
-//! the lips, eyes, brows and the face outline so that no triangle straddles a
-//! feature's edge. Points closer than [`MERGE_DISTANCE`] (the lip corners 51/59
-//! of a closed mouth, say) share one vertex.
+//! move, so hair and background stay still (SPEC §6). The lip lines and the
+//! eyelids are densified with points on a Catmull-Rom curve through their
+//! feature points, so warped lips and lids bend smoothly instead of kinking at
+//! each feature point; a curve point moves as the same curve through the posed
+//! points (linear in them, so poses still blend linearly). Constraint edges
+//! follow the lips, eyes, brows and the face outline so that no triangle
+//! straddles a feature's edge.
+//!
+//! Points that coincide on a closed mouth (lip corners 51/59, 55/63, inner
+//! lines 56–58/64–66) are nudged [`SEAM`] px apart along the face's up axis in
+//! the mesh, so the mouth can open; vertices move by the *displacement* of
+//! their points, so the nudge never shows and neutral stays the identity.
 
 use glam::Vec2;
 use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 use crate::face::{Face, N_POINTS};
 
-/// Feature points closer than this (pixels) become one mesh vertex.
-pub const MERGE_DISTANCE: f32 = 0.25;
+/// Separation (px) given in the mesh to lip points that coincide.
+pub const SEAM: f32 = 0.5;
 
-/// What a mesh vertex is.
+/// Intermediate curve points per span between two feature points.
+const LIP_SUBDIV: usize = 3;
+const LID_SUBDIV: usize = 2;
+
+/// What a mesh vertex follows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum VertexKind {
-    /// Carries the feature points (IDs) merged into it; the first is its own.
-    Feature,
+    /// A feature point (its ID).
+    Feature(u8),
+    /// A point at parameter `t` on the Catmull-Rom span p1–p2 of the
+    /// feature points `[p0, p1, p2, p3]` (p0 or p3 may repeat an end: see
+    /// [`curve_point`]).
+    Curve([u8; 4], f32),
     /// Fixed: image border or the ring around the face.
     Anchor,
 }
 
 #[derive(Debug, Clone)]
 pub struct Mesh {
-    /// Neutral vertex positions.
+    /// Neutral vertex positions (with the seam nudges).
     pub vertices: Vec<Vec2>,
     pub kinds: Vec<VertexKind>,
-    /// For each vertex, the feature point IDs it carries (empty for anchors).
-    pub ids: Vec<Vec<u8>>,
-    /// The vertex of each feature point, by ID − 1.
-    pub vertex_of: [u32; N_POINTS],
-    /// Triangles as vertex indices, counter-clockwise in image coordinates
-    /// (y down), i.e. positive [`signed_area`].
+    /// The neutral feature points the displacements are measured from.
+    neutral: [Vec2; N_POINTS],
+    /// Vertex chains of the inner lip lines, corner to corner: upper from 51
+    /// to 55, lower from 59 to 63. The mouth cavity lies between them.
+    pub upper_inner: Vec<u32>,
+    pub lower_inner: Vec<u32>,
+    /// Triangles as vertex indices, ordered so that [`signed_area`] is
+    /// positive on the neutral mesh.
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -60,48 +78,106 @@ pub fn signed_area(a: Vec2, b: Vec2, c: Vec2) -> f32 {
     (b - a).perp_dot(c - a)
 }
 
-/// Closed outlines whose edges become constraints.
-const OUTLINES: [&[u8]; 6] = [
-    &[51, 52, 53, 54, 55, 56, 57, 58],
-    &[59, 60, 61, 62, 63, 64, 65, 66],
-    &[27, 28, 29, 30, 31, 32],
-    &[33, 34, 35, 36, 37, 38],
-    &[17, 18, 19, 20, 21],
-    &[22, 23, 24, 25, 26],
+/// Catmull-Rom point at `t` between p1 and p2.
+pub fn catmull_rom(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
+    let (t2, t3) = (t * t, t * t * t);
+    0.5 * ((2.0 * p1)
+        + (p2 - p0) * t
+        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
+        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
+}
+
+/// The curve point of `ids` at `t` over `points` (indexed by ID − 1). An end
+/// span repeats its end point as the outer control (p0 = p1 or p3 = p2),
+/// which keeps the curve inside the polyline's hull there.
+pub fn curve_point(points: &[Vec2; N_POINTS], ids: [u8; 4], t: f32) -> Vec2 {
+    let p = |id: u8| points[id as usize - 1];
+    catmull_rom(p(ids[0]), p(ids[1]), p(ids[2]), p(ids[3]), t)
+}
+
+/// Lines densified with curve points, as feature-point chains, and how many
+/// points each span gets. The lip chains run corner to corner.
+const CURVES: [(&[u8], usize); 6] = [
+    (&[51, 58, 57, 56, 55], LIP_SUBDIV),
+    (&[59, 66, 65, 64, 63], LIP_SUBDIV),
+    (&[27, 28, 29, 30], LID_SUBDIV),
+    (&[30, 31, 32, 27], LID_SUBDIV),
+    (&[33, 34, 35, 36], LID_SUBDIV),
+    (&[36, 37, 38, 33], LID_SUBDIV),
 ];
 
+/// Outer lip lines, closed brow outlines and the open face contour,
+/// constrained as drawn.
+const PLAIN_OUTLINES: [(&[u8], bool); 5] = [
+    (&[51, 52, 53, 54, 55], false),
+    (&[59, 60, 61, 62, 63], false),
+    (&[17, 18, 19, 20, 21], true),
+    (&[22, 23, 24, 25, 26], true),
+    (&[2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16], false),
+];
+
+/// Pairs that may coincide on a closed mouth: (upper, lower).
+const SEAM_PAIRS: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58, 66)];
+
 impl Mesh {
-    /// Triangulates `face`'s neutral points with the anchors.
+    /// Triangulates `face`'s neutral points with curve points and anchors.
     pub fn build(face: &Face) -> Mesh {
         let l = &face.landmarks;
+        let neutral = *l.positions();
         let (w, h) = (face.width as f32, face.height as f32);
-        let mut vertices: Vec<Vec2> = Vec::new();
-        let mut kinds = Vec::new();
-        let mut ids: Vec<Vec<u8>> = Vec::new();
-        let mut vertex_of = [0u32; N_POINTS];
-        for id in 1..=N_POINTS as u8 {
-            let p = l.get(id);
-            match vertices.iter().position(|q| q.distance(p) < MERGE_DISTANCE) {
-                Some(k) => {
-                    vertex_of[id as usize - 1] = k as u32;
-                    ids[k].push(id);
-                }
-                None => {
-                    vertex_of[id as usize - 1] = vertices.len() as u32;
-                    vertices.push(p);
-                    kinds.push(VertexKind::Feature);
-                    ids.push(vec![id]);
-                }
+        // Feature points, with coinciding lip pairs nudged apart.
+        let mut placed = neutral;
+        for (a, b) in SEAM_PAIRS {
+            let (pa, pb) = (l.get(a), l.get(b));
+            let gap = (pa - pb).dot(face.axes.up);
+            if gap < SEAM {
+                let m = (pa + pb) * 0.5;
+                let off = face.axes.up * (SEAM * 0.5);
+                let along = (pa - pb) - face.axes.up * gap;
+                placed[a as usize - 1] = m + off + along * 0.5;
+                placed[b as usize - 1] = m - off - along * 0.5;
             }
+        }
+        let mut vertices: Vec<Vec2> = placed.to_vec();
+        let mut kinds: Vec<VertexKind> = (1..=N_POINTS as u8).map(VertexKind::Feature).collect();
+        let mut chains: Vec<Vec<u32>> = Vec::new();
+        for (ids, subdiv) in CURVES {
+            let n = ids.len();
+            let mut chain = vec![ids[0] as u32 - 1];
+            for i in 0..n - 1 {
+                let closed = ids[0] == ids[n - 1];
+                let p0 = if i > 0 {
+                    ids[i - 1]
+                } else if closed {
+                    ids[n - 2]
+                } else {
+                    ids[0]
+                };
+                let p3 = if i + 2 < n {
+                    ids[i + 2]
+                } else if closed {
+                    ids[1]
+                } else {
+                    ids[n - 1]
+                };
+                let ctrl = [p0, ids[i], ids[i + 1], p3];
+                for k in 1..=subdiv {
+                    let t = k as f32 / (subdiv + 1) as f32;
+                    chain.push(vertices.len() as u32);
+                    vertices.push(curve_point(&placed, ctrl, t));
+                    kinds.push(VertexKind::Curve(ctrl, t));
+                }
+                chain.push(ids[i + 1] as u32 - 1);
+            }
+            chains.push(chain);
         }
         let mut anchors = ring_anchors(face);
         anchors.extend(border_anchors(w, h));
         for a in anchors {
-            // An anchor on top of a feature point would pin it: skip those.
+            // An anchor on top of a feature would pin it: skip those.
             if vertices.iter().all(|q| q.distance(a) > 2.0) {
                 vertices.push(a);
                 kinds.push(VertexKind::Anchor);
-                ids.push(Vec::new());
             }
         }
         let mut cdt: ConstrainedDelaunayTriangulation<V> = ConstrainedDelaunayTriangulation::new();
@@ -111,28 +187,25 @@ impl Mesh {
                 p: Point2::new(p.x as f64, p.y as f64),
                 index: i as u32,
             };
-            // Positions are distinct (merged above), so insertion cannot fail;
-            // a failure would only drop the vertex from the mesh.
             handles.push(cdt.insert(v).ok());
         }
-        let mut constrain = |a: u8, b: u8| {
-            let (va, vb) = (vertex_of[a as usize - 1], vertex_of[b as usize - 1]);
-            if va == vb {
-                return;
-            }
-            if let (Some(ha), Some(hb)) = (handles[va as usize], handles[vb as usize])
+        let mut constrain = |a: u32, b: u32| {
+            if let (Some(ha), Some(hb)) = (handles[a as usize], handles[b as usize])
+                && ha != hb
                 && cdt.can_add_constraint(ha, hb)
             {
                 cdt.add_constraint(ha, hb);
             }
         };
-        for outline in OUTLINES {
-            for k in 0..outline.len() {
-                constrain(outline[k], outline[(k + 1) % outline.len()]);
+        for chain in &chains {
+            for pair in chain.windows(2) {
+                constrain(pair[0], pair[1]);
             }
         }
-        for id in 2..16u8 {
-            constrain(id, id + 1);
+        for (ids, closed) in PLAIN_OUTLINES {
+            for k in 0..ids.len() - usize::from(!closed) {
+                constrain(ids[k] as u32 - 1, ids[(k + 1) % ids.len()] as u32 - 1);
+            }
         }
         let mut triangles = Vec::new();
         for f in cdt.inner_faces() {
@@ -147,25 +220,34 @@ impl Mesh {
         Mesh {
             vertices,
             kinds,
-            ids,
-            vertex_of,
+            neutral,
+            upper_inner: chains[0].clone(),
+            lower_inner: chains[1].clone(),
             triangles,
         }
     }
 
-    /// Vertex positions for posed feature points (anchors stay put). A vertex
-    /// that carries several points takes their mean.
+    /// Vertex positions for posed feature points: each vertex moves by the
+    /// displacement of what it follows; anchors stay put.
     pub fn posed_vertices(&self, points: &[Vec2; N_POINTS]) -> Vec<Vec2> {
         self.vertices
             .iter()
-            .zip(&self.ids)
-            .map(|(v, ids)| {
-                if ids.is_empty() {
-                    *v
-                } else {
-                    ids.iter().map(|&id| points[id as usize - 1]).sum::<Vec2>() / ids.len() as f32
-                }
+            .zip(&self.kinds)
+            .map(|(v, kind)| match *kind {
+                VertexKind::Feature(id) => *v + (points[id as usize - 1] - self.neutral[id as usize - 1]),
+                VertexKind::Curve(ids, t) => *v + (curve_point(points, ids, t) - curve_point(&self.neutral, ids, t)),
+                VertexKind::Anchor => *v,
             })
+            .collect()
+    }
+
+    /// The mouth cavity outline for posed vertices: the upper inner lip line
+    /// from corner to corner, then the lower one back.
+    pub fn cavity(&self, posed: &[Vec2]) -> Vec<Vec2> {
+        self.upper_inner
+            .iter()
+            .chain(self.lower_inner.iter().rev())
+            .map(|&i| posed[i as usize])
             .collect()
     }
 

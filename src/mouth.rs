@@ -11,7 +11,8 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::draw::{bbox, blend};
-use crate::face::{CAVITY, Face, N_POINTS};
+use crate::face::{Face, N_POINTS};
+use crate::mesh::Mesh;
 
 /// Cavity colour: a dark, warm red-brown, as cartoon mouths are drawn.
 const CAVITY_COLOUR: [u8; 4] = [62, 18, 24, 255];
@@ -34,25 +35,36 @@ pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// Paints the interior into `frame` for posed `points`.
-pub fn paint(face: &Face, points: &[Vec2; N_POINTS], frame: &mut RgbaImage) {
+/// Paints the interior into `frame` for posed `points` (and the mesh
+/// vertices posed from them, whose inner lip lines outline the cavity).
+pub fn paint(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Vec2], frame: &mut RgbaImage) {
     let open = opening(face, points);
     let fade = (open / FADE_IN_PX).clamp(0.0, 1.0);
     if fade <= 0.0 {
         return;
     }
     let p = |id: u8| points[id as usize - 1];
-    let poly: Vec<Vec2> = CAVITY.iter().map(|&id| p(id)).collect();
+    let poly = mesh.cavity(vertices);
     let (h_axis, up) = (face.axes.horizontal, face.axes.up);
     let centre = (p(57) + p(65)) * 0.5;
     // The inner lip lines as heights over the across-axis, in the face's frame.
     let to_face = |q: Vec2| Vec2::new((q - centre).dot(h_axis), (q - centre).dot(up));
-    let upper: Vec<Vec2> = [51, 58, 57, 56, 55].iter().map(|&id| to_face(p(id))).collect();
-    let lower: Vec<Vec2> = [59, 66, 65, 64, 63].iter().map(|&id| to_face(p(id))).collect();
+    let upper: Vec<Vec2> = mesh
+        .upper_inner
+        .iter()
+        .map(|&i| to_face(vertices[i as usize]))
+        .collect();
+    let lower: Vec<Vec2> = mesh
+        .lower_inner
+        .iter()
+        .map(|&i| to_face(vertices[i as usize]))
+        .collect();
     let gap = (p(57) - p(65)).dot(up).max(0.0);
-    let teeth = (0.6 * face.fapu.lips).min(0.3 * gap);
+    // Upper incisors show about a tenth of the mouth's width.
+    let teeth = (0.11 * face.fapu.mw).min(0.3 * gap);
     let tongue = 0.3 * gap;
     let half_width = (p(55) - p(51)).dot(h_axis).abs() * 0.5;
+    let (upper, lower) = (Heights::new(&upper), Heights::new(&lower));
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
     for y in y0..y1 {
@@ -68,19 +80,24 @@ pub fn paint(face: &Face, points: &[Vec2; N_POINTS], frame: &mut RgbaImage) {
             let across = (q.x / half_width.max(1.0)).clamp(-1.0, 1.0);
             let taper = (1.0 - across * across).sqrt();
             let mut colour = CAVITY_COLOUR;
-            let above_lower = q.y - height_at(&lower, q.x);
+            let above_lower = q.y - lower.at(q.x);
             mix(
                 &mut colour,
                 TONGUE_COLOUR,
                 0.7 * (tongue * taper - above_lower + 0.5).clamp(0.0, 1.0),
             );
-            let below_upper = height_at(&upper, q.x) - q.y;
+            let below_upper = upper.at(q.x) - q.y;
             mix(
                 &mut colour,
                 TEETH_COLOUR,
                 (teeth * taper - below_upper + 0.5).clamp(0.0, 1.0),
             );
-            blend(&mut frame.get_pixel_mut(x, y).0, colour, c * fade);
+            let px = &mut frame.get_pixel_mut(x, y).0;
+            if c * fade >= 1.0 {
+                *px = colour;
+            } else {
+                blend(px, colour, c * fade);
+            }
         }
     }
 }
@@ -113,6 +130,31 @@ fn height_at(line: &[Vec2], x: f32) -> f32 {
     lo.y
 }
 
+/// A polyline's height tabulated every half pixel across, so each pixel
+/// looks its height up instead of walking the line.
+struct Heights {
+    start: f32,
+    values: Vec<f32>,
+}
+
+impl Heights {
+    const STEP: f32 = 0.5;
+    fn new(line: &[Vec2]) -> Self {
+        let lo = line.iter().map(|p| p.x).fold(f32::INFINITY, f32::min) - 2.0;
+        let hi = line.iter().map(|p| p.x).fold(f32::NEG_INFINITY, f32::max) + 2.0;
+        let n = ((hi - lo) / Self::STEP).ceil().max(1.0) as usize + 1;
+        let values = (0..n).map(|k| height_at(line, lo + k as f32 * Self::STEP)).collect();
+        Heights { start: lo, values }
+    }
+    fn at(&self, x: f32) -> f32 {
+        let f = ((x - self.start) / Self::STEP).clamp(0.0, (self.values.len() - 1) as f32);
+        let k = (f as usize).min(self.values.len().saturating_sub(2));
+        let t = f - k as f32;
+        let next = self.values.get(k + 1).copied().unwrap_or(self.values[k]);
+        self.values[k] + (next - self.values[k]) * t
+    }
+}
+
 /// Area coverage of the pixels of row `y` (from column `x0`) by the polygon:
 /// four sub-scanlines, each span credited to the pixels it overlaps by length.
 fn row_coverage(poly: &[Vec2], y: u32, x0: u32, cover: &mut [f32]) {
@@ -130,15 +172,23 @@ fn row_coverage(poly: &[Vec2], y: u32, x0: u32, cover: &mut [f32]) {
         }
         xs.sort_by(f32::total_cmp);
         for pair in xs.chunks_exact(2) {
-            let (l, r) = (pair[0] - x0 as f32, pair[1] - x0 as f32);
-            let (first, last) = (
-                l.floor().max(0.0) as usize,
-                (r.ceil().max(0.0) as usize).min(cover.len()),
+            let (l, r) = (
+                (pair[0] - x0 as f32).max(0.0),
+                (pair[1] - x0 as f32).min(cover.len() as f32),
             );
-            for (k, c) in cover.iter_mut().enumerate().take(last).skip(first) {
-                let overlap = (r.min(k as f32 + 1.0) - l.max(k as f32)).max(0.0);
-                *c += overlap / SUB as f32;
+            if r <= l {
+                continue;
             }
+            let (first, last) = (l as usize, (r.ceil() as usize).min(cover.len()));
+            if last <= first + 1 {
+                cover[first] += (r - l) / SUB as f32;
+                continue;
+            }
+            cover[first] += (first as f32 + 1.0 - l) / SUB as f32;
+            for c in &mut cover[first + 1..last - 1] {
+                *c += 1.0 / SUB as f32;
+            }
+            cover[last - 1] += (r - (last - 1) as f32) / SUB as f32;
         }
     }
 }

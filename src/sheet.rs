@@ -15,7 +15,8 @@ const LABEL: [u8; 4] = [30, 30, 30, 255];
 const LABEL_H: u32 = 28;
 const COLUMNS: u32 = 6;
 
-/// One tile per expression and viseme at `tile` pixels wide. Tiles whose pose
+/// One square tile per expression and viseme, `tile` pixels wide, framing the
+/// face. Tiles whose pose
 /// the fold guard had to hold back are marked with a `*` and listed in the
 /// returned names.
 pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: u32) -> (RgbaImage, Vec<String>) {
@@ -26,7 +27,10 @@ pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: 
         .chain(profiles.visemes.iter().map(|p| (format!("viseme {}", p.name), &p.faps)))
         .collect();
     let (w, h) = subject.image().dimensions();
-    let tile_h = (tile as f32 * h as f32 / w as f32).round().max(1.0) as u32;
+    // Tiles show the face, not the whole picture (a portrait photo's face
+    // may be a small part of it).
+    let (fx, fy, side) = subject.face.frame(0.25);
+    let tile_h = tile;
     let tiles: Vec<(RgbaImage, bool)> = entries
         .par_iter()
         .map(|(_, faps)| {
@@ -35,7 +39,8 @@ pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: 
             for (d, s) in flat.pixels_mut().zip(frame.pixels()) {
                 blend(&mut d.0, s.0, 1.0);
             }
-            (resize(&flat, tile, tile_h, FilterType::Triangle), limited.scale < 1.0)
+            let face = image::imageops::crop_imm(&flat, fx, fy, side, side).to_image();
+            (resize(&face, tile, tile_h, FilterType::Triangle), limited.scale < 1.0)
         })
         .collect();
     let rows = (tiles.len() as u32).div_ceil(COLUMNS);

@@ -29,6 +29,8 @@ struct Job {
     /// Rows whose centres may lie inside.
     y0: usize,
     y1: usize,
+    /// Every source pixel the triangle can sample has the same alpha.
+    uniform: bool,
 }
 
 /// The input image packed one `u32` per pixel (little-endian RGBA), the form
@@ -37,16 +39,47 @@ struct Job {
 pub struct Source {
     pub image: RgbaImage,
     packed: Vec<u32>,
+    /// Per mesh triangle: whether all pixels its source triangle can sample
+    /// (its bounding box, one pixel wider) share one alpha, so the sampler
+    /// may skip the alpha-weighted path.
+    uniform_alpha: Vec<bool>,
 }
 
 impl Source {
-    pub fn new(image: RgbaImage) -> Self {
-        let packed = image
+    pub fn new(image: RgbaImage, mesh: &Mesh) -> Self {
+        // Padded by one row and a pixel of transparent black, so the sampler
+        // can always read its right and lower neighbours (with weight 0 at
+        // the image's edge) without a branch.
+        let mut packed: Vec<u32> = image
             .as_raw()
             .chunks_exact(4)
             .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
-        Source { image, packed }
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        packed.resize(w * h + w + 1, 0);
+        let uniform_alpha = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let s = t.map(|i| mesh.vertices[i as usize]);
+                let lo = s[0].min(s[1]).min(s[2]) - Vec2::splat(2.0);
+                let hi = s[0].max(s[1]).max(s[2]) + Vec2::splat(2.0);
+                let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
+                let (x1, y1) = (hi.x.max(0.0) as usize, hi.y.max(0.0) as usize);
+                // Near the right or bottom edge the sampler may read the
+                // transparent padding: not uniform then.
+                if x1 >= w || y1 >= h || x0 >= w || y0 >= h {
+                    return false;
+                }
+                let a = packed[y0 * w + x0] >> 24;
+                (y0..=y1).all(|y| packed[y * w + x0..=y * w + x1].iter().all(|p| p >> 24 == a))
+            })
+            .collect();
+        Source {
+            image,
+            packed,
+            uniform_alpha,
+        }
     }
 }
 
@@ -69,13 +102,14 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
     let jobs: Vec<Job> = mesh
         .triangles
         .iter()
-        .filter_map(|t| {
+        .zip(&source.uniform_alpha)
+        .filter_map(|(t, &uniform)| {
             let s = t.map(|i| mesh.vertices[i as usize]);
             let d = t.map(|i| posed[i as usize]);
             if s == d {
                 return None;
             }
-            job(s, d, h)
+            job(s, d, h).map(|j| Job { uniform, ..j })
         })
         .collect();
     if jobs.is_empty() {
@@ -109,8 +143,10 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
 fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
     let (e1, e2) = (d[1] - d[0], d[2] - d[0]);
     let det = e1.perp_dot(e2);
-    if det.abs() < 1e-6 {
-        return None; // collapsed: covers no pixel centre worth painting
+    // A collapsed triangle (a shut eye's interior) has no inside; painting
+    // the float noise of its area would claim pixels on the line it became.
+    if det.abs() < crate::mesh::FOLD_TOLERANCE {
+        return None;
     }
     // Columns of S · D⁻¹, D = [e1 e2], S = [s1 − s0, s2 − s0].
     let (f1, f2) = (s[1] - s[0], s[2] - s[0]);
@@ -127,7 +163,14 @@ fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
     // Row y is inside when its centre y + 0.5 lies in [ymin, ymax).
     let y0 = (ymin - 0.5).ceil().max(0.0) as usize;
     let y1 = ((ymax - 0.5).ceil().max(0.0) as usize).min(h);
-    Some(Job { d, m, o, y0, y1 })
+    Some(Job {
+        d,
+        m,
+        o,
+        y0,
+        y1,
+        uniform: false,
+    })
 }
 
 /// Where the edge a–b crosses the horizontal line `yc`, if its half-open
@@ -141,26 +184,54 @@ fn crossing(a: Vec2, b: Vec2, yc: f32) -> Option<f32> {
     Some(p.x + (yc - p.y) * (q.x - p.x) / (q.y - p.y))
 }
 
-fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) {
+/// The pixels `[x0, x1)` of row `y` whose centres lie inside triangle `d`:
+/// half-open in x (centre in [left, right)) as in y (see [`job`]).
+fn span(d: &[Vec2; 3], y: usize, w: usize) -> Option<(usize, usize, f32)> {
     let yc = y as f32 + 0.5;
     let mut xs = [0.0f32; 3];
     let mut n = 0;
     for (a, b) in [(0, 1), (1, 2), (2, 0)] {
-        if let Some(x) = crossing(j.d[a], j.d[b], yc) {
+        if let Some(x) = crossing(d[a], d[b], yc) {
             xs[n] = x;
             n += 1;
         }
     }
     if n < 2 {
-        return;
+        return None;
     }
     let (xl, xr) = (xs[0].min(xs[1]), xs[0].max(xs[1]));
-    // Pixel x is inside when its centre x + 0.5 lies in [xl, xr).
     let x0 = ((xl - 0.5).ceil().max(0.0) as usize).min(w);
     let x1 = ((xr - 0.5).ceil().max(0.0) as usize).min(w);
-    if x0 >= x1 {
-        return;
+    (x0 < x1).then_some((x0, x1, yc))
+}
+
+/// How many posed triangles claim each pixel (row-major), by the same rule
+/// the warp paints with. A mesh without folds covering the image gives 1
+/// everywhere (no gaps, no double-painted seams), except on a line where
+/// triangles collapsed (shut lids): there the two sides' edges are the same
+/// line cut at different points, and a pixel centre lying on it to within
+/// float rounding may be claimed by 0 or 2.
+pub fn coverage(mesh: &Mesh, posed: &[Vec2], w: usize, h: usize) -> Vec<u8> {
+    let mut count = vec![0u8; w * h];
+    for t in &mesh.triangles {
+        let d = t.map(|i| posed[i as usize]);
+        if let Some(j) = job(d, d, h) {
+            for y in j.y0..j.y1 {
+                if let Some((x0, x1, _)) = span(&j.d, y, w) {
+                    for c in &mut count[y * w + x0..y * w + x1] {
+                        *c = c.saturating_add(1);
+                    }
+                }
+            }
+        }
     }
+    count
+}
+
+fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) {
+    let Some((x0, x1, yc)) = span(&j.d, y, w) else {
+        return;
+    };
     // Source position of the first pixel centre in pixel-index space (the
     // centre of pixel i is at i + 0.5), then stepped in 16.16 fixed point: over
     // a 4096-pixel span the rounding drifts by under 0.04 px.
@@ -168,12 +239,40 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) 
     let sx = j.m[0] * xc + j.m[1] * yc + j.o.x - 0.5;
     let sy = j.m[2] * xc + j.m[3] * yc + j.o.y - 0.5;
     const ONE: f32 = 65536.0;
-    let (mut u, mut v) = ((sx * ONE) as i64, (sy * ONE) as i64);
+    let (u, v) = ((sx * ONE) as i64, (sy * ONE) as i64);
     let (du, dv) = ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64);
     let (max_u, max_v) = (((w - 1) as i64) << 16, ((h - 1) as i64) << 16);
-    for px in row[x0 * 4..x1 * 4].chunks_exact_mut(4) {
-        let (cu, cv) = (u.clamp(0, max_u), v.clamp(0, max_v));
-        px.copy_from_slice(&bilinear(src, w, cu, cv));
+    let n = (x1 - x0) as i64;
+    let row = &mut row[x0 * 4..x1 * 4];
+    let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
+    let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
+    if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
+        if j.uniform {
+            span_loop::<true>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+        } else {
+            span_loop::<false>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+        }
+    } else {
+        let (mut u, mut v) = (u, v);
+        for px in row.chunks_exact_mut(4) {
+            px.copy_from_slice(&bilinear::<false>(
+                src,
+                w,
+                u.clamp(0, max_u) as i32,
+                v.clamp(0, max_v) as i32,
+            ));
+            u += du;
+            v += dv;
+        }
+    }
+}
+
+/// A span whose samples all fall inside the image (the map is affine, so
+/// its ends bound it): no clamping per pixel.
+#[inline(always)]
+fn span_loop<const UNIFORM: bool>(src: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
+    for px in row.chunks_exact_mut(4) {
+        px.copy_from_slice(&bilinear::<UNIFORM>(src, w, u, v));
         u += du;
         v += dv;
     }
@@ -183,30 +282,31 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) 
 /// clamped into the image. Where the four neighbours' alphas differ, colours
 /// are weighted by alpha, so transparent pixels do not bleed their
 /// (meaningless) colour into the edge.
-#[inline]
-fn bilinear(src: &[u32], w: usize, u: i64, v: i64) -> [u8; 4] {
+// Inlined into both span loops: as a call it cost a third of the warp.
+#[inline(always)]
+fn bilinear<const UNIFORM: bool>(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
     let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
     // 8-bit fractions: the weights below sum to exactly 256.
     let fx = ((u >> 8) & 0xFF) as u32;
     let fy = ((v >> 8) & 0xFF) as u32;
     let i = y0 * w + x0;
-    let dx = usize::from(fx > 0);
-    let dy = if fy > 0 { w } else { 0 };
-    let px = [src[i], src[i + dx], src[i + dy], src[i + dy + dx]];
+    let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
+    let px = [top[0], top[1], bottom[0], bottom[1]];
     let w11 = (fx * fy + 128) >> 8;
-    let wts = [256 - fx - fy + w11, fx - w11, fy - w11, w11];
+    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
     let a0 = px[0] >> 24;
-    if px.iter().all(|p| p >> 24 == a0) {
-        // Equal alphas: plain interpolation, two channels per multiply
-        // (each 16-bit lane holds at most 255 × 256 + 128).
-        let (mut lo, mut hi) = (0u32, 0u32);
+    if UNIFORM || px.iter().all(|p| p >> 24 == a0) {
+        // Equal alphas: plain interpolation. The four channels are spread
+        // into the 16-bit lanes of a u64 (r, b, g, a), so one multiply
+        // weighs a whole pixel; a lane holds at most 255 × 256 + 128.
+        const LANES: u64 = 0x00FF_00FF_00FF_00FF;
+        let mut acc = 0x0080_0080_0080_0080u64;
         for (p, wt) in px.iter().zip(wts) {
-            lo += (p & 0x00FF_00FF) * wt;
-            hi += ((p >> 8) & 0x00FF_00FF) * wt;
+            let p = *p as u64;
+            acc += ((p | (p << 24)) & LANES) * wt as u64;
         }
-        lo += 0x0080_0080;
-        hi += 0x0080_0080;
-        let out = ((lo >> 8) & 0x00FF_00FF) | (hi & 0xFF00_FF00);
+        let x = (acc >> 8) & LANES;
+        let out = (x as u32 & 0x00FF_00FF) | ((x >> 24) as u32 & 0xFF00_FF00);
         return out.to_le_bytes();
     }
     let mut acc = [0u32; 4];
@@ -248,15 +348,25 @@ mod tests {
     #[test]
     fn bilinear_hits_pixels_and_weights_by_alpha() {
         // 2×1: opaque red, fully transparent green.
-        let src = [u32::from_le_bytes([255, 0, 0, 255]), u32::from_le_bytes([0, 255, 0, 0])];
-        assert_eq!(bilinear(&src, 2, 0, 0), [255, 0, 0, 255]);
+        // Rows of 2 plus the padding the sampler may read.
+        let src = [
+            u32::from_le_bytes([255, 0, 0, 255]),
+            u32::from_le_bytes([0, 255, 0, 0]),
+            0,
+            0,
+            0,
+        ];
+        assert_eq!(bilinear::<false>(&src, 2, 0, 0), [255, 0, 0, 255]);
         // Halfway: the transparent neighbour halves alpha but adds no green.
-        assert_eq!(bilinear(&src, 2, 1 << 15, 0), [255, 0, 0, 128]);
+        assert_eq!(bilinear::<false>(&src, 2, 1 << 15, 0), [255, 0, 0, 128]);
         // Equal alphas interpolate plainly.
         let grey = [
             u32::from_le_bytes([0, 0, 0, 255]),
             u32::from_le_bytes([200, 100, 50, 255]),
+            0,
+            0,
+            0,
         ];
-        assert_eq!(bilinear(&grey, 2, 1 << 15, 0), [100, 50, 25, 255]);
+        assert_eq!(bilinear::<false>(&grey, 2, 1 << 15, 0), [100, 50, 25, 255]);
     }
 }

@@ -1,0 +1,331 @@
+//! The `mien` binary end to end: the commands write what they say, and every
+//! bad input gets a non-zero exit, one message naming the file and the place,
+//! no panic, and no output file created or changed.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mien(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mien"))
+        .args(args)
+        .output()
+        .expect("run mien")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sample(name: &str) -> String {
+    root().join("faces").join(name).to_string_lossy().into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn still_sheet_inspect_and_profiles_write_what_they_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let still = dir.path().join("smile.png");
+    let o = mien(&[
+        "still",
+        "--face",
+        &sample("sample.png"),
+        "--landmarks",
+        &sample("sample.json"),
+        "--profile",
+        "smile",
+        "-o",
+        still.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&still).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (512, 512));
+    assert_ne!(img, mien::sample::draw(), "a smile changes the face");
+
+    let sheet = dir.path().join("sheet.png");
+    let o = mien(&[
+        "sheet",
+        "--face",
+        &sample("sample.png"),
+        "--landmarks",
+        &sample("sample.json"),
+        "--tile",
+        "64",
+        "-o",
+        sheet.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // 14 expressions + 4 visemes on a 6-wide grid of 64 px tiles.
+    assert_eq!(image::open(&sheet).unwrap().width(), 6 * 64);
+    assert_eq!(image::open(&sheet).unwrap().height(), 3 * (64 + 28));
+
+    let overlay = dir.path().join("points.png");
+    let o = mien(&[
+        "inspect",
+        "--face",
+        &sample("sample.png"),
+        "--landmarks",
+        &sample("sample.json"),
+        "-o",
+        overlay.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("MW") && out.contains("92.00"), "FAPU printed: {out}");
+    assert!(overlay.exists());
+
+    let o = mien(&["profiles"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    for name in mien::profile::EXPRESSIONS
+        .iter()
+        .chain(&mien::profile::VISEMES)
+        .chain(&["open_jaw", "raise_r_cornerlip_o"])
+    {
+        assert!(out.contains(name), "`mien profiles` lists {name}");
+    }
+}
+
+#[test]
+fn still_takes_set_overrides_and_ibug_landmarks() {
+    let dir = tempfile::tempdir().unwrap();
+    let pts = dir.path().join("sample.pts");
+    std::fs::write(&pts, common::pts_text(&common::sample_ibug())).unwrap();
+    let out = dir.path().join("jaw.png");
+    let o = mien(&[
+        "still",
+        "--face",
+        &sample("sample.png"),
+        "--landmarks",
+        pts.to_str().unwrap(),
+        "--set",
+        "open_jaw=0.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(image::open(&out).unwrap().to_rgba8(), mien::sample::draw());
+}
+
+/// Runs a failing command and checks the rules every error must follow.
+fn fails(args: &[&str], out: &Path, must_mention: &[&str]) {
+    let before = std::fs::read(out).ok();
+    let o = mien(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{args:?} should exit 1; stderr: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(err.starts_with("mien: error: "), "{err}");
+    for m in must_mention {
+        assert!(err.contains(m), "{args:?}: message should mention {m:?}: {err}");
+    }
+    assert_eq!(std::fs::read(out).ok(), before, "{args:?} touched the output");
+    let parent = out.parent().unwrap();
+    if parent.exists() {
+        let stray: Vec<_> = std::fs::read_dir(parent)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(stray.is_empty(), "temporary files left behind");
+    }
+}
+
+#[test]
+fn bad_inputs_give_one_clear_message_and_touch_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n);
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let out = d("out.png");
+    // An existing output must survive a failed run.
+    std::fs::write(&out, b"previous").unwrap();
+    let face = sample("sample.png");
+    let json = sample("sample.json");
+    let still = |face: &str, lm: &str, extra: &[&str]| {
+        let mut a = vec!["still", "--face", face, "--landmarks", lm];
+        a.extend_from_slice(extra);
+        a.extend_from_slice(&["-o", out.to_str().unwrap()]);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |args: Vec<String>, mention: &[&str]| {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails(&a, &out, mention);
+    };
+    // Face image problems.
+    run(
+        still(&s(&d("missing.png")), &json, &["--profile", "smile"]),
+        &["missing.png", "cannot open"],
+    );
+    std::fs::write(d("text.png"), "this is not a picture").unwrap();
+    run(still(&s(&d("text.png")), &json, &["--profile", "smile"]), &["text.png"]);
+    let png = std::fs::read(root().join("faces/sample.png")).unwrap();
+    std::fs::write(d("cut.png"), &png[..png.len() / 2]).unwrap();
+    run(
+        still(&s(&d("cut.png")), &json, &["--profile", "smile"]),
+        &["cut.png", "decode"],
+    );
+    // Landmark problems.
+    let l = mien::sample::landmarks();
+    let fdp = |edit: &dyn Fn(&mut mien::face::FdpFile)| {
+        let mut f = mien::face::FdpFile::from_landmarks(&l, 512, 512);
+        edit(&mut f);
+        serde_json::to_string_pretty(&f).unwrap()
+    };
+    std::fs::write(d("few.json"), fdp(&|f| f.points.truncate(40))).unwrap();
+    run(
+        still(&face, &s(&d("few.json")), &["--profile", "smile"]),
+        &["few.json", "missing"],
+    );
+    std::fs::write(d("dupid.json"), fdp(&|f| f.points[3].id = 5)).unwrap();
+    run(
+        still(&face, &s(&d("dupid.json")), &["--profile", "smile"]),
+        &["dupid.json", "id 5", "twice"],
+    );
+    std::fs::write(d("outside.json"), fdp(&|f| f.points[8].x = 900.0)).unwrap();
+    run(
+        still(&face, &s(&d("outside.json")), &["--profile", "smile"]),
+        &["outside.json", "point 9", "outside"],
+    );
+    std::fs::write(
+        d("samepos.json"),
+        fdp(&|f| {
+            f.points[41].x = f.points[40].x;
+            f.points[41].y = f.points[40].y;
+        }),
+    )
+    .unwrap();
+    run(
+        still(&face, &s(&d("samepos.json")), &["--profile", "smile"]),
+        &["samepos.json", "points 41 and 42"],
+    );
+    std::fs::write(
+        d("line.json"),
+        fdp(&|f| {
+            for p in &mut f.points {
+                p.y = 100.0 + p.x * 0.25
+            }
+        }),
+    )
+    .unwrap();
+    run(
+        still(&face, &s(&d("line.json")), &["--profile", "smile"]),
+        &["line.json"],
+    );
+    std::fs::write(d("size.json"), fdp(&|f| f.image.as_mut().unwrap().width = 640)).unwrap();
+    run(
+        still(&face, &s(&d("size.json")), &["--profile", "smile"]),
+        &["size.json", "640"],
+    );
+    std::fs::write(d("syntax.json"), "{\"format\": \"mien-fdp\",\n\"points\": [1, 2,\n").unwrap();
+    run(
+        still(&face, &s(&d("syntax.json")), &["--profile", "smile"]),
+        &["syntax.json", "line"],
+    );
+    let pts = common::pts_text(&common::sample_ibug());
+    std::fs::write(d("lies.pts"), pts.replace("n_points: 68", "n_points: 67")).unwrap();
+    run(
+        still(&face, &s(&d("lies.pts")), &["--profile", "smile"]),
+        &["lies.pts", "n_points says 67"],
+    );
+    std::fs::write(d("junk.pts"), pts.replacen("{\n", "{\n12 abc\n", 1)).unwrap();
+    run(
+        still(&face, &s(&d("junk.pts")), &["--profile", "smile"]),
+        &["junk.pts", "line 4"],
+    );
+    std::fs::write(d("cut.pts"), &pts[..pts.len() / 2]).unwrap();
+    run(still(&face, &s(&d("cut.pts")), &["--profile", "smile"]), &["cut.pts"]);
+    std::fs::write(d("points.txt"), "1 2\n").unwrap();
+    run(
+        still(&face, &s(&d("points.txt")), &["--profile", "smile"]),
+        &["points.txt", ".pts"],
+    );
+    // Names and values.
+    run(
+        still(&face, &json, &["--profile", "smiel"]),
+        &["--profile", "smiel", "did you mean `smile`"],
+    );
+    run(still(&face, &json, &["--viseme", "uh"]), &["uh", "mm, eh, ah, oh"]);
+    run(
+        still(&face, &json, &["--set", "open_jaws=1"]),
+        &["--set", "open_jaws", "open_jaw"],
+    );
+    run(still(&face, &json, &["--set", "open_jaw=NaN"]), &["--set", "finite"]);
+    run(still(&face, &json, &["--set", "open_jaw"]), &["NAME=VALUE"]);
+    // Outputs that must be refused.
+    let folder = d("folder");
+    std::fs::create_dir(&folder).unwrap();
+    let o = mien(&[
+        "still",
+        "--face",
+        &face,
+        "--landmarks",
+        &json,
+        "--profile",
+        "smile",
+        "-o",
+        folder.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("folder"), "{}", stderr(&o));
+    let copy = d("face.png");
+    std::fs::write(&copy, &png).unwrap();
+    let o = mien(&[
+        "still",
+        "--face",
+        copy.to_str().unwrap(),
+        "--landmarks",
+        &json,
+        "--profile",
+        "smile",
+        "-o",
+        copy.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is the input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&copy).unwrap(), png, "the input was overwritten");
+}
+
+#[test]
+fn bad_profile_folders_name_the_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("profiles");
+    for sub in ["", "expressions", "visemes"] {
+        std::fs::create_dir_all(copy.join(sub)).unwrap();
+    }
+    for entry in walk(&root().join("profiles")) {
+        let rel = entry.strip_prefix(root().join("profiles")).unwrap();
+        std::fs::copy(&entry, copy.join(rel)).unwrap();
+    }
+    let o = mien(&["profiles", "--profiles", copy.to_str().unwrap()]);
+    assert!(o.status.success(), "a copy of profiles/ loads: {}", stderr(&o));
+    let bad = copy.join("expressions/smile.toml");
+    for (text, mention) in [
+        ("smile = \"grin\"\n", "unknown smile state \"grin\""),
+        ("brow = \"upp\"\n", "did you mean `up`"),
+        ("[set]\nopen_jow = 1\n", "set.open_jow"),
+        ("smile = \n", "line 1"),
+        ("frown = 1\n", "unknown field"),
+        ("mouth = \"ahh\"\n", "unknown viseme"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let o = mien(&["profiles", "--profiles", copy.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{text:?}");
+        assert!(err.contains("smile.toml") && err.contains(mention), "{text:?}: {err}");
+    }
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -1,0 +1,112 @@
+//! Shared test helpers: the synthetic faces the tests pose.
+#![allow(dead_code)]
+
+use std::path::Path;
+
+use glam::Vec2;
+use mien::Subject;
+use mien::face::{Face, Landmarks};
+use mien::profile::Profiles;
+
+pub fn profiles() -> Profiles {
+    Profiles::builtin().expect("built-in profiles load")
+}
+
+/// The sample face's points, validated on its 512×512 canvas.
+pub fn sample_face() -> Face {
+    Face::new(mien::sample::landmarks(), 512, 512, Path::new("sample")).unwrap()
+}
+
+/// Rotation by `deg` degrees about `c` (counter-clockwise on screen).
+pub fn rotate(deg: f32, c: Vec2) -> impl Fn(Vec2) -> Vec2 {
+    let (s, co) = deg.to_radians().sin_cos();
+    move |p: Vec2| {
+        let d = p - c;
+        c + Vec2::new(co * d.x + s * d.y, -s * d.x + co * d.y)
+    }
+}
+
+/// The sample face tilted by `deg` degrees on an 800×800 canvas, with the
+/// face's own up and horizontal axes as the test expects them.
+pub fn tilted_face(deg: f32) -> (Face, Vec2, Vec2) {
+    let r = rotate(deg, Vec2::new(256.0, 256.0));
+    let shift = Vec2::splat(144.0);
+    let l: Landmarks = mien::sample::landmarks().map(|p| r(p) + shift);
+    let face = Face::new(l, 800, 800, Path::new("tilted")).unwrap();
+    let up = r(Vec2::new(256.0, 255.0)) - r(Vec2::new(256.0, 256.0));
+    let horizontal = r(Vec2::new(257.0, 256.0)) - r(Vec2::new(256.0, 256.0));
+    (face, up.normalize(), horizontal.normalize())
+}
+
+pub fn sample_subject() -> Subject {
+    Subject::new(
+        mien::sample::draw(),
+        mien::sample::landmarks(),
+        Path::new("sample.png"),
+        Path::new("sample.json"),
+    )
+    .unwrap()
+}
+
+/// 68 iBUG points laid out from the sample face (0-based iBUG order), for
+/// import tests: every point the SPEC maps directly is an FDP point of the
+/// sample face, the rest are in-between positions.
+pub fn sample_ibug() -> Vec<Vec2> {
+    let l = mien::sample::landmarks();
+    let p = |id: u8| l.get(id);
+    let mid = |a: u8, b: u8| (p(a) + p(b)) * 0.5;
+    let mut v = Vec::with_capacity(68);
+    // Contour: 17 points along 2..16 (index 8 = chin 9).
+    for k in 0..17 {
+        let t = k as f32 / 16.0 * 14.0;
+        let (i, f) = (t.floor() as u8, t.fract());
+        let a = p(2 + i);
+        let b = p((3 + i).min(16));
+        v.push(a.lerp(b, f));
+    }
+    // Brows: right outer→inner, left inner→outer (upper edges).
+    v.extend([p(17), mid(17, 18), p(18), mid(18, 19), p(19)]);
+    v.extend([p(24), mid(24, 23), p(23), mid(23, 22), p(22)]);
+    // Nose 27..35.
+    v.extend([p(39), mid(39, 40), p(40), p(41), p(42), p(43), p(44), p(45), p(46)]);
+    // Eyes 36..47.
+    v.extend((27..=32).map(p));
+    v.extend((33..=38).map(p));
+    // Outer lip 48..59.
+    v.extend([
+        p(51),
+        mid(51, 52),
+        p(52),
+        p(53),
+        p(54),
+        mid(54, 55),
+        p(55),
+        mid(55, 62),
+        p(62),
+        p(61),
+        p(60),
+        mid(60, 51),
+    ]);
+    // Inner lip 60..67.
+    v.extend([
+        p(51) + Vec2::new(3.0, 0.0),
+        p(58),
+        p(57),
+        p(56),
+        p(55) - Vec2::new(3.0, 0.0),
+        p(64),
+        p(65),
+        p(66),
+    ]);
+    assert_eq!(v.len(), 68);
+    v
+}
+
+/// The `.pts` text of `points`.
+pub fn pts_text(points: &[Vec2]) -> String {
+    let mut s = format!("version: 1\nn_points: {}\n{{\n", points.len());
+    for q in points {
+        s += &format!("{} {}\n", q.x, q.y);
+    }
+    s + "}\n"
+}

@@ -1,0 +1,292 @@
+//! Rendering properties on the sample face: neutral is the identity, no pose
+//! folds the mesh, seams are exact, threads do not change a byte, the
+//! deformation stays local, open mouths and shut eyes look as SPEC §6 says,
+//! and a few golden images (tolerance stated below; a failure leaves
+//! expected / actual / diff pictures in target/golden/).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+use image::RgbaImage;
+use mien::fap::FapVector;
+use mien::profile::Profile;
+
+fn all_profiles() -> Vec<Profile> {
+    let p = common::profiles();
+    p.expressions.into_iter().chain(p.visemes).collect()
+}
+
+#[test]
+fn neutral_renders_the_input_byte_identically() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let (out, limited) = s.render(&rig, &FapVector::neutral());
+    assert_eq!(limited.scale, 1.0);
+    assert!(out.as_raw() == s.image().as_raw(), "neutral changed pixels");
+    // Every profile at amount 0 is neutral too.
+    for p in all_profiles() {
+        let (out, _) = s.render(&rig, &p.faps.scaled(0.0));
+        assert!(
+            out.as_raw() == s.image().as_raw(),
+            "{} at amount 0 changed pixels",
+            p.name
+        );
+    }
+    let neutral = common::profiles()
+        .expression("neutral", mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps;
+    assert!(neutral.is_neutral());
+}
+
+#[test]
+fn no_profile_folds_the_mesh_at_amount_1_or_1_5() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let mut held = Vec::new();
+    for p in all_profiles() {
+        let pose = s.pose(&rig, &p.faps);
+        assert_eq!(pose.limited.scale, 1.0, "{} at amount 1 needed the fold guard", p.name);
+        assert_eq!(s.mesh.folds(&pose.vertices), 0, "{}", p.name);
+        let pose = s.pose(&rig, &p.faps.scaled(1.5));
+        assert_eq!(s.mesh.folds(&pose.vertices), 0, "{} at 1.5 folds", p.name);
+        if pose.limited.scale < 1.0 {
+            held.push((p.name.clone(), pose.limited.scale));
+        }
+    }
+    // The guard may hold exaggerated poses back, but not to nothing.
+    for (name, scale) in &held {
+        assert!(*scale > 0.5, "{name} at 1.5 held to {scale}");
+    }
+}
+
+#[test]
+fn fold_guard_holds_a_folding_pose_back() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    // Brows pulled down through the eyes: folds without the guard.
+    let mut v = FapVector::neutral();
+    for f in mien::fap::Fap::all().filter(|f| (31..=36).contains(&f.number())) {
+        v.set(f, -4.0);
+    }
+    let raw = mien::rig::pose(&s.face, &rig, &v);
+    assert!(s.mesh.folds(&s.mesh.posed_vertices(&raw)) > 0, "test pose should fold");
+    let pose = s.pose(&rig, &v);
+    assert!(pose.limited.scale < 1.0 && pose.limited.scale > 0.0);
+    assert_eq!(s.mesh.folds(&pose.vertices), 0);
+}
+
+#[test]
+fn every_pixel_is_painted_exactly_once() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let (w, h) = s.image().dimensions();
+    for p in all_profiles() {
+        for amount in [1.0, 1.5] {
+            let pose = s.pose(&rig, &p.faps.scaled(amount));
+            let cov = mien::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
+            // Collapsed triangles (see warp::coverage) are the one allowed
+            // exception: only pixel centres within 0.01 px of one.
+            let collapsed: Vec<[Vec2; 3]> = s
+                .mesh
+                .triangles
+                .iter()
+                .map(|t| t.map(|i| pose.vertices[i as usize]))
+                .filter(|[a, b, c]| mien::mesh::signed_area(*a, *b, *c).abs() < mien::mesh::FOLD_TOLERANCE)
+                .collect();
+            for (i, &c) in cov.iter().enumerate() {
+                if c == 1 {
+                    continue;
+                }
+                let centre = Vec2::new((i % w as usize) as f32 + 0.5, (i / w as usize) as f32 + 0.5);
+                let on_collapsed = collapsed
+                    .iter()
+                    .any(|t| (0..3).any(|k| mien::draw::segment_distance(centre, t[k], t[(k + 1) % 3]) < 0.01));
+                assert!(on_collapsed, "{} × {amount}: pixel {centre} covered {c} times", p.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn one_thread_and_many_threads_render_the_same_bytes() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let faps = common::profiles()
+        .expression("laugh", mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps;
+    let render = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| s.render(&rig, &faps).0)
+    };
+    let one = render(1);
+    for n in [2, 3, 8] {
+        assert!(one.as_raw() == render(n).as_raw(), "{n} threads differ from 1");
+    }
+}
+
+#[test]
+fn hair_background_and_border_stay_still() {
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let (w, h) = s.image().dimensions();
+    for p in all_profiles() {
+        let (out, _) = s.render(&rig, &p.faps.scaled(1.5));
+        for y in 0..h {
+            for x in 0..w {
+                // Top of the head and the image border are outside the
+                // deforming region (the anchor ring).
+                let fixed = y < 70 || x < 8 || y < 8 || x >= w - 8 || y >= h - 8;
+                if fixed {
+                    assert_eq!(
+                        out.get_pixel(x, y),
+                        s.image().get_pixel(x, y),
+                        "{} moved ({x}, {y})",
+                        p.name
+                    );
+                }
+            }
+        }
+        // Transparency is kept: the transparent background does not shrink or
+        // grow by more than a sliver.
+        let clear = |img: &RgbaImage| img.pixels().filter(|p| p.0[3] == 0).count() as f32;
+        let ratio = clear(&out) / clear(s.image());
+        assert!((0.97..1.03).contains(&ratio), "{}: transparent area ×{ratio}", p.name);
+    }
+}
+
+fn luma(p: [u8; 4]) -> f32 {
+    0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32
+}
+
+#[test]
+fn an_open_mouth_shows_a_dark_interior_not_lip_pixels() {
+    let s = common::sample_subject();
+    let profiles = common::profiles();
+    let ah = profiles.viseme("ah", mien::error::Place::new("t", "")).unwrap().faps;
+    let pose = s.pose(&profiles.rig, &ah);
+    let mut out = RgbaImage::new(512, 512);
+    s.render_pose(&pose, &mut out);
+    // Middle of the opening, between the posed inner lips.
+    let c = (pose.points[56] + pose.points[64]) * 0.5;
+    let px = out.get_pixel(c.x as u32, c.y as u32).0;
+    assert!(luma(px) < 90.0, "cavity centre {px:?} is not dark");
+    // Halfway between the centre and a corner, also inside.
+    let q = c.lerp(pose.points[50], 0.5);
+    assert!(luma(out.get_pixel(q.x as u32, q.y as u32).0) < 140.0);
+    // The edge is antialiased: along the column through the centre some
+    // pixels are partway between the cavity and the lip colours.
+    let lip = s.image().get_pixel(256, 366).0;
+    let col: Vec<f32> = (330..420).map(|y| luma(out.get_pixel(256, y).0)).collect();
+    let between = col
+        .iter()
+        .filter(|&&l| l > luma(px) + 10.0 && l < luma(lip) - 10.0)
+        .count();
+    assert!(between >= 1, "no antialiased edge pixels");
+}
+
+#[test]
+fn shut_eyes_close_without_smearing_the_eye() {
+    let s = common::sample_subject();
+    let profiles = common::profiles();
+    let blink = profiles
+        .expression("blink", mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps;
+    let (out, _) = s.render(&profiles.rig, &blink);
+    // The right eye (image left, points 27..32): no white of the eye and no
+    // iris blue left inside its neutral outline, nor just below it.
+    let eye: Vec<Vec2> = (27..=32).map(|id| s.face.landmarks.get(id)).collect();
+    let mut white_or_blue = 0;
+    for y in 210..275 {
+        for x in 150..236 {
+            let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            if !mien::draw::inside(c, &eye) && y < 262 {
+                continue;
+            }
+            let p = out.get_pixel(x, y).0;
+            let white = p[0] > 235 && p[1] > 235 && p[2] > 235;
+            let blue = p[2] as i32 > p[0] as i32 + 30;
+            if white || blue {
+                white_or_blue += 1;
+            }
+        }
+    }
+    assert!(
+        white_or_blue <= 3,
+        "{white_or_blue} eye pixels left showing in a shut eye"
+    );
+    // The left eye stays open.
+    let open = out.get_pixel(346, 240).0;
+    assert!(open[0] > 235 && open[1] > 235, "left eye white at {open:?}");
+}
+
+// --- golden images -------------------------------------------------------
+
+/// Per-channel difference allowed on any pixel, and the share of pixels
+/// allowed to exceed a difference of 1 (rounding on other CPUs).
+const GOLDEN_MAX_DIFF: u8 = 8;
+const GOLDEN_MAX_SHARE_OVER_1: f32 = 0.002;
+
+/// Compares `img` with tests/golden/`name`.png; with MIEN_BLESS set, writes
+/// it instead and returns false (the caller then fails on purpose).
+fn golden(name: &str, img: &RgbaImage) -> bool {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = root.join("tests/golden").join(format!("{name}.png"));
+    if std::env::var_os("MIEN_BLESS").is_some() {
+        img.save(&path).unwrap();
+        eprintln!("wrote {}", path.display());
+        return false;
+    }
+    let expected = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (MIEN_BLESS=1 writes it)", path.display()))
+        .to_rgba8();
+    assert_eq!(expected.dimensions(), img.dimensions(), "{name}: size changed");
+    let mut diff = RgbaImage::new(img.width(), img.height());
+    let (mut worst, mut over1) = (0u8, 0usize);
+    for ((e, a), d) in expected.pixels().zip(img.pixels()).zip(diff.pixels_mut()) {
+        let m = (0..4).map(|k| e.0[k].abs_diff(a.0[k])).max().unwrap();
+        worst = worst.max(m);
+        if m > 1 {
+            over1 += 1;
+        }
+        let v = (m as u32 * 16).min(255) as u8;
+        *d = image::Rgba([v, 0, 0, 255]);
+    }
+    let share = over1 as f32 / (img.width() * img.height()) as f32;
+    if worst > GOLDEN_MAX_DIFF || share > GOLDEN_MAX_SHARE_OVER_1 {
+        let out: PathBuf = root.join("target/golden");
+        std::fs::create_dir_all(&out).unwrap();
+        expected.save(out.join(format!("{name}.expected.png"))).unwrap();
+        img.save(out.join(format!("{name}.actual.png"))).unwrap();
+        diff.save(out.join(format!("{name}.diff.png"))).unwrap();
+        panic!(
+            "{name}: worst channel difference {worst} (allowed {GOLDEN_MAX_DIFF}), {:.3}% of pixels over 1 (allowed {:.3}%); see {}",
+            share * 100.0,
+            GOLDEN_MAX_SHARE_OVER_1 * 100.0,
+            out.display()
+        );
+    }
+    true
+}
+
+#[test]
+fn golden_images() {
+    let s = common::sample_subject();
+    let profiles = common::profiles();
+    let place = || mien::error::Place::new("t", "");
+    let mut compared = true;
+    for name in ["smile", "surprise", "kiss"] {
+        let faps = profiles.expression(name, place()).unwrap().faps;
+        compared &= golden(name, &s.render(&profiles.rig, &faps).0);
+    }
+    let ah = profiles.viseme("ah", place()).unwrap().faps;
+    compared &= golden("viseme-ah", &s.render(&profiles.rig, &ah).0);
+    assert!(
+        compared,
+        "MIEN_BLESS rewrote the golden images and fails on purpose: look at them, commit, rerun without it"
+    );
+}
