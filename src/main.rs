@@ -304,44 +304,48 @@ fn bench(a: BenchArgs) -> Result<()> {
     let l = sample::landmarks();
     let subject = Subject::new(sample::draw(), l, Path::new("<sample>"), Path::new("<sample>"))
         .context("the built-in sample face")?;
-    let poses: Vec<_> = ["happiness", "surprise", "laugh", "angry"]
+    let names = ["happiness", "surprise", "laugh", "angry"];
+    let poses: Vec<_> = names
         .iter()
         .map(|n| {
-            let p = profiles
-                .expression(n, Place::new("bench", ""))
-                .expect("built-in profile");
+            let p = profiles.expression(n, Place::new("bench", "")).expect("built-in profile");
             subject.pose(&profiles.rig, &p.faps)
         })
         .collect();
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     say!(
-        "warp of a {}×{} frame (sample face, 4 expressions in turn), {} frames per run:",
+        "warp + mouth interior of a {}×{} frame of the sample face, {} frames per figure (best of 3 runs):",
         subject.image().width(),
         subject.image().height(),
         a.frames
     );
-    for threads in [1, cores] {
+    let mut thread_counts = vec![1];
+    if cores > 1 {
+        thread_counts.push(cores);
+    }
+    for threads in thread_counts {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-        pool.install(|| {
-            for p in &poses {
-                subject.render_pose(p, &mut out); // warm-up
-            }
-            let t = Instant::now();
-            for k in 0..a.frames {
-                subject.render_pose(&poses[k % poses.len()], &mut out);
-            }
-            let s = t.elapsed().as_secs_f64();
-            say!(
-                "  {threads} thread{}: {:.3} ms per frame, {:.0} frames per second",
-                if threads == 1 { " " } else { "s" },
-                s * 1000.0 / a.frames as f64,
-                a.frames as f64 / s
-            );
-        });
-        if cores == 1 {
-            break;
+        let mut line = format!("  {threads} thread{}:", if threads == 1 { " " } else { "s" });
+        let mut total = 0.0;
+        for (name, pose) in names.iter().zip(&poses) {
+            let best = (0..3)
+                .map(|_| {
+                    pool.install(|| {
+                        subject.render_pose(pose, &mut out);
+                        let t = Instant::now();
+                        for _ in 0..a.frames {
+                            subject.render_pose(pose, &mut out);
+                        }
+                        t.elapsed().as_secs_f64() / a.frames as f64
+                    })
+                })
+                .fold(f64::INFINITY, f64::min);
+            total += best;
+            line += &format!(" {name} {:.3} ms", best * 1000.0);
         }
+        let mean = total / names.len() as f64;
+        say!("{line}; mean {:.3} ms = {:.0} frames/s", mean * 1000.0, 1.0 / mean);
     }
     Ok(())
 }
