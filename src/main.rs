@@ -308,7 +308,9 @@ fn bench(a: BenchArgs) -> Result<()> {
     let poses: Vec<_> = names
         .iter()
         .map(|n| {
-            let p = profiles.expression(n, Place::new("bench", "")).expect("built-in profile");
+            let p = profiles
+                .expression(n, Place::new("bench", ""))
+                .expect("built-in profile");
             subject.pose(&profiles.rig, &p.faps)
         })
         .collect();
