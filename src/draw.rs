@@ -8,6 +8,8 @@
 use glam::Vec2;
 use image::RgbaImage;
 
+use crate::mesh::catmull_rom;
+
 /// Straight-alpha "over": paints `colour` onto `px` with `coverage` (0..1).
 pub fn blend(px: &mut [u8], colour: [u8; 4], coverage: f32) {
     let ca = colour[3] as f32 / 255.0 * coverage.clamp(0.0, 1.0);
@@ -126,7 +128,7 @@ pub fn ellipse(c: Vec2, rx: f32, ry: f32) -> Vec<Vec2> {
         .collect()
 }
 
-/// A smooth closed curve through `pts` (centripetal-free Catmull-Rom).
+/// A smooth closed curve through `pts` (uniform Catmull-Rom).
 pub fn smooth_closed(pts: &[Vec2], per_span: usize) -> Vec<Vec2> {
     let n = pts.len();
     let mut out = Vec::with_capacity(n * per_span);
@@ -156,14 +158,6 @@ pub fn smooth_open(pts: &[Vec2], per_span: usize) -> Vec<Vec2> {
     }
     out.push(pts[n - 1]);
     out
-}
-
-fn catmull_rom(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
-    let (t2, t3) = (t * t, t * t * t);
-    0.5 * ((2.0 * p1)
-        + (p2 - p0) * t
-        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
-        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
 }
 
 /// Draws `text` with its top-left corner at (x, y), each font pixel `scale`

@@ -21,6 +21,8 @@
 #![forbid(unsafe_code)]
 
 pub mod draw;
+pub mod ease;
+pub mod encode;
 pub mod error;
 pub mod face;
 pub mod fap;
@@ -29,9 +31,12 @@ pub mod mesh;
 pub mod mouth;
 pub mod output;
 pub mod profile;
+pub mod render;
 pub mod rig;
 pub mod sample;
+pub mod sequence;
 pub mod sheet;
+pub mod timeline;
 pub mod warp;
 
 use std::path::{Path, PathBuf};

@@ -31,6 +31,7 @@ macro_rules! say {
     version,
     about = "Make one face picture talk and emote (MPEG-4 FAPs + mesh warp).",
     after_help = "Examples:\n  \
+      mien render  timelines/hello.toml                      # → out/hello.gif\n  \
       mien sheet   --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
       mien still   --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
       mien still   --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
@@ -45,6 +46,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a timeline (expression keys, visemes, blinks) to a GIF, APNG or PNG frames.
+    #[command(after_help = "Examples:\n  \
+      mien render timelines/hello.toml\n  \
+      mien render timelines/emoticons.toml -o out/tour.png --size 256\n  \
+      mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
+      mien render timelines/hello.toml --check")]
+    Render(RenderArgs),
     /// Render one expression profile or viseme as a PNG still.
     Still(StillArgs),
     /// Render every profile and viseme on one labelled grid.
@@ -61,6 +69,34 @@ enum Command {
         #[arg(long, default_value = "faces")]
         dir: PathBuf,
     },
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The timeline (.toml or .json); paths in it are relative to it.
+    timeline: PathBuf,
+    /// Output: .gif, .png (APNG) or a folder ending in / (PNG frames).
+    /// Default: the timeline's `output`, else out/<timeline name>.gif.
+    #[arg(short, long)]
+    output: Option<String>,
+    /// Square output of N×N pixels, framed on the face.
+    #[arg(long, value_name = "N")]
+    size: Option<u32>,
+    /// Frames per second (GIF: at most 50).
+    #[arg(long, value_name = "N")]
+    fps: Option<f64>,
+    /// A lip-sync file to drive the mouth (not read yet).
+    #[arg(long, value_name = "FILE")]
+    lipsync: Option<PathBuf>,
+    /// Check the timeline and its face, render nothing.
+    #[arg(long)]
+    check: bool,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    profiles: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -167,6 +203,7 @@ fn load_subject(a: &FaceArgs) -> Result<Subject> {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Render(a) => render(a),
         Command::Still(a) => still(a),
         Command::Sheet(a) => {
             check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
@@ -243,6 +280,86 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The progress bar: drawn on a terminal, hidden otherwise.
+struct Bar(indicatif::ProgressBar);
+
+impl mien::render::Progress for Bar {
+    fn advance(&self, frames: u64) -> bool {
+        self.0.inc(frames);
+        true
+    }
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    use std::io::IsTerminal;
+    let profiles = load_profiles(&a.profiles)?;
+    if let Some(l) = &a.lipsync {
+        return Err(mien::Error::Unsupported {
+            place: Place::new(l, ""),
+            what: "lip-sync files are not read yet".into(),
+            hint: "write the mouth shapes as [[visemes]] in the timeline for now".into(),
+        }
+        .into());
+    }
+    let overrides = mien::timeline::Overrides {
+        output: a.output.clone(),
+        fps: a.fps,
+        size: a.size,
+    };
+    let tl = mien::timeline::load(&a.timeline, &profiles, &overrides)?;
+    if a.check {
+        // Loading the face validates the image and its points too.
+        let subject = mien::render::load_subject(&tl)?;
+        if !a.quiet {
+            let (w, h) = subject.image().dimensions();
+            say!(
+                "{}: ok — {} frames at {} fps ({:.2} s), {w}×{h}, {} keys, {} visemes → {}",
+                a.timeline.display(),
+                tl.frame_count(),
+                tl.fps,
+                tl.duration,
+                tl.keys.len(),
+                tl.visemes.len(),
+                tl.output.display()
+            );
+        }
+        return Ok(());
+    }
+    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(tl.frame_count() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        b.set_prefix("rendering");
+        b
+    };
+    let summary = mien::render::render(&tl, &profiles, &Bar(bar.clone()))?;
+    bar.finish_and_clear();
+    if summary.held_back < 1.0 {
+        eprintln!(
+            "mien: note: some poses would fold the mesh and were held back (to {:.0}% at most)",
+            summary.held_back * 100.0
+        );
+    }
+    if !a.quiet {
+        say!(
+            "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s",
+            tl.output.display(),
+            summary.frames,
+            summary.width,
+            summary.height,
+            tl.duration,
+            summary.bytes as f64 / 1024.0,
+            summary.total_seconds
+        );
+    }
+    Ok(())
 }
 
 /// Parses `--set NAME=VALUE` into `faps`.

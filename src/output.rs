@@ -10,7 +10,12 @@ use crate::error::{Error, Place, Result};
 
 /// Refuses an output path that would overwrite an input or is a folder.
 pub fn check_target(target: &Path, inputs: &[&Path]) -> Result<()> {
-    if target.is_dir() {
+    check_target_kind(target, inputs, false)
+}
+
+/// [`check_target`], where `folder` says the output is itself a folder.
+pub fn check_target_kind(target: &Path, inputs: &[&Path], folder: bool) -> Result<()> {
+    if !folder && target.is_dir() {
         return Err(Error::bad(
             Place::new(target, ""),
             "the output is a folder",
@@ -19,7 +24,7 @@ pub fn check_target(target: &Path, inputs: &[&Path]) -> Result<()> {
     }
     for input in inputs {
         let same = match (std::fs::canonicalize(target), std::fs::canonicalize(input)) {
-            (Ok(a), Ok(b)) => a == b,
+            (Ok(a), Ok(b)) => a == b || (folder && b.starts_with(&a)),
             _ => false,
         };
         if same {

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::error::{Error, Place, Result, parse_toml, unknown_name_hint};
 use crate::fap::{Fap, FapVector, is_mouth};
 use crate::rig::RigParams;
 
@@ -133,21 +133,6 @@ struct RawProfile {
     lower_inner_lip: Option<f32>,
     #[serde(default)]
     set: BTreeMap<String, f32>,
-}
-
-fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
-    toml::from_str(text).map_err(|e| {
-        let at = match e.span() {
-            Some(span) => {
-                let before = &text[..span.start.min(text.len())];
-                let line = before.matches('\n').count() + 1;
-                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-                format!("line {line}, column {col}")
-            }
-            None => String::new(),
-        };
-        Error::bad(Place::new(file, at), e.message().to_string(), "")
-    })
 }
 
 struct States {

@@ -1,0 +1,84 @@
+//! APNG (png crate): every frame stored whole and lossless, with its delay as
+//! the exact fraction 1/fps (or ms when fps is fractional) and the loop count.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+
+use super::{ClipInfo, FrameSink, make_parent, temp_beside};
+use crate::error::{Error, Result};
+use crate::timeline::Repeat;
+
+pub struct ApngSink {
+    target: PathBuf,
+    tmp: PathBuf,
+    writer: Option<png::Writer<BufWriter<File>>>,
+}
+
+fn png_err(file: &Path, e: png::EncodingError) -> Error {
+    Error::io(file, "cannot write the APNG", std::io::Error::other(e))
+}
+
+/// The frame delay as (numerator, denominator) seconds.
+pub fn frame_delay(fps: f64) -> (u16, u16) {
+    if fps.fract() == 0.0 && fps <= u16::MAX as f64 {
+        (1, fps as u16)
+    } else {
+        (((1000.0 / fps).round().clamp(1.0, u16::MAX as f64)) as u16, 1000)
+    }
+}
+
+impl ApngSink {
+    pub fn create(target: &Path, clip: &ClipInfo) -> Result<ApngSink> {
+        make_parent(target)?;
+        let tmp = temp_beside(target);
+        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create the output", e))?;
+        let mut enc = png::Encoder::new(BufWriter::new(file), clip.width, clip.height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let plays = match clip.repeat {
+            Repeat::Forever => 0,
+            Repeat::Once => 1,
+            Repeat::Times(n) => n as u32 + 1,
+        };
+        let frames = u32::try_from(clip.frames).unwrap_or(u32::MAX);
+        enc.set_animated(frames, plays).map_err(|e| png_err(target, e))?;
+        let (num, den) = frame_delay(clip.fps);
+        enc.set_frame_delay(num, den).map_err(|e| png_err(target, e))?;
+        let writer = enc.write_header().map_err(|e| png_err(target, e))?;
+        Ok(ApngSink {
+            target: target.into(),
+            tmp,
+            writer: Some(writer),
+        })
+    }
+}
+
+impl FrameSink for ApngSink {
+    fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
+        let w = self.writer.as_mut().expect("push after finish");
+        for f in frames {
+            w.write_image_data(f.as_raw()).map_err(|e| png_err(&self.target, e))?;
+        }
+        Ok(())
+    }
+
+    fn finish(mut self: Box<Self>) -> Result<u64> {
+        let w = self.writer.take().expect("finish once");
+        w.finish().map_err(|e| png_err(&self.target, e))?;
+        std::fs::rename(&self.tmp, &self.target)
+            .map_err(|e| Error::io(&self.target, "cannot move the output into place", e))?;
+        Ok(std::fs::metadata(&self.target).map(|m| m.len()).unwrap_or(0))
+    }
+}
+
+impl Drop for ApngSink {
+    fn drop(&mut self) {
+        // Unfinished (an error or a cancel): leave no temporary file behind.
+        if self.writer.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}

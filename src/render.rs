@@ -1,0 +1,160 @@
+//! A timeline → an animated file: the face loaded (and framed to `size`),
+//! every frame's FAP vector sampled, frames rendered in parallel a window at
+//! a time and handed in order to the encoder. Memory is bounded by the
+//! window, not by the clip's length.
+
+use std::time::Instant;
+
+use image::RgbaImage;
+use image::imageops::{FilterType, resize};
+use rayon::prelude::*;
+
+use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif::GifSink, gif::clip_palette, png_seq::PngSequenceSink};
+use crate::error::{Error, Place, Result};
+use crate::face::{self, Face};
+use crate::fap::FapVector;
+use crate::profile::Profiles;
+use crate::sequence::Sequence;
+use crate::timeline::{Format, Timeline};
+use crate::{Subject, load_image, output};
+
+/// Told how far the render has come; returning false stops it (the output
+/// is then not written).
+pub trait Progress: Sync {
+    fn advance(&self, frames: u64) -> bool;
+}
+
+/// No progress reporting.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn advance(&self, _: u64) -> bool {
+        true
+    }
+}
+
+/// What a finished render did.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub frames: usize,
+    pub width: u32,
+    pub height: u32,
+    pub bytes: u64,
+    /// Seconds spent rendering frames (warp + mouth) and encoding, summed
+    /// over threads' wall time per window.
+    pub render_seconds: f64,
+    pub encode_seconds: f64,
+    pub total_seconds: f64,
+    /// The smallest share of a pose the fold guard let through (1 = never
+    /// needed).
+    pub held_back: f32,
+}
+
+/// Frames per window: enough to keep every core busy.
+fn window() -> usize {
+    (rayon::current_num_threads() * 2).max(4)
+}
+
+/// Loads the timeline's face; with `size`, a square around the face scaled
+/// to `size` × `size` (the points scaled with it).
+pub fn load_subject(tl: &Timeline) -> Result<Subject> {
+    let image = load_image(&tl.face)?;
+    let (landmarks, dims) = face::load_landmarks(&tl.landmarks)?;
+    if let Some((w, h)) = dims
+        && (w, h) != image.dimensions()
+    {
+        return Err(Error::bad(
+            Place::new(&tl.landmarks, "key `image`"),
+            format!(
+                "the points were placed on a {w}×{h} image, but {} is {}×{}",
+                tl.face.display(),
+                image.width(),
+                image.height()
+            ),
+            "use the landmarks made for this image",
+        ));
+    }
+    let Some(size) = tl.size else {
+        return Subject::new(image, landmarks, &tl.face, &tl.landmarks);
+    };
+    let probe = Face::new(landmarks.clone(), image.width(), image.height(), &tl.landmarks)?;
+    let (x, y, side) = probe.frame(0.35);
+    let crop = image::imageops::crop_imm(&image, x, y, side, side).to_image();
+    let scaled = resize(&crop, size, size, FilterType::CatmullRom);
+    let k = size as f32 / side as f32;
+    let origin = glam::Vec2::new(x as f32, y as f32);
+    let moved = landmarks.map(|p| ((p - origin) * k).clamp(glam::Vec2::ZERO, glam::Vec2::splat(size as f32)));
+    Subject::new(scaled, moved, &tl.face, &tl.landmarks)
+}
+
+/// Every frame's FAP vector, in order.
+pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
+    let seq = Sequence::new(tl);
+    (0..tl.frame_count()).map(|i| seq.at(tl.frame_time(i))).collect()
+}
+
+/// Renders `tl` to its output.
+pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Result<Summary> {
+    let start = Instant::now();
+    output::check_target_kind(
+        &tl.output,
+        &[&tl.face, &tl.landmarks, &tl.file],
+        tl.format == Format::PngSequence,
+    )?;
+    let subject = load_subject(tl)?;
+    let faps = frame_faps(tl);
+    let (w, h) = subject.image().dimensions();
+    let clip = ClipInfo {
+        width: w,
+        height: h,
+        frames: faps.len(),
+        fps: tl.fps,
+        repeat: tl.repeat,
+    };
+    let draw = |v: &FapVector| -> (RgbaImage, f32) {
+        let (img, limited) = subject.render(&profiles.rig, v);
+        (img, limited.scale)
+    };
+    let mut sink: Box<dyn FrameSink> = match tl.format {
+        Format::Gif => {
+            // One palette for the clip, from frames spread over it.
+            let picks: Vec<usize> = (0..8).map(|k| k * (faps.len() - 1) / 7).collect();
+            let samples: Vec<RgbaImage> = picks.par_iter().map(|&i| draw(&faps[i]).0).collect();
+            let refs: Vec<&RgbaImage> = samples.iter().collect();
+            let has_alpha = subject.image().pixels().any(|p| p.0[3] < 128);
+            Box::new(GifSink::create(&tl.output, &clip, clip_palette(&refs), has_alpha)?)
+        }
+        Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
+        Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
+    };
+    let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);
+    for chunk in faps.chunks(window()) {
+        let t = Instant::now();
+        let frames: Vec<(RgbaImage, f32)> = chunk.par_iter().map(draw).collect();
+        render_s += t.elapsed().as_secs_f64();
+        held = frames.iter().map(|f| f.1).fold(held, f32::min);
+        let t = Instant::now();
+        sink.push(frames.into_iter().map(|f| f.0).collect())?;
+        encode_s += t.elapsed().as_secs_f64();
+        if !progress.advance(chunk.len() as u64) {
+            return Err(Error::bad(
+                Place::new(&tl.file, ""),
+                "stopped before the end",
+                "nothing was written",
+            ));
+        }
+    }
+    let t = Instant::now();
+    let bytes = sink.finish()?;
+    encode_s += t.elapsed().as_secs_f64();
+    Ok(Summary {
+        frames: faps.len(),
+        width: w,
+        height: h,
+        bytes,
+        render_seconds: render_s,
+        encode_seconds: encode_s,
+        total_seconds: start.elapsed().as_secs_f64(),
+        held_back: held,
+    })
+}

@@ -1,0 +1,188 @@
+//! Timeline × time → FAP vector (SPEC §7): expression keys eased into each
+//! other (the `keyframe` crate, with the arriving key's easing), visemes
+//! owning the mouth while they sound, with attack and release ramps so that
+//! neighbours blend (coarticulation), and automatic blinks.
+//!
+//! Pure: `at(t)` depends on `t` alone, so frames can be computed in any order.
+
+use keyframe::Keyframe;
+
+use crate::fap::{FAPS, Fap, FapVector, N_FAPS};
+use crate::timeline::{Seconds, Timeline, VisemeCue};
+
+/// Viseme ramps (SPEC §7 defaults): full at the cue's start after ramping in
+/// over `ATTACK` before it; fading over `RELEASE` after its end.
+pub const ATTACK: Seconds = 0.06;
+pub const RELEASE: Seconds = 0.08;
+
+/// Blink shape, after Live2D's defaults: closing, shut, opening (s).
+pub const BLINK_CLOSE: Seconds = 0.10;
+pub const BLINK_SHUT: Seconds = 0.05;
+pub const BLINK_OPEN: Seconds = 0.15;
+
+/// FAPs a viseme owns while active: jaw, inner lips, WIDE and SNEER. The
+/// smile stays with the expression.
+pub fn viseme_owns(f: Fap) -> bool {
+    matches!(f.number(), 3..=11 | 53..=58)
+}
+
+const LIDS: [Fap; 4] = [
+    Fap::CloseTLEyelid,
+    Fap::CloseTREyelid,
+    Fap::CloseBLEyelid,
+    Fap::CloseBREyelid,
+];
+
+/// A timeline ready to be sampled.
+pub struct Sequence {
+    /// Keyframe i carries the easing of key i + 1 (keyframe applies a key's
+    /// easing on the way to the next; SPEC puts it on the arriving key).
+    frames: Vec<Keyframe<[f32; N_FAPS]>>,
+    sets_lids: Vec<bool>,
+    visemes: Vec<VisemeCue>,
+    /// Blink start times.
+    blinks: Vec<Seconds>,
+}
+
+/// SplitMix64: a few lines of well-known, seedable randomness for blink
+/// jitter (no crate needed, same numbers on every platform).
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Blink start times up to `until`: the first after 0.3–1.0 × `every`, then
+/// intervals of 0.6–1.4 × `every`, drawn from `seed`.
+pub fn blink_times(every: Seconds, seed: u64, until: Seconds) -> Vec<Seconds> {
+    let mut rng = SplitMix(seed);
+    let mut t = every * (0.3 + 0.7 * rng.next_unit());
+    let mut out = Vec::new();
+    while t < until {
+        out.push(t);
+        t += every * (0.6 + 0.8 * rng.next_unit());
+    }
+    out
+}
+
+/// How closed a blink that starts at `start` is at `t` (0 open, 1 shut).
+pub fn blink_closure(start: Seconds, t: Seconds) -> f64 {
+    let dt = t - start;
+    let smooth = |x: f64| x * x * (3.0 - 2.0 * x);
+    if dt < 0.0 {
+        0.0
+    } else if dt < BLINK_CLOSE {
+        smooth(dt / BLINK_CLOSE)
+    } else if dt < BLINK_CLOSE + BLINK_SHUT {
+        1.0
+    } else if dt < BLINK_CLOSE + BLINK_SHUT + BLINK_OPEN {
+        1.0 - smooth((dt - BLINK_CLOSE - BLINK_SHUT) / BLINK_OPEN)
+    } else {
+        0.0
+    }
+}
+
+/// Weight of a viseme cue at `t`: 0 → 1 over the attack before its start,
+/// 1 until its end, 1 → 0 over the release (smoothstep ramps).
+pub fn cue_weight(cue: &VisemeCue, t: Seconds) -> f64 {
+    let smooth = |x: f64| {
+        let x = x.clamp(0.0, 1.0);
+        x * x * (3.0 - 2.0 * x)
+    };
+    if t < cue.at {
+        smooth(1.0 - (cue.at - t) / ATTACK)
+    } else if t <= cue.end {
+        1.0
+    } else {
+        smooth(1.0 - (t - cue.end) / RELEASE)
+    }
+}
+
+impl Sequence {
+    pub fn new(tl: &Timeline) -> Sequence {
+        let frames = tl
+            .keys
+            .iter()
+            .enumerate()
+            .map(|(i, k)| {
+                let ease = tl.keys.get(i + 1).map_or(crate::ease::Ease::Linear, |next| next.ease);
+                Keyframe::new_dynamic(k.faps.0, k.at, ease.function())
+            })
+            .collect();
+        let blinks = tl
+            .blink
+            .map_or_else(Vec::new, |b| blink_times(b.every, b.seed, tl.duration));
+        Sequence {
+            frames,
+            sets_lids: tl.keys.iter().map(|k| k.sets_lids).collect(),
+            visemes: tl.visemes.clone(),
+            blinks,
+        }
+    }
+
+    /// Index of the last key at or before `t`, if any.
+    fn segment(&self, t: Seconds) -> Option<usize> {
+        let n = self.frames.partition_point(|k| k.time() <= t);
+        n.checked_sub(1)
+    }
+
+    /// The expression alone (keys only) at `t`.
+    pub fn expression_at(&self, t: Seconds) -> FapVector {
+        match self.segment(t) {
+            None => self
+                .frames
+                .first()
+                .map_or(FapVector::neutral(), |k| FapVector(k.value())),
+            Some(i) if i + 1 >= self.frames.len() => FapVector(self.frames[i].value()),
+            Some(i) => FapVector(self.frames[i].tween_to(&self.frames[i + 1], t)),
+        }
+    }
+
+    /// Whether a key around `t` sets the lids itself (blinks keep off).
+    fn lids_set_at(&self, t: Seconds) -> bool {
+        match self.segment(t) {
+            None => self.sets_lids.first().copied().unwrap_or(false),
+            Some(i) => self.sets_lids[i] || self.sets_lids.get(i + 1).copied().unwrap_or(false),
+        }
+    }
+
+    /// The full FAP vector at `t`.
+    pub fn at(&self, t: Seconds) -> FapVector {
+        let mut v = self.expression_at(t);
+        // Visemes: a weighted blend of the active cues; the expression's own
+        // mouth keeps whatever weight they leave.
+        let active: Vec<(f64, &VisemeCue)> = self
+            .visemes
+            .iter()
+            .map(|c| (cue_weight(c, t), c))
+            .filter(|(w, _)| *w > 0.0)
+            .collect();
+        let total: f64 = active.iter().map(|(w, _)| w).sum();
+        if total > 0.0 {
+            let norm = total.max(1.0);
+            let keep = (1.0 - total).max(0.0);
+            for info in FAPS.iter().filter(|i| viseme_owns(i.fap)) {
+                let mouth: f64 = active.iter().map(|(w, c)| w / norm * c.faps.get(info.fap) as f64).sum();
+                v.set(info.fap, (mouth + keep * v.get(info.fap) as f64) as f32);
+            }
+        }
+        // Blinks close the lids toward shut from wherever they are.
+        if !self.blinks.is_empty() && !self.lids_set_at(t) {
+            let i = self.blinks.partition_point(|&s| s <= t);
+            let closure = i.checked_sub(1).map_or(0.0, |k| blink_closure(self.blinks[k], t));
+            if closure > 0.0 {
+                for f in LIDS {
+                    v.set(f, v.get(f) * (1.0 - closure as f32));
+                }
+            }
+        }
+        v
+    }
+}

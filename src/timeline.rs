@@ -1,0 +1,450 @@
+//! Timeline files (SPEC §7) → a validated [`Timeline`]: paths resolved against
+//! the file's folder, names resolved to FAP vectors, units converted, every
+//! value checked. TOML and JSON share one serde schema; errors name the file,
+//! the line and column (syntax) or the key and its time (meaning), and what
+//! to do.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::ease::{self, Ease};
+use crate::error::{Error, Place, Result, parse_json, parse_toml, unknown_name_hint};
+use crate::fap::{Fap, FapVector};
+use crate::profile::Profiles;
+
+/// Time in seconds.
+pub type Seconds = f64;
+
+/// Highest frame rate a GIF can show (delays are whole 1/100 s; 2 cs = 50 fps).
+pub const GIF_MAX_FPS: f64 = 50.0;
+/// Default length of the last viseme when it gives no `duration` (s).
+pub const LAST_VISEME: Seconds = 0.25;
+/// Time added after the last event when `duration` is not given (s).
+pub const TAIL: Seconds = 0.5;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTimeline {
+    face: String,
+    landmarks: String,
+    fps: Option<f64>,
+    duration: Option<f64>,
+    size: Option<u32>,
+    #[serde(rename = "loop")]
+    looping: Option<RawLoop>,
+    output: Option<String>,
+    blink: Option<RawBlink>,
+    lipsync: Option<toml::Value>,
+    #[serde(default)]
+    keys: Vec<RawKey>,
+    #[serde(default)]
+    visemes: Vec<RawViseme>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawLoop {
+    Forever(bool),
+    Count(i64),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBlink {
+    every: f64,
+    #[serde(default = "default_seed")]
+    seed: u64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawKey {
+    at: f64,
+    expression: String,
+    amount: Option<f64>,
+    ease: Option<String>,
+    #[serde(default)]
+    set: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawViseme {
+    at: f64,
+    viseme: String,
+    duration: Option<f64>,
+}
+
+/// How often the animation plays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Repeat {
+    Forever,
+    /// Plays once, then this many more times.
+    Times(u16),
+    Once,
+}
+
+/// What the output is, by its name (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Gif,
+    Apng,
+    /// A folder of `frame_0001.png` …
+    PngSequence,
+}
+
+impl Format {
+    pub fn of(path: &Path, written: &str) -> Option<Format> {
+        if written.ends_with('/') || written.ends_with(std::path::MAIN_SEPARATOR) {
+            return Some(Format::PngSequence);
+        }
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "gif" => Some(Format::Gif),
+            "png" | "apng" => Some(Format::Apng),
+            _ => None,
+        }
+    }
+}
+
+/// One expression key, resolved.
+#[derive(Debug, Clone)]
+pub struct Key {
+    pub at: Seconds,
+    /// The profile scaled by `amount`, with the key's `set` applied.
+    pub faps: FapVector,
+    /// Shapes the transition that arrives at this key.
+    pub ease: Ease,
+    /// The key sets a lid FAP itself: automatic blinks keep off it.
+    pub sets_lids: bool,
+}
+
+/// One viseme event, resolved: the mouth shape holds from `at` to `end`.
+#[derive(Debug, Clone)]
+pub struct VisemeCue {
+    pub at: Seconds,
+    pub end: Seconds,
+    pub faps: FapVector,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blink {
+    pub every: Seconds,
+    pub seed: u64,
+}
+
+/// A validated timeline; rendering it fails only on I/O.
+#[derive(Debug, Clone)]
+pub struct Timeline {
+    pub file: PathBuf,
+    pub face: PathBuf,
+    pub landmarks: PathBuf,
+    pub fps: f64,
+    pub duration: Seconds,
+    pub size: Option<u32>,
+    pub repeat: Repeat,
+    pub output: PathBuf,
+    pub format: Format,
+    pub blink: Option<Blink>,
+    pub keys: Vec<Key>,
+    pub visemes: Vec<VisemeCue>,
+}
+
+/// Command-line values that win over the file's.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub output: Option<String>,
+    pub fps: Option<f64>,
+    pub size: Option<u32>,
+}
+
+impl Timeline {
+    /// Number of frames: round(duration × fps) (SPEC §7), at least one.
+    pub fn frame_count(&self) -> usize {
+        ((self.duration * self.fps).round() as usize).max(1)
+    }
+    /// Time shown by frame `i`.
+    pub fn frame_time(&self, i: usize) -> Seconds {
+        i as f64 / self.fps
+    }
+}
+
+/// Reads and resolves a timeline file.
+pub fn load(file: &Path, profiles: &Profiles, overrides: &Overrides) -> Result<Timeline> {
+    let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, "cannot read the timeline", e))?;
+    parse(&text, file, profiles, overrides)
+}
+
+/// Parses timeline text (TOML or JSON, by the file's extension) and resolves it.
+pub fn parse(text: &str, file: &Path, profiles: &Profiles, overrides: &Overrides) -> Result<Timeline> {
+    let ext = file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let raw: RawTimeline = match ext.as_deref() {
+        Some("toml") => parse_toml(text, file)?,
+        Some("json") => parse_json(text, file)?,
+        _ => {
+            return Err(Error::Unsupported {
+                place: Place::new(file, ""),
+                what: "unknown timeline file type".into(),
+                hint: "name it .toml or .json".into(),
+            });
+        }
+    };
+    resolve(raw, file, profiles, overrides)
+}
+
+fn bad(file: &Path, at: impl Into<String>, what: impl Into<String>, hint: impl Into<String>) -> Error {
+    Error::bad(Place::new(file, at), what, hint)
+}
+
+fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(bad(
+            file,
+            at,
+            format!("time {x} is not a finite, non-negative number of seconds"),
+            "",
+        ))
+    }
+}
+
+fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -> Result<Timeline> {
+    let dir = file.parent().unwrap_or(Path::new(""));
+    if raw.lipsync.is_some() {
+        return Err(Error::Unsupported {
+            place: Place::new(file, "key `lipsync`"),
+            what: "lip-sync files are not read yet".into(),
+            hint: "write the mouth shapes as [[visemes]] for now".into(),
+        });
+    }
+    let fps = ov.fps.or(raw.fps).unwrap_or(25.0);
+    let fps_place = if ov.fps.is_some() { "--fps" } else { "key `fps`" };
+    if !(fps.is_finite() && fps > 0.0) {
+        return Err(bad(
+            file,
+            fps_place,
+            format!("fps {fps} must be a positive number"),
+            "e.g. fps = 25",
+        ));
+    }
+    let size = ov.size.or(raw.size);
+    if let Some(s) = size
+        && !(16..=4096).contains(&s)
+    {
+        let at = if ov.size.is_some() { "--size" } else { "key `size`" };
+        return Err(bad(
+            file,
+            at,
+            format!("size {s} is outside 16..4096"),
+            "a sticker is usually 512",
+        ));
+    }
+    let repeat = match raw.looping {
+        None | Some(RawLoop::Forever(true)) => Repeat::Forever,
+        Some(RawLoop::Forever(false)) => Repeat::Once,
+        Some(RawLoop::Count(n)) if (0..=u16::MAX as i64).contains(&n) => {
+            if n == 0 {
+                Repeat::Once
+            } else {
+                Repeat::Times(n as u16)
+            }
+        }
+        Some(RawLoop::Count(n)) => {
+            return Err(bad(
+                file,
+                "key `loop`",
+                format!("loop {n} is not a repeat count"),
+                "write true, false or 0..65535",
+            ));
+        }
+    };
+    let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("mien");
+    let (output, written) = match (&ov.output, &raw.output) {
+        (Some(o), _) => (PathBuf::from(o), o.clone()),
+        (None, Some(o)) => (dir.join(o), o.clone()),
+        (None, None) => (PathBuf::from("out").join(format!("{stem}.gif")), format!("{stem}.gif")),
+    };
+    let format = Format::of(&output, &written).ok_or_else(|| {
+        let at = if ov.output.is_some() { "-o" } else { "key `output`" };
+        bad(
+            file,
+            at,
+            format!("cannot tell the format of {written:?}"),
+            "end it in .gif, .png (APNG) or / (a folder of PNG frames)",
+        )
+    })?;
+    if format == Format::Gif && fps > GIF_MAX_FPS {
+        return Err(bad(
+            file,
+            fps_place,
+            format!("{fps} fps is more than a GIF can show ({GIF_MAX_FPS} at most: its delays are whole 1/100 s)"),
+            "lower fps, or write an APNG (.png)",
+        ));
+    }
+    let blink = match raw.blink {
+        Some(b) if b.every.is_finite() && b.every >= 0.5 => Some(Blink {
+            every: b.every,
+            seed: b.seed,
+        }),
+        Some(b) => {
+            return Err(bad(
+                file,
+                "key `blink.every`",
+                format!("{} s between blinks is too short", b.every),
+                "blink every 0.5 s or more (people blink every 2–6 s)",
+            ));
+        }
+        None => None,
+    };
+    let mut keys = Vec::with_capacity(raw.keys.len());
+    for (i, k) in raw.keys.iter().enumerate() {
+        let at_s = format!("keys[{i}]");
+        let at = finite_time(k.at, file, &format!("{at_s}.at"))?;
+        let place = format!("{at_s} (at {at} s)");
+        if let Some(prev) = keys.last().map(|k: &Key| k.at)
+            && at < prev
+        {
+            return Err(bad(
+                file,
+                &place,
+                format!("comes before the key above it (at {prev} s)"),
+                "list keys in time order",
+            ));
+        }
+        let profile = profiles.expression(&k.expression, Place::new(file, format!("{place}.expression")))?;
+        let amount = k.amount.unwrap_or(1.0);
+        if !amount.is_finite() {
+            return Err(bad(
+                file,
+                format!("{place}.amount"),
+                format!("amount {amount} is not a finite number"),
+                "0 = neutral, 1 = the profile, above 1 exaggerates",
+            ));
+        }
+        let ease = match &k.ease {
+            None => Ease::Linear,
+            Some(name) => Ease::parse(name).ok_or_else(|| {
+                let known = ease::names();
+                let known: Vec<&str> = known.iter().map(String::as_str).collect();
+                bad(
+                    file,
+                    format!("{place}.ease"),
+                    format!("unknown easing {name:?}"),
+                    unknown_name_hint(name, &known),
+                )
+            })?,
+        };
+        let mut faps = profile.faps.scaled(amount as f32);
+        let mut sets_lids = false;
+        for (name, value) in &k.set {
+            let fap = Fap::from_name(name).ok_or_else(|| {
+                bad(
+                    file,
+                    format!("{place}.set.{name}"),
+                    format!("unknown FAP name {name:?}"),
+                    unknown_name_hint(name, &Fap::names()),
+                )
+            })?;
+            if !value.is_finite() {
+                return Err(bad(
+                    file,
+                    format!("{place}.set.{name}"),
+                    format!("{value} is not a finite number"),
+                    "",
+                ));
+            }
+            faps.set(fap, *value as f32);
+            sets_lids |= (19..=22).contains(&fap.number());
+        }
+        keys.push(Key {
+            at,
+            faps,
+            ease,
+            sets_lids,
+        });
+    }
+    let mut visemes: Vec<VisemeCue> = Vec::with_capacity(raw.visemes.len());
+    for (i, v) in raw.visemes.iter().enumerate() {
+        let at = finite_time(v.at, file, &format!("visemes[{i}].at"))?;
+        let place = format!("visemes[{i}] (at {at} s)");
+        if let Some(prev) = visemes.last()
+            && at < prev.at
+        {
+            return Err(bad(
+                file,
+                &place,
+                format!("comes before the viseme above it (at {} s)", prev.at),
+                "list visemes in time order",
+            ));
+        }
+        let faps = profiles
+            .viseme(&v.viseme, Place::new(file, format!("{place}.viseme")))?
+            .faps;
+        let end = match v.duration {
+            Some(d) if d.is_finite() && d > 0.0 => at + d,
+            Some(d) => {
+                return Err(bad(
+                    file,
+                    format!("{place}.duration"),
+                    format!("duration {d} must be a positive number of seconds"),
+                    "",
+                ));
+            }
+            None => raw.visemes.get(i + 1).map_or(at + LAST_VISEME, |next| next.at.max(at)),
+        };
+        visemes.push(VisemeCue { at, end, faps });
+    }
+    if keys.is_empty() && visemes.is_empty() {
+        return Err(bad(
+            file,
+            "",
+            "no [[keys]] and no [[visemes]]: nothing to animate",
+            "add at least one key, e.g. [[keys]] at = 0.0 expression = \"smile\"",
+        ));
+    }
+    let last_event = keys
+        .iter()
+        .map(|k| k.at)
+        .chain(visemes.iter().map(|v| v.end))
+        .fold(0.0, f64::max);
+    let duration = match raw.duration {
+        Some(d) if d.is_finite() && d > 0.0 => d,
+        Some(d) => {
+            return Err(bad(
+                file,
+                "key `duration`",
+                format!("duration {d} must be a positive number of seconds"),
+                "or leave it out: the last event's end + 0.5 s",
+            ));
+        }
+        None => last_event + TAIL,
+    };
+    if (duration * fps).round() < 1.0 {
+        return Err(bad(
+            file,
+            "key `duration`",
+            format!("{duration} s at {fps} fps is not one frame"),
+            "make the clip longer",
+        ));
+    }
+    Ok(Timeline {
+        file: file.to_path_buf(),
+        face: dir.join(&raw.face),
+        landmarks: dir.join(&raw.landmarks),
+        fps,
+        duration,
+        size,
+        repeat,
+        output,
+        format,
+        blink,
+        keys,
+        visemes,
+    })
+}
