@@ -349,14 +349,17 @@ fn render(a: RenderArgs) -> Result<()> {
     }
     if !a.quiet {
         say!(
-            "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s",
+            "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
+             (frames {:.0}/s, encoding {:.0}/s)",
             tl.output.display(),
             summary.frames,
             summary.width,
             summary.height,
             tl.duration,
             summary.bytes as f64 / 1024.0,
-            summary.total_seconds
+            summary.total_seconds,
+            summary.frames as f64 / summary.render_seconds.max(1e-9),
+            summary.frames as f64 / summary.encode_seconds.max(1e-9),
         );
     }
     Ok(())

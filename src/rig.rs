@@ -41,6 +41,9 @@ pub struct RigParams {
     /// Share of a corner's lift (SMILE) that the lip mid points on its side
     /// follow. SPEC moves only the corners (0).
     pub smile_follow: f32,
+    /// Share of a side inner-lip point's motion (FAPs 8–11) that the outer
+    /// mid point beside it follows. SPEC moves only the inner point (0).
+    pub inner_follow: f32,
     /// Whether the iris points close with the lids (SPEC leaves them put).
     pub iris_follow_lids: bool,
 }
@@ -61,6 +64,7 @@ impl Default for RigParams {
             cheek_follow: 0.3,
             wide_follow: 0.0,
             smile_follow: 0.0,
+            inner_follow: 0.0,
             iris_follow_lids: false,
         }
     }
@@ -209,11 +213,22 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         own.add(id, dir * (v.delta(fap) * params.k_sneer * u.sns[k]));
     }
     // Inner lips: the upper moves down, the lower up, by (v − 1) × k_lip × LIPS.
-    for (fap, id) in [(Fap::LowerTMidlip, 57), (Fap::LowerTLipLm, 56), (Fap::LowerTLipRm, 58)] {
-        own.add(id, -up * (v.delta(fap) * params.k_lip * u.lips));
-    }
-    for (fap, id) in [(Fap::RaiseBMidlip, 65), (Fap::RaiseBLipLm, 64), (Fap::RaiseBLipRm, 66)] {
-        own.add(id, up * (v.delta(fap) * params.k_lip * u.lips));
+    // The outer mid point beside a side point (52 by 58, 54 by 56, 60 by 66,
+    // 62 by 64) follows by `inner_follow`, so the lip keeps its thickness.
+    let inner: [(Fap, u8, Option<u8>, f32); 6] = [
+        (Fap::LowerTMidlip, 57, None, -1.0),
+        (Fap::LowerTLipLm, 56, Some(54), -1.0),
+        (Fap::LowerTLipRm, 58, Some(52), -1.0),
+        (Fap::RaiseBMidlip, 65, None, 1.0),
+        (Fap::RaiseBLipLm, 64, Some(62), 1.0),
+        (Fap::RaiseBLipRm, 66, Some(60), 1.0),
+    ];
+    for (fap, id, partner, sign) in inner {
+        let m = up * (sign * v.delta(fap) * params.k_lip * u.lips);
+        own.add(id, m);
+        if let Some(o) = partner {
+            own.add(o, m * params.inner_follow);
+        }
     }
     // Outer mid points 53 and 61 follow their lip neighbours and the inner mid
     // point next to them (SPEC §3, unnamed points).

@@ -329,3 +329,108 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     }
     out
 }
+
+#[test]
+fn render_writes_the_clip_and_check_renders_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = root().join("timelines/wink.toml");
+    let out = dir.path().join("wink.gif");
+    let o = mien(&["render", tl.to_str().unwrap(), "--check"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("40 frames"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let o = mien(&[
+        "render",
+        tl.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "96",
+        "--fps",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("16 frames") && said.contains("96×96"), "{said}");
+    assert!(out.exists());
+    let o = mien(&["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success() && o.stdout.is_empty() && o.stderr.is_empty());
+}
+
+#[test]
+fn bad_timelines_exit_1_and_leave_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let face = sample("sample.png");
+    let json = sample("sample.json");
+    let head = format!("face = {face:?}\nlandmarks = {json:?}\n");
+    let key = "[[keys]]\nat = 0\nexpression = \"smile\"\n";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        ("syntax.toml", format!("{head}[[keys]\n"), vec!["syntax.toml", "line 3"]),
+        (
+            "name.toml",
+            format!("{head}[[keys]]\nat = 0\nexpression = \"smiel\"\n"),
+            vec!["keys[0] (at 0 s).expression", "did you mean `smile`"],
+        ),
+        (
+            "order.toml",
+            format!("{head}[[keys]]\nat = 1\nexpression = \"smile\"\n[[keys]]\nat = 0.2\nexpression = \"laugh\"\n"),
+            vec!["keys[1] (at 0.2 s)", "time order"],
+        ),
+        ("fps.toml", format!("{head}fps = 60\n{key}"), vec!["fps", "APNG"]),
+        (
+            "noface.toml",
+            format!("face = \"nowhere.png\"\nlandmarks = {json:?}\n{key}"),
+            vec!["nowhere.png"],
+        ),
+        (
+            "lips.toml",
+            format!("{head}lipsync = {{ file = \"a.tsv\" }}\n{key}"),
+            vec!["lipsync", "not read yet"],
+        ),
+        (
+            "empty.json",
+            "{\"face\": \"a.png\"".to_string(),
+            vec!["empty.json", "line 1"],
+        ),
+    ];
+    for (name, text, mention) in cases {
+        let tl = dir.path().join(name);
+        std::fs::write(&tl, text).unwrap();
+        let out = dir.path().join(format!("{name}.gif"));
+        fails(
+            &["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap()],
+            &out,
+            &mention,
+        );
+        assert!(!out.exists());
+    }
+    // A failed render keeps the previous output.
+    let out = dir.path().join("keep.gif");
+    std::fs::write(&out, b"previous").unwrap();
+    let tl = dir.path().join("name.toml");
+    fails(
+        &["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap()],
+        &out,
+        &["smiel"],
+    );
+    // An output that is the face picture itself (an APNG named like it) is
+    // refused, and the picture is untouched.
+    let face_copy = dir.path().join("face.png");
+    std::fs::copy(&face, &face_copy).unwrap();
+    let good = dir.path().join("good.toml");
+    std::fs::write(
+        &good,
+        format!("face = \"face.png\"\nlandmarks = {json:?}\noutput = \"face.png\"\n{key}"),
+    )
+    .unwrap();
+    let before = std::fs::read(&face_copy).unwrap();
+    let o = mien(&["render", good.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is the input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&face_copy).unwrap(), before);
+    let o = mien(&["render", good.to_str().unwrap(), "--lipsync", "x.tsv"]);
+    assert_eq!(o.status.code(), Some(1));
+}

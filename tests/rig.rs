@@ -134,8 +134,16 @@ fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2
             };
             let m = -up * step * rig.k_lip * u.lips;
             add(id, m);
-            if id == 57 {
-                add(53, m); // 53 takes the vertical motion of 57
+            match id {
+                57 => add(53, m), // 53 takes the vertical motion of 57
+                56 => {
+                    add(54, m * rig.inner_follow);
+                    add(53, m * rig.inner_follow * 0.5); // mean of 52 and 54
+                }
+                _ => {
+                    add(52, m * rig.inner_follow);
+                    add(53, m * rig.inner_follow * 0.5);
+                }
             }
         }
         5 | 10 | 11 => {
@@ -146,8 +154,16 @@ fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2
             };
             let m = up * step * rig.k_lip * u.lips;
             add(id, m);
-            if id == 65 {
-                add(61, m);
+            match id {
+                65 => add(61, m),
+                64 => {
+                    add(62, m * rig.inner_follow);
+                    add(61, m * rig.inner_follow * 0.5);
+                }
+                _ => {
+                    add(60, m * rig.inner_follow);
+                    add(61, m * rig.inner_follow * 0.5);
+                }
             }
         }
         _ => unreachable!("FAP {n} is not one of the 31"),

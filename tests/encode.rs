@@ -1,0 +1,218 @@
+//! The encoders, decoded back: a GIF shows the rendered frames within a stated
+//! colour tolerance and with the input's transparency; an APNG has the right
+//! frames, delays and loop count and is lossless; a PNG sequence has its
+//! frames; thread count changes no byte.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+use mien::render::{Silent, frame_faps, load_subject, render};
+use mien::timeline::{self, Overrides, Timeline};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+const CLIP: &str = r#"face = "../faces/sample.png"
+landmarks = "../faces/sample.json"
+fps = 24
+size = 128
+loop = 2
+blink = { every = 1.0, seed = 5 }
+[[keys]]
+at = 0.0
+expression = "neutral"
+[[keys]]
+at = 0.5
+expression = "surprise"
+ease = "quad-out"
+[[keys]]
+at = 1.0
+expression = "laugh"
+[[visemes]]
+at = 0.3
+viseme = "oh"
+duration = 0.2
+"#;
+
+fn clip(output: &Path) -> Timeline {
+    let ov = Overrides {
+        output: Some(output.to_string_lossy().into_owned()),
+        ..Default::default()
+    };
+    timeline::parse(CLIP, &root().join("timelines/clip.toml"), &common::profiles(), &ov).unwrap()
+}
+
+/// The frames as mien renders them, before encoding.
+fn rendered(tl: &Timeline) -> Vec<RgbaImage> {
+    let s = load_subject(tl).unwrap();
+    let rig = common::profiles().rig;
+    frame_faps(tl).iter().map(|v| s.render(&rig, v).0).collect()
+}
+
+/// Decodes a GIF into displayed frames (composited with their disposal) and
+/// their delays, as a browser would show them.
+fn decode_gif(path: &Path) -> (Vec<RgbaImage>, Vec<u16>, gif::Repeat) {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let global = d.global_palette().unwrap().to_vec();
+    let (w, h) = (d.width() as u32, d.height() as u32);
+    let mut canvas = RgbaImage::new(w, h);
+    let (mut frames, mut delays) = (Vec::new(), Vec::new());
+    while let Some(f) = d.read_next_frame().unwrap() {
+        let pal = f.palette.clone().unwrap_or_else(|| global.clone());
+        for y in 0..f.height as u32 {
+            for x in 0..f.width as u32 {
+                let i = f.buffer[(y * f.width as u32 + x) as usize];
+                if Some(i) == f.transparent {
+                    continue;
+                }
+                let c = &pal[i as usize * 3..i as usize * 3 + 3];
+                canvas.put_pixel(
+                    f.left as u32 + x,
+                    f.top as u32 + y,
+                    image::Rgba([c[0], c[1], c[2], 255]),
+                );
+            }
+        }
+        frames.push(canvas.clone());
+        delays.push(f.delay);
+        if f.dispose == gif::DisposalMethod::Background {
+            for y in 0..f.height as u32 {
+                for x in 0..f.width as u32 {
+                    canvas.put_pixel(f.left as u32 + x, f.top as u32 + y, image::Rgba([0, 0, 0, 0]));
+                }
+            }
+        }
+    }
+    (frames, delays, d.repeat())
+}
+
+/// PSNR (dB) over the pixels that are opaque in `a`.
+fn psnr(a: &RgbaImage, b: &RgbaImage) -> f64 {
+    let (mut se, mut n) = (0.0f64, 0usize);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        if p.0[3] >= 128 {
+            for k in 0..3 {
+                let d = p.0[k] as f64 - q.0[k] as f64;
+                se += d * d;
+            }
+            n += 3;
+        }
+    }
+    let mse = se / n.max(1) as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
+}
+
+#[test]
+fn gif_decodes_back_to_the_rendered_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip.gif");
+    let tl = clip(&out);
+    let summary = render(&tl, &common::profiles(), &Silent).unwrap();
+    let want = rendered(&tl);
+    assert_eq!(summary.frames, want.len());
+    let (shown, delays, repeat) = decode_gif(&out);
+    assert_eq!(repeat, gif::Repeat::Finite(2));
+    // Identical frames are merged into one with their delays added: expand
+    // the decoded frames back to one per rendered frame by time.
+    let expected_delays = mien::encode::gif_delays(want.len(), tl.fps);
+    assert_eq!(
+        delays.iter().map(|&d| d as u32).sum::<u32>(),
+        expected_delays.iter().map(|&d| d as u32).sum::<u32>()
+    );
+    let mut per_frame = Vec::new();
+    let (mut k, mut left) = (0usize, delays[0] as i32);
+    for d in &expected_delays {
+        if left <= 0 {
+            k += 1;
+            left += delays[k] as i32;
+        }
+        per_frame.push(&shown[k]);
+        left -= *d as i32;
+    }
+    // Stated tolerance: every frame at least 38 dB PSNR over its opaque
+    // pixels (255 colours + dithering), and transparency exactly where the
+    // render is transparent (alpha < 128).
+    let mut worst = f64::INFINITY;
+    for (i, (w, s)) in want.iter().zip(&per_frame).enumerate() {
+        worst = worst.min(psnr(w, s));
+        for (p, q) in w.pixels().zip(s.pixels()) {
+            assert_eq!(p.0[3] >= 128, q.0[3] == 255, "frame {i}: transparency differs");
+        }
+    }
+    assert!(worst >= 38.0, "worst frame PSNR {worst:.1} dB");
+    assert!(
+        want.iter().any(|f| f.pixels().any(|p| p.0[3] == 0)),
+        "the sample face has a transparent background"
+    );
+}
+
+#[test]
+fn gif_bytes_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = |threads: usize| {
+        let out = dir.path().join(format!("t{threads}.gif"));
+        let tl = clip(&out);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&tl, &common::profiles(), &Silent).unwrap());
+        std::fs::read(&out).unwrap()
+    };
+    let one = bytes(1);
+    assert!(one == bytes(3), "1 and 3 threads differ");
+}
+
+#[test]
+fn apng_has_its_frames_delays_and_loops_losslessly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip.png");
+    let tl = clip(&out);
+    render(&tl, &common::profiles(), &Silent).unwrap();
+    let want = rendered(&tl);
+    let mut dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()))
+        .read_info()
+        .unwrap();
+    let actl = dec.info().animation_control.unwrap();
+    assert_eq!(actl.num_frames as usize, want.len());
+    assert_eq!(actl.num_plays, 3, "loop = 2: plays once and twice more");
+    let mut buf = vec![0; dec.output_buffer_size().unwrap()];
+    for (i, w) in want.iter().enumerate() {
+        dec.next_frame(&mut buf).unwrap();
+        let fc = dec.info().frame_control.unwrap();
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 24), "frame {i} delay");
+        assert!(buf[..w.as_raw().len()] == w.as_raw()[..], "frame {i} is not lossless");
+    }
+}
+
+#[test]
+fn png_sequence_is_a_folder_of_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("frames/");
+    let tl = clip(&out);
+    render(&tl, &common::profiles(), &Silent).unwrap();
+    let want = rendered(&tl);
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), want.len());
+    assert_eq!(names[0], "frame_0001.png");
+    assert_eq!(names.last().unwrap(), &format!("frame_{:04}.png", want.len()));
+    let third = image::open(out.join("frame_0003.png")).unwrap().to_rgba8();
+    assert!(third == want[2]);
+    // Rendering again replaces the folder whole; nothing stray is left beside it.
+    render(&tl, &common::profiles(), &Silent).unwrap();
+    let beside: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(beside.len(), 1, "{beside:?}");
+}

@@ -1,0 +1,345 @@
+//! Timelines and the sequencer (SPEC §7): frame counts and GIF delays, keys
+//! hit exactly, easings, coarticulation, blinks, and every example timeline
+//! parsed and rendered.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use mien::ease::Ease;
+use mien::encode::gif_delays;
+use mien::fap::Fap;
+use mien::sequence::{Sequence, blink_closure, blink_times};
+use mien::timeline::{self, Overrides, Timeline};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Parses TOML text as if it were `timelines/test.toml`.
+fn parse(text: &str) -> mien::Result<Timeline> {
+    timeline::parse(
+        text,
+        &root().join("timelines/test.toml"),
+        &common::profiles(),
+        &Overrides::default(),
+    )
+}
+
+const HEAD: &str = "face = \"../faces/sample.png\"\nlandmarks = \"../faces/sample.json\"\n";
+
+#[test]
+fn frame_counts_and_gif_delays_keep_exact_time() {
+    for (fps, duration) in [(24.0f64, 3.0f64), (25.0, 3.0), (30.0, 2.5), (24.0, 1.1)] {
+        let tl = parse(&format!(
+            "{HEAD}fps = {fps}\nduration = {duration}\n[[keys]]\nat = 0\nexpression = \"smile\"\n"
+        ))
+        .unwrap();
+        let n = tl.frame_count();
+        assert_eq!(n, (duration * fps).round() as usize);
+        assert_eq!(tl.frame_time(1), 1.0 / fps);
+        let delays = gif_delays(n, fps);
+        assert_eq!(delays.len(), n);
+        let mut total = 0u32;
+        for (i, d) in delays.iter().enumerate() {
+            total += *d as u32;
+            let exact = (i + 1) as f64 * 100.0 / fps;
+            assert!(
+                (total as f64 - exact).abs() <= 0.5,
+                "{fps} fps frame {i}: {total} cs vs {exact}"
+            );
+            let base = (100.0 / fps).floor() as u16;
+            assert!(*d == base || *d == base + 1, "{fps} fps delay {d}");
+        }
+    }
+    assert_eq!(gif_delays(6, 25.0), vec![4; 6]);
+    assert_eq!(gif_delays(6, 24.0), vec![4, 4, 5, 4, 4, 4]);
+    assert_eq!(gif_delays(3, 30.0), vec![3, 4, 3]);
+}
+
+#[test]
+fn default_duration_and_output() {
+    let tl = parse(&format!(
+        "{HEAD}[[keys]]\nat = 0\nexpression = \"smile\"\n[[keys]]\nat = 1.0\nexpression = \"laugh\"\n[[visemes]]\nat = 1.2\nviseme = \"oh\"\nduration = 0.3\n"
+    ))
+    .unwrap();
+    assert!(
+        (tl.duration - 2.0).abs() < 1e-9,
+        "last event 1.5 s + 0.5 s, got {}",
+        tl.duration
+    );
+    assert_eq!(tl.output, Path::new("out/test.gif"));
+    assert_eq!(tl.fps, 25.0);
+    assert_eq!(tl.face, root().join("timelines/../faces/sample.png"));
+}
+
+#[test]
+fn at_a_key_the_faps_are_that_keys_exactly() {
+    let tl = parse(&format!(
+        "{HEAD}[[keys]]\nat = 0.2\nexpression = \"smile\"\n[[keys]]\nat = 0.9\nexpression = \"angry\"\namount = 0.7\nease = \"cubic-in-out\"\n\
+         [[keys]]\nat = 1.5\nexpression = \"surprise\"\nease = \"bezier(0.3, 0.1, 0.2, 1.4)\"\nset = {{ open_jaw = 0.9 }}\n\
+         [[keys]]\nat = 2.0\nexpression = \"kiss\"\nease = \"step\"\n"
+    ))
+    .unwrap();
+    let seq = Sequence::new(&tl);
+    for k in &tl.keys {
+        assert_eq!(seq.at(k.at), k.faps, "key at {}", k.at);
+    }
+    // Before the first key and after the last, the nearest key holds.
+    assert_eq!(seq.at(0.0), tl.keys[0].faps);
+    assert_eq!(seq.at(5.0), tl.keys[3].faps);
+    // Step holds the previous key until the arriving key's time.
+    assert_eq!(seq.at(1.99), tl.keys[2].faps);
+    assert_eq!(tl.keys[2].faps.get(Fap::OpenJaw), 0.9);
+    // Halfway along a linear segment is halfway between the keys.
+    let tl2 = parse(&format!(
+        "{HEAD}[[keys]]\nat = 0\nexpression = \"neutral\"\n[[keys]]\nat = 1\nexpression = \"smile\"\n"
+    ))
+    .unwrap();
+    let mid = Sequence::new(&tl2).at(0.5);
+    assert!((mid.get(Fap::RaiseLCornerlip) - 1.15).abs() < 1e-5);
+}
+
+#[test]
+fn easings_start_at_0_end_at_1_and_climb() {
+    let mut names: Vec<String> = mien::ease::names()
+        .into_iter()
+        .filter(|n| !n.starts_with("bezier"))
+        .collect();
+    names.push("bezier(0.42, 0, 0.58, 1)".into());
+    for name in &names {
+        let f = Ease::parse(name).unwrap_or_else(|| panic!("{name} parses")).function();
+        assert!(f.y(0.0).abs() < 1e-6, "{name}(0) = {}", f.y(0.0));
+        assert!((f.y(1.0) - 1.0).abs() < 1e-3, "{name}(1) = {}", f.y(1.0));
+        let mut last = f.y(0.0);
+        for k in 1..=200 {
+            let y = f.y(k as f64 / 200.0);
+            assert!(y >= last - 1e-9, "{name} falls at {}", k as f64 / 200.0);
+            last = y;
+        }
+    }
+    for bad in [
+        "cubic",
+        "cubic-sideways",
+        "bezier(2, 0, 0.5, 1)",
+        "bezier(0.1, 0.2)",
+        "spring",
+    ] {
+        assert!(Ease::parse(bad).is_none(), "{bad} should not parse");
+    }
+}
+
+#[test]
+fn consecutive_visemes_blend_without_jumps() {
+    let tl = timeline::load(
+        &root().join("timelines/hello.toml"),
+        &common::profiles(),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let seq = Sequence::new(&tl);
+    let faps: Vec<_> = (0..tl.frame_count()).map(|i| seq.at(tl.frame_time(i))).collect();
+    // The same frames with hard cuts (each cue's shape exactly from its start
+    // to its end, the expression's mouth elsewhere), for comparison.
+    let hard: Vec<_> = (0..tl.frame_count())
+        .map(|i| {
+            let t = tl.frame_time(i);
+            let mut v = seq.expression_at(t);
+            if let Some(c) = tl.visemes.iter().rev().find(|c| c.at <= t && t <= c.end) {
+                for f in Fap::all().filter(|f| mien::sequence::viseme_owns(*f)) {
+                    v.set(f, c.faps.get(f));
+                }
+            }
+            v
+        })
+        .collect();
+    let worst_jump = |frames: &[mien::fap::FapVector]| {
+        let mut worst = 0.0f32;
+        for w in frames.windows(2) {
+            for f in [
+                Fap::OpenJaw,
+                Fap::RaiseBMidlip,
+                Fap::LowerTMidlip,
+                Fap::StretchLCornerlip,
+            ] {
+                worst = worst.max((w[1].get(f) - w[0].get(f)).abs());
+            }
+        }
+        worst
+    };
+    // Stated bound: at 25 fps, with SPEC's ramps (attack 0.06 s, release
+    // 0.08 s), no mouth FAP jumps between frames by more than 75 % of what
+    // hard cuts give (1.6 for the inner lip from closed to "ah").
+    let (ours, cuts) = (worst_jump(&faps), worst_jump(&hard));
+    assert!(cuts >= 1.5, "the clip has hard changes to smooth ({cuts})");
+    assert!(ours <= 0.75 * cuts, "largest jump {ours} vs {cuts} with hard cuts");
+    // And the mouth really opens in the middle of an open cue and closes in mm.
+    let oh = &tl.visemes[1];
+    assert!(seq.at((oh.at + oh.end) / 2.0).get(Fap::OpenJaw) > 0.55);
+    let mm = &tl.visemes[5];
+    assert!(
+        seq.at((mm.at + mm.end) / 2.0).get(Fap::OpenJaw) < 0.35,
+        "mm is closing the jaw"
+    );
+    // The expression keeps its smile while a viseme holds the mouth.
+    let expr = seq.expression_at(1.0);
+    assert_eq!(seq.at(1.0).get(Fap::RaiseLCornerlip), expr.get(Fap::RaiseLCornerlip));
+}
+
+#[test]
+fn blinks_are_deterministic_per_seed_and_close_the_lids() {
+    let a = blink_times(3.5, 7, 60.0);
+    assert_eq!(a, blink_times(3.5, 7, 60.0));
+    assert_ne!(a, blink_times(3.5, 8, 60.0));
+    assert!(a[0] >= 0.3 * 3.5 && a[0] <= 3.5);
+    for w in a.windows(2) {
+        let gap = w[1] - w[0];
+        assert!((0.6 * 3.5..=1.4 * 3.5).contains(&gap), "interval {gap}");
+    }
+    assert!((14..=25).contains(&a.len()), "{} blinks in 60 s", a.len());
+    assert_eq!(blink_closure(1.0, 0.99), 0.0);
+    assert_eq!(blink_closure(1.0, 1.12), 1.0);
+    assert_eq!(blink_closure(1.0, 1.31), 0.0);
+    let tl = parse(&format!(
+        "{HEAD}duration = 10\nblink = {{ every = 2.0, seed = 3 }}\n[[keys]]\nat = 0\nexpression = \"smile\"\n"
+    ))
+    .unwrap();
+    let seq = Sequence::new(&tl);
+    let first = blink_times(2.0, 3, 10.0)[0];
+    assert_eq!(seq.at(first + 0.12).get(Fap::CloseTLEyelid), 0.0, "shut mid-blink");
+    assert_eq!(seq.at(first - 0.01).get(Fap::CloseTLEyelid), 1.0, "open before");
+    // A key that sets the lids itself wins over blinks.
+    let tl = parse(&format!(
+        "{HEAD}duration = 10\nblink = {{ every = 2.0, seed = 3 }}\n[[keys]]\nat = 0\nexpression = \"smile\"\nset = {{ close_t_l_eyelid = 0.8 }}\n"
+    ))
+    .unwrap();
+    assert_eq!(Sequence::new(&tl).at(first + 0.12).get(Fap::CloseTLEyelid), 0.8);
+}
+
+#[test]
+fn bad_timelines_name_the_place() {
+    let key = "[[keys]]\nat = 0\nexpression = \"smile\"\n";
+    let cases: Vec<(String, &str)> = vec![
+        (format!("{HEAD}fps = 0\n{key}"), "key `fps`"),
+        (format!("{HEAD}fps = 60\n{key}"), "50"),
+        (format!("{HEAD}duration = 0\n{key}"), "key `duration`"),
+        (
+            format!("{HEAD}[[keys]]\nat = 0\nexpression = \"smiel\"\n"),
+            "did you mean `smile`",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = -1\nexpression = \"smile\"\n"),
+            "keys[0].at",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = nan\nexpression = \"smile\"\n"),
+            "keys[0].at",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = 0\nexpression = \"smile\"\namount = inf\n"),
+            "amount",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = 1\nexpression = \"smile\"\n[[keys]]\nat = 0.5\nexpression = \"laugh\"\n"),
+            "keys[1] (at 0.5 s)",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = 0\nexpression = \"smile\"\nease = \"wobble\"\n"),
+            "unknown easing",
+        ),
+        (
+            format!("{HEAD}[[keys]]\nat = 0\nexpression = \"smile\"\nset = {{ open_jow = 1 }}\n"),
+            "did you mean `open_jaw`",
+        ),
+        (
+            format!("{HEAD}[[visemes]]\nat = 0\nviseme = \"uh\"\n"),
+            "visemes[0] (at 0 s).viseme",
+        ),
+        (
+            format!("{HEAD}[[visemes]]\nat = 0\nviseme = \"oh\"\nduration = -0.1\n"),
+            "duration",
+        ),
+        (format!("{HEAD}output = \"clip.mp4\"\n{key}"), "key `output`"),
+        (format!("{HEAD}loop = -2\n{key}"), "key `loop`"),
+        (format!("{HEAD}blink = {{ every = 0 }}\n{key}"), "blink"),
+        (format!("{HEAD}lipsync = {{ file = \"x.json\" }}\n{key}"), "lipsync"),
+        (HEAD.to_string(), "nothing to animate"),
+        (format!("{HEAD}fps = 25\nfps = 30\n{key}"), "line 4"),
+        (format!("{HEAD}speed = 2\n{key}"), "line 3"),
+        (format!("{HEAD}[[keys]\nat = 0\n"), "line 3"),
+    ];
+    for (text, want) in cases {
+        let err = parse(&text)
+            .err()
+            .unwrap_or_else(|| panic!("should fail: {text}"))
+            .to_string();
+        assert!(
+            err.contains("test.toml") && err.contains(want),
+            "{err:?} should mention {want:?}"
+        );
+    }
+    let json = root().join("timelines/test.json");
+    let err = timeline::parse(
+        "{\"face\": \"a.png\",\n \"landmarks\": 3}",
+        &json,
+        &common::profiles(),
+        &Overrides::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("test.json: line 2"), "{err}");
+}
+
+#[test]
+fn toml_and_json_share_one_schema() {
+    let toml_text = format!(
+        "{HEAD}fps = 20\n[[keys]]\nat = 0.5\nexpression = \"smile\"\namount = 0.5\n[[visemes]]\nat = 0.7\nviseme = \"ah\"\n"
+    );
+    let json_text = r#"{"face": "../faces/sample.png", "landmarks": "../faces/sample.json", "fps": 20,
+        "keys": [{"at": 0.5, "expression": "smile", "amount": 0.5}], "visemes": [{"at": 0.7, "viseme": "ah"}]}"#;
+    let a = parse(&toml_text).unwrap();
+    let b = timeline::parse(
+        json_text,
+        &root().join("timelines/test.json"),
+        &common::profiles(),
+        &Overrides::default(),
+    )
+    .unwrap();
+    assert_eq!(a.frame_count(), b.frame_count());
+    assert_eq!(a.keys[0].faps, b.keys[0].faps);
+    assert_eq!(a.visemes[0].faps, b.visemes[0].faps);
+}
+
+#[test]
+fn every_example_timeline_parses_and_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let profiles = common::profiles();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root().join("timelines")).unwrap() {
+        let path = entry.unwrap().path();
+        if !matches!(path.extension().and_then(|e| e.to_str()), Some("toml" | "json")) {
+            continue;
+        }
+        seen += 1;
+        let out = dir
+            .path()
+            .join(format!("{}.gif", path.file_stem().unwrap().to_string_lossy()));
+        // Small frames keep the test quick; the timing is the file's own.
+        let ov = Overrides {
+            output: Some(out.to_string_lossy().into_owned()),
+            size: Some(64),
+            fps: None,
+        };
+        let tl = timeline::load(&path, &profiles, &ov).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let summary = mien::render::render(&tl, &profiles, &mien::render::Silent).unwrap();
+        assert_eq!(summary.frames, tl.frame_count());
+        assert_eq!(
+            summary.held_back,
+            1.0,
+            "{}: a pose needed the fold guard",
+            path.display()
+        );
+        assert!(out.metadata().unwrap().len() > 1000);
+    }
+    assert!(seen >= 4, "the four example timelines");
+}
