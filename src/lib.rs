@@ -20,6 +20,7 @@
 //! mesh); [`Subject::render`] turns a FAP vector into a frame and cannot fail.
 #![forbid(unsafe_code)]
 
+pub mod audio;
 pub mod draw;
 pub mod ease;
 pub mod encode;
@@ -27,6 +28,7 @@ pub mod error;
 pub mod face;
 pub mod fap;
 pub mod inspect;
+pub mod lipsync;
 pub mod mesh;
 pub mod mouth;
 pub mod output;

@@ -51,7 +51,9 @@ enum Command {
       mien render timelines/hello.toml\n  \
       mien render timelines/emoticons.toml -o out/tour.png --size 256\n  \
       mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
-      mien render timelines/hello.toml --check")]
+      mien render timelines/hello.toml --check\n  \
+      mien render timelines/talk.toml --lipsync speech.tsv    # Rhubarb Lip Sync output\n  \
+      mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
     Render(RenderArgs),
     /// Render one expression profile or viseme as a PNG still.
     Still(StillArgs),
@@ -85,9 +87,14 @@ struct RenderArgs {
     /// Frames per second (GIF: at most 50).
     #[arg(long, value_name = "N")]
     fps: Option<f64>,
-    /// A lip-sync file to drive the mouth (not read yet).
+    /// Drive the mouth from a lip-sync file: Rhubarb (.tsv/.json/.xml),
+    /// Papagayo/Moho (.dat) or a `time viseme` script; replaces the
+    /// timeline's `lipsync.file`.
     #[arg(long, value_name = "FILE")]
     lipsync: Option<PathBuf>,
+    /// Open the jaw by the loudness of a WAV recording (lip-flap).
+    #[arg(long, value_name = "WAV")]
+    audio: Option<PathBuf>,
     /// Check the timeline and its face, render nothing.
     #[arg(long)]
     check: bool,
@@ -295,18 +302,12 @@ impl mien::render::Progress for Bar {
 fn render(a: RenderArgs) -> Result<()> {
     use std::io::IsTerminal;
     let profiles = load_profiles(&a.profiles)?;
-    if let Some(l) = &a.lipsync {
-        return Err(mien::Error::Unsupported {
-            place: Place::new(l, ""),
-            what: "lip-sync files are not read yet".into(),
-            hint: "write the mouth shapes as [[visemes]] in the timeline for now".into(),
-        }
-        .into());
-    }
     let overrides = mien::timeline::Overrides {
         output: a.output.clone(),
         fps: a.fps,
         size: a.size,
+        lipsync: a.lipsync.clone(),
+        audio: a.audio.clone(),
     };
     let tl = mien::timeline::load(&a.timeline, &profiles, &overrides)?;
     if a.check {

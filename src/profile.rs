@@ -44,6 +44,7 @@ macro_rules! builtin {
 const BUILTIN: &[(&str, &str)] = builtin!(
     "rig.toml",
     "states.toml",
+    "lipsync.toml",
     "visemes/mm.toml",
     "visemes/eh.toml",
     "visemes/ah.toml",
@@ -78,6 +79,75 @@ pub struct Profiles {
     pub rig: RigParams,
     pub expressions: Vec<Profile>,
     pub visemes: Vec<Profile>,
+    pub lipsync: LipsyncMap,
+}
+
+/// Lip-sync shapes → mouth FAP vectors (`None`: rest, no cue).
+#[derive(Debug, Clone, Default)]
+pub struct LipsyncMap {
+    pub rhubarb: BTreeMap<String, Option<FapVector>>,
+    pub preston_blair: BTreeMap<String, Option<FapVector>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLipsync {
+    rhubarb: BTreeMap<String, RawShape>,
+    #[serde(rename = "preston-blair")]
+    preston_blair: BTreeMap<String, RawShape>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawShape {
+    Rest(String),
+    Blend(BTreeMap<String, f32>),
+}
+
+fn resolve_shape(name: &str, shape: &RawShape, file: &Path, visemes: &[Profile]) -> Result<Option<FapVector>> {
+    let place = || Place::new(file, format!("key `{name}`"));
+    match shape {
+        RawShape::Rest(r) if r == "rest" => Ok(None),
+        RawShape::Rest(r) => Err(Error::bad(
+            place(),
+            format!("{r:?} is not \"rest\" or a blend"),
+            "write e.g. { eh = 0.5 }",
+        )),
+        RawShape::Blend(parts) => {
+            let mut v = FapVector::neutral();
+            for (key, w) in parts {
+                if let Some(vis) = visemes.iter().find(|p| &p.name == key) {
+                    let w = finite(*w, file, &format!("{name}.{key}"))?;
+                    for f in Fap::all().filter(|f| is_mouth(*f)) {
+                        v.set(f, v.get(f) + w * vis.faps.delta(f));
+                    }
+                }
+            }
+            for (key, x) in parts {
+                if visemes.iter().any(|p| &p.name == key) {
+                    continue;
+                }
+                let x = finite(*x, file, &format!("{name}.{key}"))?;
+                match key.as_str() {
+                    "wide" => set_all(&mut v, &WIDE, x),
+                    "jaw" => v.set(OpenJaw, x),
+                    other => {
+                        let f = Fap::from_name(other).ok_or_else(|| {
+                            let mut known: Vec<&str> = visemes.iter().map(|p| p.name.as_str()).collect();
+                            known.extend(["wide", "jaw"]);
+                            Error::bad(
+                                place(),
+                                format!("unknown part {other:?}"),
+                                unknown_name_hint(other, &known),
+                            )
+                        })?;
+                        v.set(f, x);
+                    }
+                }
+            }
+            Ok(Some(v))
+        }
+    }
 }
 
 // --- raw file shapes -------------------------------------------------------
@@ -332,6 +402,7 @@ impl Profiles {
         };
         files.push(read(dir.join("rig.toml"))?);
         files.push(read(dir.join("states.toml"))?);
+        files.push(read(dir.join("lipsync.toml"))?);
         for sub in ["visemes", "expressions"] {
             let folder = dir.join(sub);
             let entries =
@@ -402,10 +473,24 @@ impl Profiles {
         let rank = |known: &[&str], n: &str| known.iter().position(|k| *k == n).unwrap_or(usize::MAX);
         visemes.sort_by(|a, b| (rank(&VISEMES, &a.name), &a.name).cmp(&(rank(&VISEMES, &b.name), &b.name)));
         expressions.sort_by(|a, b| (rank(&EXPRESSIONS, &a.name), &a.name).cmp(&(rank(&EXPRESSIONS, &b.name), &b.name)));
+        let (lip_path, lip_text) = find("lipsync.toml").expect("lipsync.toml is read third");
+        let raw: RawLipsync = parse_toml(lip_text, lip_path)?;
+        let mut lipsync = LipsyncMap::default();
+        for (name, shape) in &raw.rhubarb {
+            lipsync
+                .rhubarb
+                .insert(name.clone(), resolve_shape(name, shape, lip_path, &visemes)?);
+        }
+        for (name, shape) in &raw.preston_blair {
+            lipsync
+                .preston_blair
+                .insert(name.clone(), resolve_shape(name, shape, lip_path, &visemes)?);
+        }
         Ok(Profiles {
             rig,
             expressions,
             visemes,
+            lipsync,
         })
     }
 

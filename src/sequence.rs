@@ -42,6 +42,8 @@ pub struct Sequence {
     visemes: Vec<VisemeCue>,
     /// Blink start times.
     blinks: Vec<Seconds>,
+    /// Loudness lip-flap, and the open mouth it blends toward.
+    flap: Option<(crate::audio::Flap, VisemeCue)>,
 }
 
 /// SplitMix64: a few lines of well-known, seedable randomness for blink
@@ -124,6 +126,14 @@ impl Sequence {
             sets_lids: tl.keys.iter().map(|k| k.sets_lids).collect(),
             visemes: tl.visemes.clone(),
             blinks,
+            flap: tl.flap.clone().map(|f| {
+                let open = VisemeCue {
+                    at: 0.0,
+                    end: f64::INFINITY,
+                    faps: tl.flap_mouth,
+                };
+                (f, open)
+            }),
         }
     }
 
@@ -158,12 +168,18 @@ impl Sequence {
         let mut v = self.expression_at(t);
         // Visemes: a weighted blend of the active cues; the expression's own
         // mouth keeps whatever weight they leave.
-        let active: Vec<(f64, &VisemeCue)> = self
+        let mut active: Vec<(f64, &VisemeCue)> = self
             .visemes
             .iter()
             .map(|c| (cue_weight(c, t), c))
             .filter(|(w, _)| *w > 0.0)
             .collect();
+        if let Some((flap, open)) = &self.flap {
+            let w = flap.at(t) as f64;
+            if w > 0.0 {
+                active.push((w, open));
+            }
+        }
         let total: f64 = active.iter().map(|(w, _)| w).sum();
         if total > 0.0 {
             let norm = total.max(1.0);

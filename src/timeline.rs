@@ -36,7 +36,7 @@ struct RawTimeline {
     looping: Option<RawLoop>,
     output: Option<String>,
     blink: Option<RawBlink>,
-    lipsync: Option<toml::Value>,
+    lipsync: Option<RawLipsync>,
     #[serde(default)]
     keys: Vec<RawKey>,
     #[serde(default)]
@@ -60,6 +60,19 @@ struct RawBlink {
 
 fn default_seed() -> u64 {
     1
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLipsync {
+    /// A Rhubarb, Papagayo/Moho or plain viseme script file.
+    file: Option<String>,
+    /// A WAV recording for loudness lip-flap.
+    audio: Option<String>,
+    #[serde(default)]
+    offset: f64,
+    /// Frame rate of a Moho .dat file.
+    fps: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -152,7 +165,12 @@ pub struct Timeline {
     pub format: Format,
     pub blink: Option<Blink>,
     pub keys: Vec<Key>,
+    /// Typed visemes and lip-sync cues, in time order.
     pub visemes: Vec<VisemeCue>,
+    /// Loudness lip-flap from a recording.
+    pub flap: Option<crate::audio::Flap>,
+    /// The mouth that full loudness opens to: the "ah" viseme.
+    pub flap_mouth: FapVector,
 }
 
 /// Command-line values that win over the file's.
@@ -161,6 +179,10 @@ pub struct Overrides {
     pub output: Option<String>,
     pub fps: Option<f64>,
     pub size: Option<u32>,
+    /// A lip-sync file instead of the timeline's.
+    pub lipsync: Option<PathBuf>,
+    /// A recording for lip-flap instead of the timeline's.
+    pub audio: Option<PathBuf>,
 }
 
 impl Timeline {
@@ -216,13 +238,6 @@ fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
 
 fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -> Result<Timeline> {
     let dir = file.parent().unwrap_or(Path::new(""));
-    if raw.lipsync.is_some() {
-        return Err(Error::Unsupported {
-            place: Place::new(file, "key `lipsync`"),
-            what: "lip-sync files are not read yet".into(),
-            hint: "write the mouth shapes as [[visemes]] for now".into(),
-        });
-    }
     let fps = ov.fps.or(raw.fps).unwrap_or(25.0);
     let fps_place = if ov.fps.is_some() { "--fps" } else { "key `fps`" };
     if !(fps.is_finite() && fps > 0.0) {
@@ -400,7 +415,45 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         };
         visemes.push(VisemeCue { at, end, faps });
     }
-    if keys.is_empty() && visemes.is_empty() {
+    // Lip-sync: cue times kept exactly, shifted by `offset`; the clip lasts
+    // at least to the last cue (and to the end of a recording).
+    let lip = raw.lipsync.as_ref();
+    let offset = lip.map_or(0.0, |l| l.offset);
+    if !offset.is_finite() {
+        return Err(bad(
+            file,
+            "key `lipsync.offset`",
+            format!("offset {offset} is not a finite number of seconds"),
+            "",
+        ));
+    }
+    let dat_fps = lip.and_then(|l| l.fps).unwrap_or(crate::lipsync::DAT_FPS);
+    if !(dat_fps.is_finite() && dat_fps > 0.0) {
+        return Err(bad(
+            file,
+            "key `lipsync.fps`",
+            format!("fps {dat_fps} must be positive"),
+            "Moho files are usually 24 fps",
+        ));
+    }
+    let lip_file = ov
+        .lipsync
+        .clone()
+        .or_else(|| lip.and_then(|l| l.file.as_ref()).map(|f| dir.join(f)));
+    if let Some(path) = &lip_file {
+        let cues = crate::lipsync::load(path, profiles, offset, dat_fps)?;
+        visemes.extend(cues);
+        visemes.sort_by(|a, b| a.at.total_cmp(&b.at));
+    }
+    let audio_file = ov
+        .audio
+        .clone()
+        .or_else(|| lip.and_then(|l| l.audio.as_ref()).map(|f| dir.join(f)));
+    let flap = match &audio_file {
+        Some(path) => Some(crate::audio::load_wav(path, offset)?),
+        None => None,
+    };
+    if keys.is_empty() && visemes.is_empty() && flap.is_none() {
         return Err(bad(
             file,
             "",
@@ -412,8 +465,13 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .iter()
         .map(|k| k.at)
         .chain(visemes.iter().map(|v| v.end))
+        .chain(flap.as_ref().map(|f| f.end()))
         .fold(0.0, f64::max);
     let duration = match raw.duration {
+        // A lip-sync track is never cut short by a shorter `duration`.
+        Some(d) if d.is_finite() && d > 0.0 && (lip_file.is_some() || audio_file.is_some()) => d
+            .max(visemes.last().map_or(0.0, |v| v.end))
+            .max(flap.as_ref().map_or(0.0, |f| f.end())),
         Some(d) if d.is_finite() && d > 0.0 => d,
         Some(d) => {
             return Err(bad(
@@ -446,5 +504,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         blink,
         keys,
         visemes,
+        flap,
+        flap_mouth: profiles.viseme("ah", Place::new(file, "lip-flap"))?.faps,
     })
 }

@@ -388,7 +388,7 @@ fn bad_timelines_exit_1_and_leave_no_output() {
         (
             "lips.toml",
             format!("{head}lipsync = {{ file = \"a.tsv\" }}\n{key}"),
-            vec!["lipsync", "not read yet"],
+            vec!["a.tsv", "cannot read the lip-sync file"],
         ),
         (
             "empty.json",
@@ -433,4 +433,53 @@ fn bad_timelines_exit_1_and_leave_no_output() {
     assert_eq!(std::fs::read(&face_copy).unwrap(), before);
     let o = mien(&["render", good.to_str().unwrap(), "--lipsync", "x.tsv"]);
     assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("x.tsv"), "{}", stderr(&o));
+}
+
+#[test]
+fn lipsync_files_drive_render_and_bad_ones_name_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = root().join("timelines/wink.toml");
+    let lip = root().join("tests/data/lipsync/papagayo.dat");
+    let out = dir.path().join("talk.gif");
+    let o = mien(&[
+        "render",
+        tl.to_str().unwrap(),
+        "--lipsync",
+        lip.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bad = dir.path().join("bad.dat");
+    std::fs::write(&bad, "MohoSwitch1\n1 rest\n12 AI\nthirteen E\n").unwrap();
+    let out2 = dir.path().join("bad.gif");
+    fails(
+        &[
+            "render",
+            tl.to_str().unwrap(),
+            "--lipsync",
+            bad.to_str().unwrap(),
+            "-o",
+            out2.to_str().unwrap(),
+        ],
+        &out2,
+        &["bad.dat", "line 4", "frame number"],
+    );
+    let wav = dir.path().join("not.wav");
+    std::fs::write(&wav, "nope").unwrap();
+    fails(
+        &[
+            "render",
+            tl.to_str().unwrap(),
+            "--audio",
+            wav.to_str().unwrap(),
+            "-o",
+            out2.to_str().unwrap(),
+        ],
+        &out2,
+        &["not.wav", "WAV"],
+    );
 }

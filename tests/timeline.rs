@@ -262,7 +262,10 @@ fn bad_timelines_name_the_place() {
         (format!("{HEAD}output = \"clip.mp4\"\n{key}"), "key `output`"),
         (format!("{HEAD}loop = -2\n{key}"), "key `loop`"),
         (format!("{HEAD}blink = {{ every = 0 }}\n{key}"), "blink"),
-        (format!("{HEAD}lipsync = {{ file = \"x.json\" }}\n{key}"), "lipsync"),
+        (
+            format!("{HEAD}lipsync = {{ file = \"x.json\", offset = nan }}\n{key}"),
+            "lipsync.offset",
+        ),
         (HEAD.to_string(), "nothing to animate"),
         (format!("{HEAD}fps = 25\nfps = 30\n{key}"), "line 4"),
         (format!("{HEAD}speed = 2\n{key}"), "line 3"),
@@ -328,7 +331,7 @@ fn every_example_timeline_parses_and_renders() {
         let ov = Overrides {
             output: Some(out.to_string_lossy().into_owned()),
             size: Some(64),
-            fps: None,
+            ..Default::default()
         };
         let tl = timeline::load(&path, &profiles, &ov).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let summary = mien::render::render(&tl, &profiles, &mien::render::Silent).unwrap();

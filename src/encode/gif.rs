@@ -3,7 +3,7 @@
 //! - Palette: k-means in Oklab (quantette) over sample frames of the clip,
 //!   255 colours; index 255 is transparent. Each frame is mapped to it
 //!   through a nearest-colour table with Floyd–Steinberg dithering at half
-//!   strength ([`DIFFUSION`]).
+//!   strength (`DIFFUSION`).
 //! - Only the changed rectangle of a frame is stored; inside it, pixels that
 //!   did not change are transparent ("keep what is there"), which both stops
 //!   dither flicker and compresses well. A frame identical to the one before
