@@ -190,6 +190,9 @@ pub struct Face {
     pub height: u32,
 }
 
+/// Smallest FAPU accepted (pixels).
+pub const MIN_UNIT: f32 = 0.1;
+
 /// Pairs of points that SPEC §1 allows to coincide on a closed mouth.
 const MAY_COINCIDE: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58, 66)];
 
@@ -238,10 +241,11 @@ impl Face {
         }
         let fapu = Fapu::measure(&landmarks);
         let l = &landmarks;
-        // Units must be positive (SPEC §2). A unit under half a pixel cannot drive
-        // a visible motion and usually means points were swapped or collapsed.
+        // Units must be positive (SPEC §2). A unit under a tenth of a pixel
+        // cannot drive a visible motion even on a 16-pixel sticker and means
+        // points were swapped or collapsed.
         for (name, value, points) in fapu.table() {
-            if value.is_nan() || value < 0.5 {
+            if value.is_nan() || value < MIN_UNIT {
                 return bad(
                     format!("points {points}"),
                     format!("the unit {name} is {value:.2} px, too small to animate"),

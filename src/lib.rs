@@ -28,6 +28,7 @@ pub mod error;
 pub mod face;
 pub mod fap;
 pub mod inspect;
+pub mod limits;
 pub mod lipsync;
 pub mod mesh;
 pub mod mouth;
@@ -73,13 +74,16 @@ pub struct Pose {
     pub limited: Limited,
 }
 
-/// Largest input image mien accepts by default (pixels).
-pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
-
-/// Reads an image (PNG or JPEG) as RGBA.
+/// Reads an image (PNG or JPEG) as RGBA, within the default [`limits::Limits`].
 pub fn load_image(path: &Path) -> Result<RgbaImage> {
+    load_image_within(path, &limits::Limits::default())
+}
+
+/// Reads an image (PNG or JPEG) as RGBA; a picture over `limits` is refused
+/// before it is decoded.
+pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaImage> {
     let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, "cannot open the face image", e))?;
-    let reader = reader
+    let mut reader = reader
         .with_guessed_format()
         .map_err(|e| Error::io(path, "cannot read the face image", e))?;
     if reader.format().is_none() {
@@ -89,27 +93,41 @@ pub fn load_image(path: &Path) -> Result<RgbaImage> {
             hint: "give the face as a .png or .jpg file".into(),
         });
     }
-    let img = reader.decode().map_err(|e| Error::Image {
-        file: path.to_path_buf(),
-        action: "cannot decode the face image",
-        source: e,
-    })?;
-    let pixels = img.width() as u64 * img.height() as u64;
-    if pixels > MAX_IMAGE_PIXELS {
-        return Err(Error::Limit {
-            place: error::Place::new(path, ""),
-            what: format!("{}×{} pixels", img.width(), img.height()),
-            limit: format!("{MAX_IMAGE_PIXELS} pixels"),
-            hint: "scale the picture down first".into(),
-        });
-    }
+    let mut caps = image::Limits::default();
+    caps.max_alloc = Some(limits.image_pixels.saturating_mul(8));
+    reader.limits(caps);
+    let decoded = reader.decode();
+    let img = match decoded {
+        Err(image::ImageError::Limits(_)) => {
+            return Err(Error::Limit {
+                place: error::Place::new(path, ""),
+                what: "the picture".into(),
+                limit: format!("{} pixels", limits.image_pixels),
+                hint: "raise it with --max-image-pixels if you mean it".into(),
+            });
+        }
+        Err(e) => {
+            return Err(Error::Image {
+                file: path.to_path_buf(),
+                action: "cannot decode the face image (is it cut short?)",
+                source: e,
+            });
+        }
+        Ok(img) => img,
+    };
+    limits.check_image(path, img.width(), img.height())?;
     Ok(img.to_rgba8())
 }
 
 impl Subject {
     /// Loads a face image and its landmark file and builds the mesh.
     pub fn load(image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
-        let image = load_image(image_file)?;
+        Self::load_within(image_file, landmarks_file, &limits::Limits::default())
+    }
+
+    /// [`Subject::load`] within `limits`.
+    pub fn load_within(image_file: &Path, landmarks_file: &Path, limits: &limits::Limits) -> Result<Subject> {
+        let image = load_image_within(image_file, limits)?;
         let (landmarks, size) = face::load_landmarks(landmarks_file)?;
         if let Some((w, h)) = size
             && (w, h) != image.dimensions()

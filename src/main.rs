@@ -42,7 +42,37 @@ macro_rules! say {
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    limits: LimitArgs,
 }
+
+/// Resource limits (defaults far beyond any sticker).
+#[derive(Args)]
+struct LimitArgs {
+    /// Largest input picture, in pixels [default: 67108864 = 8192×8192].
+    #[arg(long, global = true, value_name = "N")]
+    max_image_pixels: Option<u64>,
+    /// Most frames a clip may have [default: 30000].
+    #[arg(long, global = true, value_name = "N")]
+    max_frames: Option<u64>,
+    /// Widest rendered clip, in pixels [default: 4096].
+    #[arg(long, global = true, value_name = "N")]
+    max_size: Option<u32>,
+}
+
+impl LimitArgs {
+    fn limits(&self) -> mien::limits::Limits {
+        let d = mien::limits::Limits::default();
+        mien::limits::Limits {
+            image_pixels: self.max_image_pixels.unwrap_or(d.image_pixels),
+            frames: self.max_frames.unwrap_or(d.frames),
+            output_side: self.max_size.unwrap_or(d.output_side),
+        }
+    }
+}
+
+/// Set by Ctrl-C: the render stops at the next window and writes nothing.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[derive(Subcommand)]
 enum Command {
@@ -180,8 +210,15 @@ struct BenchArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A failed handler only means Ctrl-C kills at once (temporary files may
+    // then stay behind); the render itself is unaffected.
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) => {
+            eprintln!("mien: interrupted; nothing was written");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("mien: error: {e}");
             let mut source = e.source();
@@ -204,18 +241,19 @@ fn load_profiles(dir: &Option<PathBuf>) -> Result<Profiles> {
     })
 }
 
-fn load_subject(a: &FaceArgs) -> Result<Subject> {
-    Ok(Subject::load(&a.face, &a.landmarks)?)
+fn load_subject(a: &FaceArgs, limits: &mien::limits::Limits) -> Result<Subject> {
+    Ok(Subject::load_within(&a.face, &a.landmarks, limits)?)
 }
 
 fn run(cli: Cli) -> Result<()> {
+    let limits = cli.limits.limits();
     match cli.command {
-        Command::Render(a) => render(a),
-        Command::Still(a) => still(a),
+        Command::Render(a) => render(a, limits),
+        Command::Still(a) => still(a, &limits),
         Command::Sheet(a) => {
             check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
             let profiles = load_profiles(&a.face.profiles)?;
-            let subject = load_subject(&a.face)?;
+            let subject = load_subject(&a.face, &limits)?;
             if a.tile < 16 {
                 bail!("--tile {}: tiles must be at least 16 pixels wide", a.tile);
             }
@@ -232,7 +270,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Inspect(a) => {
             check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
-            let subject = load_subject(&a.face)?;
+            let subject = load_subject(&a.face, &limits)?;
             say!("FAPU of {} (pixels):", a.face.landmarks.display());
             for (name, value, points) in subject.face.fapu.table() {
                 say!("  {name:<12} {value:8.2}   {points}");
@@ -295,11 +333,11 @@ struct Bar(indicatif::ProgressBar);
 impl mien::render::Progress for Bar {
     fn advance(&self, frames: u64) -> bool {
         self.0.inc(frames);
-        true
+        !INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
     }
 }
 
-fn render(a: RenderArgs) -> Result<()> {
+fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     use std::io::IsTerminal;
     let profiles = load_profiles(&a.profiles)?;
     let overrides = mien::timeline::Overrides {
@@ -308,6 +346,7 @@ fn render(a: RenderArgs) -> Result<()> {
         size: a.size,
         lipsync: a.lipsync.clone(),
         audio: a.audio.clone(),
+        limits,
     };
     let tl = mien::timeline::load(&a.timeline, &profiles, &overrides)?;
     if a.check {
@@ -391,7 +430,7 @@ fn apply_sets(sets: &[String], faps: &mut FapVector) -> Result<()> {
     Ok(())
 }
 
-fn still(a: StillArgs) -> Result<()> {
+fn still(a: StillArgs, limits: &mien::limits::Limits) -> Result<()> {
     check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
     if !a.amount.is_finite() {
         bail!("--amount {}: must be a finite number", a.amount);
@@ -407,7 +446,7 @@ fn still(a: StillArgs) -> Result<()> {
         (None, None) => bail!("give --profile NAME, --viseme V or --set NAME=VALUE (see `mien profiles`)"),
     };
     apply_sets(&a.set, &mut faps)?;
-    let subject = load_subject(&a.face)?;
+    let subject = load_subject(&a.face, limits)?;
     let (img, limited) = subject.render(&profiles.rig, &faps);
     if limited.scale < 1.0 {
         eprintln!(

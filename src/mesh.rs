@@ -21,8 +21,13 @@ use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation
 
 use crate::face::{Face, N_POINTS};
 
-/// Separation (px) given in the mesh to lip points that coincide.
+/// Separation (px) given in the mesh to lip points that coincide: half a
+/// pixel, or a twentieth of the lip unit on a small face.
 pub const SEAM: f32 = 0.5;
+
+fn seam(face: &Face) -> f32 {
+    SEAM.min(0.05 * face.fapu.lips)
+}
 
 /// Intermediate curve points per span between two feature points.
 const LIP_SUBDIV: usize = 3;
@@ -127,12 +132,13 @@ impl Mesh {
         let (w, h) = (face.width as f32, face.height as f32);
         // Feature points, with coinciding lip pairs nudged apart.
         let mut placed = neutral;
+        let seam = seam(face);
         for (a, b) in SEAM_PAIRS {
             let (pa, pb) = (l.get(a), l.get(b));
             let gap = (pa - pb).dot(face.axes.up);
-            if gap < SEAM {
+            if gap < seam {
                 let m = (pa + pb) * 0.5;
-                let off = face.axes.up * (SEAM * 0.5);
+                let off = face.axes.up * (seam * 0.5);
                 let along = (pa - pb) - face.axes.up * gap;
                 placed[a as usize - 1] = m + off + along * 0.5;
                 placed[b as usize - 1] = m - off - along * 0.5;
@@ -173,9 +179,11 @@ impl Mesh {
         }
         let mut anchors = ring_anchors(face);
         anchors.extend(border_anchors(w, h));
+        // An anchor on top of a feature would pin it: skip those closer than
+        // 2 px (less on a small image).
+        let clearance = 2.0f32.min(0.02 * w.min(h));
         for a in anchors {
-            // An anchor on top of a feature would pin it: skip those.
-            if vertices.iter().all(|q| q.distance(a) > 2.0) {
+            if vertices.iter().all(|q| q.distance(a) > clearance) {
                 vertices.push(a);
                 kinds.push(VertexKind::Anchor);
             }

@@ -16,7 +16,7 @@ use crate::fap::FapVector;
 use crate::profile::Profiles;
 use crate::sequence::Sequence;
 use crate::timeline::{Format, Timeline};
-use crate::{Subject, load_image, output};
+use crate::{Subject, load_image_within, output};
 
 /// Told how far the render has come; returning false stops it (the output
 /// is then not written).
@@ -58,7 +58,7 @@ fn window() -> usize {
 /// Loads the timeline's face; with `size`, a square around the face scaled
 /// to `size` × `size` (the points scaled with it).
 pub fn load_subject(tl: &Timeline) -> Result<Subject> {
-    let image = load_image(&tl.face)?;
+    let image = load_image_within(&tl.face, &tl.limits)?;
     let (landmarks, dims) = face::load_landmarks(&tl.landmarks)?;
     if let Some((w, h)) = dims
         && (w, h) != image.dimensions()

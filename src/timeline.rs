@@ -171,6 +171,7 @@ pub struct Timeline {
     pub flap: Option<crate::audio::Flap>,
     /// The mouth that full loudness opens to: the "ah" viseme.
     pub flap_mouth: FapVector,
+    pub limits: crate::limits::Limits,
 }
 
 /// Command-line values that win over the file's.
@@ -183,6 +184,7 @@ pub struct Overrides {
     pub lipsync: Option<PathBuf>,
     /// A recording for lip-flap instead of the timeline's.
     pub audio: Option<PathBuf>,
+    pub limits: crate::limits::Limits,
 }
 
 impl Timeline {
@@ -249,16 +251,17 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         ));
     }
     let size = ov.size.or(raw.size);
-    if let Some(s) = size
-        && !(16..=4096).contains(&s)
-    {
+    if let Some(s) = size {
         let at = if ov.size.is_some() { "--size" } else { "key `size`" };
-        return Err(bad(
-            file,
-            at,
-            format!("size {s} is outside 16..4096"),
-            "a sticker is usually 512",
-        ));
+        if s < 16 {
+            return Err(bad(
+                file,
+                at,
+                format!("size {s} is below 16 pixels"),
+                "a sticker is usually 512",
+            ));
+        }
+        ov.limits.check_side(file, at, s)?;
     }
     let repeat = match raw.looping {
         None | Some(RawLoop::Forever(true)) => Repeat::Forever,
@@ -491,6 +494,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "make the clip longer",
         ));
     }
+    ov.limits.check_frames(file, (duration * fps).round() as u64)?;
     Ok(Timeline {
         file: file.to_path_buf(),
         face: dir.join(&raw.face),
@@ -506,5 +510,6 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         visemes,
         flap,
         flap_mouth: profiles.viseme("ah", Place::new(file, "lip-flap"))?.faps,
+        limits: ov.limits,
     })
 }

@@ -188,8 +188,8 @@ fn validation_rejects_bad_geometry_with_the_point_named() {
     assert!(err(dup).contains("points 40 and 41"));
     // Collapsed eye: the lower lid drawn onto the upper, IRISD ≈ 0.
     let mut flat = l.clone();
-    flat.set(31, Vec2::new(208.0, 221.2));
-    flat.set(32, Vec2::new(178.0, 221.6));
+    flat.set(31, Vec2::new(208.0, 221.5));
+    flat.set(32, Vec2::new(178.0, 221.5));
     let e = err(flat);
     assert!(e.contains("IRISD right"), "{e}");
     // Mirrored mouth corners.

@@ -1,0 +1,227 @@
+//! Bad input never crashes mien and never loses a file: every example and
+//! fixture cut at many points gives an error or a result, never a panic;
+//! limits name themselves and their flag; Ctrl-C leaves the previous output
+//! and no temporary file.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mien::timeline::{self, Overrides};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// About 60 cut points through `len` bytes (every byte of short files).
+fn cuts(text: &str) -> Vec<usize> {
+    let step = (text.len() / 60).max(1);
+    (0..text.len())
+        .step_by(step)
+        .filter(|&c| text.is_char_boundary(c))
+        .collect()
+}
+
+#[test]
+fn cut_timelines_landmarks_and_lipsync_files_never_panic() {
+    let profiles = common::profiles();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("timelines"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    let mut n = 0;
+    for path in &files {
+        let text = std::fs::read_to_string(path).unwrap();
+        for cut in cuts(&text) {
+            // Cut copies stay beside the original so relative paths resolve.
+            let r = std::panic::catch_unwind(|| timeline::parse(&text[..cut], path, &profiles, &Overrides::default()));
+            assert!(r.is_ok(), "{} cut at {cut} panicked", path.display());
+            n += 1;
+        }
+    }
+    let json = std::fs::read_to_string(root().join("faces/sample.json")).unwrap();
+    for cut in cuts(&json) {
+        assert!(mien::face::parse_fdp_json(&json[..cut], Path::new("cut.json")).is_err() || cut == json.len());
+        n += 1;
+    }
+    let pts = common::pts_text(&common::sample_ibug());
+    for cut in cuts(&pts) {
+        assert!(
+            mien::face::parse_pts(&pts[..cut], Path::new("cut.pts")).is_err(),
+            "a cut .pts at {cut} was accepted"
+        );
+        n += 1;
+    }
+    for entry in std::fs::read_dir(root().join("tests/data/lipsync")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for cut in cuts(&text) {
+            let _ = mien::lipsync::read(&path, &text[..cut], 24.0);
+            n += 1;
+        }
+    }
+    assert!(n > 400, "{n} cuts tried");
+}
+
+#[test]
+fn cut_profile_files_give_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("profiles");
+    let src = root().join("profiles");
+    let mut files = Vec::new();
+    for sub in ["", "expressions", "visemes"] {
+        std::fs::create_dir_all(copy.join(sub)).unwrap();
+        for e in std::fs::read_dir(src.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                let rel = p.strip_prefix(&src).unwrap().to_path_buf();
+                std::fs::copy(&p, copy.join(&rel)).unwrap();
+                files.push(rel);
+            }
+        }
+    }
+    for rel in &files {
+        let text = std::fs::read_to_string(src.join(rel)).unwrap();
+        for cut in cuts(&text).into_iter().step_by(6) {
+            std::fs::write(copy.join(rel), &text[..cut]).unwrap();
+            let r = std::panic::catch_unwind(|| mien::profile::Profiles::load_dir(&copy));
+            assert!(r.is_ok(), "{} cut at {cut} panicked", rel.display());
+        }
+        std::fs::write(copy.join(rel), &text).unwrap();
+    }
+}
+
+#[test]
+fn cut_pictures_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = std::fs::read(root().join("faces/sample.png")).unwrap();
+    for k in 0..20 {
+        let cut = png.len() * k / 20;
+        let path = dir.path().join(format!("cut{k}.png"));
+        std::fs::write(&path, &png[..cut]).unwrap();
+        assert!(
+            mien::load_image(&path).is_err(),
+            "a PNG cut at {cut} of {} loaded",
+            png.len()
+        );
+    }
+}
+
+fn mien(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mien")).args(args).output().unwrap()
+}
+
+#[test]
+fn limits_name_themselves_and_their_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.gif");
+    let hello = root().join("timelines/hello.toml");
+    let o = mien(&[
+        "render",
+        hello.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--max-frames",
+        "10",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("78 frames") && err.contains("limit of 10 frames") && err.contains("--max-frames"),
+        "{err}"
+    );
+    let o = mien(&[
+        "render",
+        hello.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--max-size",
+        "100",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--max-size"));
+    let face = root().join("faces/sample.png");
+    let lm = root().join("faces/sample.json");
+    let still = dir.path().join("s.png");
+    let o = mien(&[
+        "still",
+        "--face",
+        face.to_str().unwrap(),
+        "--landmarks",
+        lm.to_str().unwrap(),
+        "--profile",
+        "smile",
+        "-o",
+        still.to_str().unwrap(),
+        "--max-image-pixels",
+        "1000",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        err.contains("sample.png") && err.contains("--max-image-pixels"),
+        "{err}"
+    );
+    assert!(!out.exists() && !still.exists());
+    // Raised, the same render works.
+    let o = mien(&[
+        "render",
+        hello.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--size",
+        "64",
+        "--max-frames",
+        "100",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn ctrl_c_keeps_the_previous_output_and_leaves_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = dir.path().join("long.toml");
+    let face = root().join("faces/sample.png");
+    let lm = root().join("faces/sample.json");
+    let mut text = format!("face = {:?}\nlandmarks = {:?}\nfps = 25\nduration = 120\n", face, lm);
+    for k in 0..60 {
+        let name = ["laugh", "surprise", "smile", "angry"][k % 4];
+        text += &format!("[[keys]]\nat = {}\nexpression = \"{name}\"\n", k * 2);
+    }
+    std::fs::write(&tl, text).unwrap();
+    let out = dir.path().join("clip.gif");
+    std::fs::write(&out, b"previous").unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_mien"))
+        .args(["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Let it start writing, then interrupt.
+    let t = std::time::Instant::now();
+    while t.elapsed().as_millis() < 3000 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let tmp = std::fs::read_dir(dir.path())
+            .unwrap()
+            .any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
+        if tmp {
+            break;
+        }
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
+    let left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(left.iter().all(|n| !n.ends_with(".tmp")), "{left:?}");
+}
