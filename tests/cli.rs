@@ -483,3 +483,52 @@ fn lipsync_files_drive_render_and_bad_ones_name_their_line() {
         &["not.wav", "WAV"],
     );
 }
+
+#[test]
+fn the_bad_catalogue() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = root().join("tests/bad");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&bad).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        n += 1;
+        let text = std::fs::read_to_string(&path).unwrap();
+        let expect: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("# expect: ")).collect();
+        assert!(!expect.is_empty(), "{} has no # expect: lines", path.display());
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // The message names the entry itself, unless the fault sits in a
+        // file it points at (its expect lines name that file then).
+        let mut mention = expect.clone();
+        if !expect.iter().any(|e| e.contains('.') && !e.contains(' ')) {
+            mention.push(&name);
+        }
+        // Files that name their own output are checked against it; the rest
+        // render into a scratch folder that must stay empty.
+        let (out, args): (PathBuf, Vec<String>) = if text.contains("output =") {
+            let written = text.lines().find_map(|l| l.strip_prefix("output = ")).unwrap().trim_matches('"');
+            (bad.join(written), vec!["render".into(), path.to_string_lossy().into()])
+        } else {
+            let out = dir.path().join(format!("{name}.gif"));
+            (out.clone(), vec!["render".into(), path.to_string_lossy().into(), "-o".into(), out.to_string_lossy().into()])
+        };
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails(&a, &out, &mention.iter().map(|s| &**s).collect::<Vec<_>>());
+    }
+    assert!(n >= 20, "{n} catalogue entries");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no output was created");
+}
+
+#[test]
+fn unwritable_outputs_are_errors() {
+    let o = mien(&["still", "--face", &sample("sample.png"), "--landmarks", &sample("sample.json"), "--profile", "smile", "-o", "/proc/mien-test/out.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("/proc/mien-test") && !err.contains("panicked"), "{err}");
+    let tl = root().join("timelines/wink.toml");
+    let o = mien(&["render", tl.to_str().unwrap(), "-o", "/proc/mien-test.gif"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/proc/mien-test.gif"), "{}", stderr(&o));
+}

@@ -34,7 +34,7 @@ impl ApngSink {
     pub fn create(target: &Path, clip: &ClipInfo) -> Result<ApngSink> {
         make_parent(target)?;
         let tmp = temp_beside(target);
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create the output", e))?;
+        let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
         let mut enc = png::Encoder::new(BufWriter::new(file), clip.width, clip.height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);

@@ -220,7 +220,7 @@ impl GifSink {
     pub fn create(target: &Path, clip: &ClipInfo, palette: Vec<[u8; 3]>, has_alpha: bool) -> Result<GifSink> {
         make_parent(target)?;
         let tmp = temp_beside(target);
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "cannot create the output", e))?;
+        let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
         let mut flat: Vec<u8> = palette.iter().flatten().copied().collect();
         flat.resize(256 * 3, 0);
         let (w, h) = (clip.width as u16, clip.height as u16);

@@ -32,7 +32,7 @@ impl PngSequenceSink {
         }
         make_parent(target)?;
         let tmp = temp_beside(target);
-        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, "cannot create the output folder", e))?;
+        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(target, "cannot create the output folder", e))?;
         Ok(PngSequenceSink {
             target: target.into(),
             tmp,
