@@ -258,7 +258,14 @@ fn read_json(file: &Path, text: &str) -> Result<Vec<RawCue>> {
 fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(text);
-    let line_of = |pos: u64| text[..(pos as usize).min(text.len())].matches('\n').count() + 1;
+    // Positions are bytes, not always on a character boundary (a BOM).
+    let line_of = |pos: u64| {
+        text.as_bytes()[..(pos as usize).min(text.len())]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1
+    };
     let mut cues = Vec::new();
     let mut open: Option<(f64, f64, usize)> = None;
     loop {

@@ -166,6 +166,17 @@ fn bad_inputs_give_one_clear_message_and_touch_nothing() {
         still(&s(&d("cut.png")), &json, &["--profile", "smile"]),
         &["cut.png", "decode"],
     );
+    // Unreadable inputs (a folder where a file should be).
+    let folder_in = d("a-folder");
+    std::fs::create_dir(&folder_in).unwrap();
+    run(
+        still(&s(&folder_in), &json, &["--profile", "smile"]),
+        &["a-folder", "cannot read the face image"],
+    );
+    run(
+        still(&face, &s(&folder_in), &["--profile", "smile"]),
+        &["a-folder", "cannot read the landmark file"],
+    );
     // Landmark problems.
     let l = mien::sample::landmarks();
     let fdp = |edit: &dyn Fn(&mut mien::face::FdpFile)| {
@@ -508,22 +519,48 @@ fn the_bad_catalogue() {
         // Files that name their own output are checked against it; the rest
         // render into a scratch folder that must stay empty.
         let (out, args): (PathBuf, Vec<String>) = if text.contains("output =") {
-            let written = text.lines().find_map(|l| l.strip_prefix("output = ")).unwrap().trim_matches('"');
+            let written = text
+                .lines()
+                .find_map(|l| l.strip_prefix("output = "))
+                .unwrap()
+                .trim_matches('"');
             (bad.join(written), vec!["render".into(), path.to_string_lossy().into()])
         } else {
             let out = dir.path().join(format!("{name}.gif"));
-            (out.clone(), vec!["render".into(), path.to_string_lossy().into(), "-o".into(), out.to_string_lossy().into()])
+            (
+                out.clone(),
+                vec![
+                    "render".into(),
+                    path.to_string_lossy().into(),
+                    "-o".into(),
+                    out.to_string_lossy().into(),
+                ],
+            )
         };
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
         fails(&a, &out, &mention.iter().map(|s| &**s).collect::<Vec<_>>());
     }
     assert!(n >= 20, "{n} catalogue entries");
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no output was created");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no output was created"
+    );
 }
 
 #[test]
 fn unwritable_outputs_are_errors() {
-    let o = mien(&["still", "--face", &sample("sample.png"), "--landmarks", &sample("sample.json"), "--profile", "smile", "-o", "/proc/mien-test/out.png"]);
+    let o = mien(&[
+        "still",
+        "--face",
+        &sample("sample.png"),
+        "--landmarks",
+        &sample("sample.json"),
+        "--profile",
+        "smile",
+        "-o",
+        "/proc/mien-test/out.png",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(err.contains("/proc/mien-test") && !err.contains("panicked"), "{err}");

@@ -225,3 +225,29 @@ fn ctrl_c_keeps_the_previous_output_and_leaves_no_temporary() {
         .collect();
     assert!(left.iter().all(|n| !n.ends_with(".tmp")), "{left:?}");
 }
+
+/// Inputs the fuzzers found crashing mien, kept so they stay fixed.
+#[test]
+fn fuzz_findings_stay_fixed() {
+    let dir = root().join("tests/data/fuzz");
+    let profiles = common::profiles();
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        for name in ["f.tsv", "f.json", "f.xml", "f.dat", "f.txt"] {
+            let p = Path::new(name);
+            if let Ok((kind, cues)) = mien::lipsync::read(p, &text, 24.0) {
+                let _ = mien::lipsync::resolve(p, kind, &cues, &profiles, 0.0);
+            }
+        }
+        let _ = timeline::parse(
+            &text,
+            &root().join("timelines/f.toml"),
+            &profiles,
+            &Overrides::default(),
+        );
+        let _ = mien::face::parse_pts(&text, Path::new("f.pts"));
+        let _ = mien::face::parse_fdp_json(&text, Path::new("f.json"));
+    }
+}
