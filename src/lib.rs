@@ -4,16 +4,21 @@
 //! The pipeline, and the file that owns each step:
 //!
 //! ```text
-//!  image + landmarks ──load──▶ Face (face.rs: points, axes, FAPU)
+//!  image + landmarks ──load──▶ Face (face.rs: points, axes, FAPU; limits.rs)
 //!                                 │
 //!  profiles/*.toml ──resolve──▶ FapVector (profile.rs, fap.rs)
+//!  timeline .toml/.json ──────▶ Timeline (timeline.rs; lipsync.rs reads
+//!                                 │    Rhubarb/Papagayo/scripts, audio.rs WAVs)
+//!                   sample ──▶ FapVector per frame (sequence.rs, ease.rs)
 //!                                 │
 //!                     pose ──▶ 66 posed points (rig.rs, SPEC §3)
 //!                                 │   fold guard (mesh.rs)
 //!                     warp ──▶ frame (warp.rs over mesh.rs; mouth.rs paints
 //!                                 │    the open mouth's interior)
-//!                   encode ──▶ PNG still, contact sheet (sheet.rs), overlay
-//!                              (inspect.rs); written atomically (output.rs)
+//!                   encode ──▶ GIF / APNG / PNG frames (encode/, driven by
+//!                              render.rs a window at a time); stills, the
+//!                              contact sheet (sheet.rs) and the overlay
+//!                              (inspect.rs) as PNG (output.rs)
 //! ```
 //!
 //! [`Subject`] holds what is built once per face (image, validated face,

@@ -92,7 +92,7 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
         }
     };
     let cues = match kind {
-        Kind::RhubarbTsv | Kind::Script => read_lines(file, text, kind)?,
+        Kind::RhubarbTsv | Kind::Script => read_lines(file, text)?,
         Kind::Moho => read_moho(file, text, dat_fps)?,
         Kind::RhubarbJson => read_json(file, text)?,
         Kind::RhubarbXml => read_xml(file, text)?,
@@ -116,7 +116,7 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
 /// `time shape` lines (Rhubarb TSV and hand-written scripts): each shape
 /// holds until the next line; the last line ends the previous cue (Rhubarb
 /// writes a closing X there) and lasts [`crate::timeline::LAST_VISEME`].
-fn read_lines(file: &Path, text: &str, kind: Kind) -> Result<Vec<RawCue>> {
+fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
     let mut marks: Vec<(Seconds, String, usize)> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
@@ -142,20 +142,20 @@ fn read_lines(file: &Path, text: &str, kind: Kind) -> Result<Vec<RawCue>> {
         })?;
         marks.push((at, shape.to_string(), i + 1));
     }
-    let _ = kind;
-    let mut cues = Vec::with_capacity(marks.len());
-    for (k, (at, shape, line)) in marks.iter().enumerate() {
-        let end = marks
-            .get(k + 1)
-            .map_or(at + crate::timeline::LAST_VISEME, |n| n.0.max(*at));
-        cues.push(RawCue {
-            at: *at,
-            end,
-            shape: shape.clone(),
-            line: *line,
-        });
-    }
-    Ok(cues)
+    Ok(marks_to_cues(marks, crate::timeline::LAST_VISEME))
+}
+
+/// Switch marks (time, shape, line) → cues that hold to the next mark; the
+/// last lasts `last` seconds.
+fn marks_to_cues(marks: Vec<(Seconds, String, usize)>, last: Seconds) -> Vec<RawCue> {
+    let ends: Vec<Seconds> = (0..marks.len())
+        .map(|k| marks.get(k + 1).map_or(marks[k].0 + last, |n| n.0.max(marks[k].0)))
+        .collect();
+    marks
+        .into_iter()
+        .zip(ends)
+        .map(|((at, shape, line), end)| RawCue { at, end, shape, line })
+        .collect()
 }
 
 /// Moho switch data: 1-based frames at `fps`.
@@ -194,17 +194,7 @@ fn read_moho(file: &Path, text: &str, fps: f64) -> Result<Vec<RawCue>> {
         })?;
         marks.push(((frame - 1) as f64 / fps, shape.to_string(), i + 1));
     }
-    let mut cues = Vec::with_capacity(marks.len());
-    for (k, (at, shape, line)) in marks.iter().enumerate() {
-        let end = marks.get(k + 1).map_or(at + 1.0 / fps, |n| n.0.max(*at));
-        cues.push(RawCue {
-            at: *at,
-            end,
-            shape: shape.clone(),
-            line: *line,
-        });
-    }
-    Ok(cues)
+    Ok(marks_to_cues(marks, 1.0 / fps))
 }
 
 #[derive(serde::Deserialize)]
