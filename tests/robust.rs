@@ -209,7 +209,7 @@ fn ctrl_c_keeps_the_previous_output_and_leaves_no_temporary() {
             break;
         }
     }
-    let status = Command::new("kill")
+    let status = Command::new("/usr/bin/kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
