@@ -372,9 +372,17 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     } else {
         let b = indicatif::ProgressBar::new(tl.frame_count() as u64);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} frames, {per_sec}, eta {eta}")
-                .expect("a valid template")
-                .progress_chars("=> "),
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} frames, {fps} frames/s, eta {eta}",
+            )
+            .expect("a valid template")
+            .with_key(
+                "fps",
+                |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.0}", state.per_sec());
+                },
+            )
+            .progress_chars("=> "),
         );
         b.set_prefix("rendering");
         b
