@@ -38,28 +38,46 @@ pub fn check_target_kind(target: &Path, inputs: &[&Path], folder: bool) -> Resul
     Ok(())
 }
 
-/// Writes `bytes` to `target` atomically (temporary file + rename).
-pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, "cannot create the output folder", e))?;
+/// Creates the folder that will hold `target` and names a temporary path
+/// beside it (hidden, with this process's ID), where the output is written
+/// before [`move_into_place`].
+pub fn temp_for(target: &Path) -> Result<PathBuf> {
+    let dir = target
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create the output folder", e))?;
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
+        .unwrap_or_else(|| "out".into());
+    Ok(dir.join(format!(".{name}.{}.tmp", std::process::id())))
+}
+
+/// Renames the finished temporary `tmp` onto `target`; returns the size
+/// written. If the rename fails the temporary is removed.
+pub fn move_into_place(tmp: &Path, target: &Path) -> Result<u64> {
+    std::fs::rename(tmp, target).map_err(|e| {
+        let _ = std::fs::remove_file(tmp);
+        Error::io(target, "cannot move the output into place", e)
+    })?;
+    Ok(std::fs::metadata(target).map(|m| m.len()).unwrap_or(0))
+}
+
+/// Writes `bytes` to `target` atomically (temporary file + rename).
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temp_for(target)?;
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
         f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, target)
-    })();
-    result.map_err(|e| {
+        f.sync_all()
+    });
+    let result = written
+        .map_err(|e| Error::io(target, "cannot write the output", e))
+        .and_then(|()| move_into_place(&tmp, target));
+    if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        Error::io(target, "cannot write the output", e)
-    })
+    }
+    result.map(|_| ())
 }
 
 /// Encodes `img` as PNG and writes it atomically.

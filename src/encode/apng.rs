@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
-use super::{ClipInfo, FrameSink, make_parent, temp_beside};
+use super::{ClipInfo, FrameSink};
 use crate::error::{Error, Result};
+use crate::output;
 use crate::timeline::Repeat;
 
 pub struct ApngSink {
@@ -32,8 +33,7 @@ pub fn frame_delay(fps: f64) -> (u16, u16) {
 
 impl ApngSink {
     pub fn create(target: &Path, clip: &ClipInfo) -> Result<ApngSink> {
-        make_parent(target)?;
-        let tmp = temp_beside(target);
+        let tmp = output::temp_for(target)?;
         let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
         let mut enc = png::Encoder::new(BufWriter::new(file), clip.width, clip.height);
         enc.set_color(png::ColorType::Rgba);
@@ -68,9 +68,7 @@ impl FrameSink for ApngSink {
     fn finish(mut self: Box<Self>) -> Result<u64> {
         let w = self.writer.take().expect("finish once");
         w.finish().map_err(|e| png_err(&self.target, e))?;
-        std::fs::rename(&self.tmp, &self.target)
-            .map_err(|e| Error::io(&self.target, "cannot move the output into place", e))?;
-        Ok(std::fs::metadata(&self.target).map(|m| m.len()).unwrap_or(0))
+        output::move_into_place(&self.tmp, &self.target)
     }
 }
 

@@ -26,8 +26,9 @@ use quantette::{PaletteSize, Pipeline, QuantizeMethod};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use super::{ClipInfo, FrameSink, gif_delays, make_parent, temp_beside};
+use super::{ClipInfo, FrameSink, gif_delays};
 use crate::error::{Error, Result};
+use crate::output;
 use crate::timeline::Repeat;
 
 /// Floyd–Steinberg error diffusion. Full diffusion costs a photo 0.3 dB and
@@ -218,8 +219,7 @@ impl GifSink {
     /// `palette` from [`clip_palette`]; `has_alpha` whether the clip has
     /// transparent pixels.
     pub fn create(target: &Path, clip: &ClipInfo, palette: Vec<[u8; 3]>, has_alpha: bool) -> Result<GifSink> {
-        make_parent(target)?;
-        let tmp = temp_beside(target);
+        let tmp = output::temp_for(target)?;
         let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
         let mut flat: Vec<u8> = palette.iter().flatten().copied().collect();
         flat.resize(256 * 3, 0);
@@ -370,9 +370,7 @@ impl FrameSink for GifSink {
             .map_err(|e| Error::io(&self.target, "cannot write the GIF", e.into_error()))?
             .sync_all()
             .map_err(|e| Error::io(&self.target, "cannot write the GIF", e))?;
-        std::fs::rename(&self.tmp, &self.target)
-            .map_err(|e| Error::io(&self.target, "cannot move the output into place", e))?;
-        Ok(std::fs::metadata(&self.target).map(|m| m.len()).unwrap_or(0))
+        output::move_into_place(&self.tmp, &self.target)
     }
 }
 

@@ -1,17 +1,16 @@
 //! Encoders behind one [`FrameSink`] trait: animated GIF, APNG and a folder of
 //! PNG frames, chosen by the output's name (SPEC §7). Each writes to a
-//! temporary name beside the target and renames into place only when the
-//! whole clip is written, so a failed run leaves what was there.
+//! temporary name beside the target (`output::temp_for`) and renames into
+//! place only when the whole clip is written, so a failed run leaves what
+//! was there.
 
 pub mod apng;
 pub mod gif;
 pub mod png_seq;
 
-use std::path::{Path, PathBuf};
-
 use image::RgbaImage;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::timeline::Repeat;
 
 /// Receives the frames of a clip in order, a window at a time.
@@ -41,27 +40,4 @@ pub fn gif_delays(frames: usize, fps: f64) -> Vec<u16> {
     (0..frames)
         .map(|i| (end(i + 1) - end(i)).clamp(1, u16::MAX as i64) as u16)
         .collect()
-}
-
-/// A temporary path beside `target`, hidden, named for this process.
-pub fn temp_beside(target: &Path) -> PathBuf {
-    let dir = target
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    dir.join(format!(".{name}.{}.tmp", std::process::id()))
-}
-
-/// Creates the folder that will hold `target`.
-pub fn make_parent(target: &Path) -> Result<()> {
-    match target.parent() {
-        Some(d) if !d.as_os_str().is_empty() => {
-            std::fs::create_dir_all(d).map_err(|e| Error::io(d, "cannot create the output folder", e))
-        }
-        _ => Ok(()),
-    }
 }

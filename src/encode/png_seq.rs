@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use image::RgbaImage;
 use rayon::prelude::*;
 
-use super::{FrameSink, make_parent, temp_beside};
+use super::FrameSink;
 use crate::error::{Error, Result};
+use crate::output;
 
 pub struct PngSequenceSink {
     target: PathBuf,
@@ -30,8 +31,7 @@ impl PngSequenceSink {
                 "a PNG sequence goes into a folder: name one that is free or a folder",
             ));
         }
-        make_parent(target)?;
-        let tmp = temp_beside(target);
+        let tmp = output::temp_for(target)?;
         std::fs::create_dir_all(&tmp).map_err(|e| Error::io(target, "cannot create the output folder", e))?;
         Ok(PngSequenceSink {
             target: target.into(),
