@@ -4,6 +4,8 @@
 //!
 //! Pure data; what a value *does* to the points is `rig.rs`'s business.
 
+use crate::error::{Error, Place, Result, unknown_name_hint};
+
 /// One of the 31 FAPs. The discriminant is the index into [`FAPS`] and
 /// [`FapVector`]; [`Fap::number`] is the MPEG-4 number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -200,6 +202,25 @@ impl FapVector {
         }
         out
     }
+    /// Sets the FAP called `name` (seed name or number) to `value`, as
+    /// profiles' `set`, timeline keys' `set` and `--set` write it. An unknown
+    /// name (with the closest known one) or a non-finite value is an error at
+    /// `place`.
+    pub fn set_named(&mut self, name: &str, value: f64, place: Place) -> Result<Fap> {
+        let fap = Fap::from_name(name).ok_or_else(|| {
+            Error::bad(
+                place.clone(),
+                format!("unknown FAP name {name:?}"),
+                unknown_name_hint(name, &Fap::names()),
+            )
+        })?;
+        if !value.is_finite() {
+            return Err(Error::bad(place, format!("{value} is not a finite number"), ""));
+        }
+        self.set(fap, value as f32);
+        Ok(fap)
+    }
+
     /// The FAPs that differ from neutral, with their values.
     pub fn non_neutral(&self) -> impl Iterator<Item = (Fap, f32)> + '_ {
         Fap::all().filter(|f| self.delta(*f) != 0.0).map(|f| (f, self.get(f)))

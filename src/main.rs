@@ -420,20 +420,14 @@ fn apply_sets(sets: &[String], faps: &mut FapVector) -> Result<()> {
         let Some((name, value)) = s.split_once('=') else {
             return Err(mien::Error::bad(place, "expected NAME=VALUE", "e.g. --set open_jaw=0.5").into());
         };
-        let fap = Fap::from_name(name).ok_or_else(|| {
+        let v: f64 = value.trim().parse().map_err(|_| {
             mien::Error::bad(
                 place.clone(),
-                format!("unknown FAP name {name:?}"),
-                mien::error::unknown_name_hint(name, &Fap::names()),
+                format!("{value:?} is not a finite number"),
+                "e.g. --set open_jaw=0.5",
             )
         })?;
-        let v: f32 = value
-            .trim()
-            .parse()
-            .ok()
-            .filter(|v: &f32| v.is_finite())
-            .ok_or_else(|| mien::Error::bad(place.clone(), format!("{value:?} is not a finite number"), ""))?;
-        faps.set(fap, v);
+        faps.set_named(name, v, place)?;
     }
     Ok(())
 }

@@ -370,14 +370,7 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
         }
     }
     for (name, x) in &raw.set {
-        let fap = Fap::from_name(name).ok_or_else(|| {
-            Error::bad(
-                Place::new(file, format!("key `set.{name}`")),
-                format!("unknown FAP name {name:?}"),
-                unknown_name_hint(name, &Fap::names()),
-            )
-        })?;
-        v.set(fap, finite(*x, file, &format!("set.{name}"))?);
+        v.set_named(name, *x as f64, Place::new(file, format!("key `set.{name}`")))?;
     }
     Ok(v)
 }

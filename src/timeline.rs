@@ -11,7 +11,7 @@ use serde::Deserialize;
 
 use crate::ease::{self, Ease};
 use crate::error::{Error, Place, Result, parse_json, parse_toml, unknown_name_hint};
-use crate::fap::{Fap, FapVector};
+use crate::fap::FapVector;
 use crate::profile::Profiles;
 
 /// Time in seconds.
@@ -361,23 +361,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         let mut faps = profile.faps.scaled(amount as f32);
         let mut sets_lids = false;
         for (name, value) in &k.set {
-            let fap = Fap::from_name(name).ok_or_else(|| {
-                bad(
-                    file,
-                    format!("{place}.set.{name}"),
-                    format!("unknown FAP name {name:?}"),
-                    unknown_name_hint(name, &Fap::names()),
-                )
-            })?;
-            if !value.is_finite() {
-                return Err(bad(
-                    file,
-                    format!("{place}.set.{name}"),
-                    format!("{value} is not a finite number"),
-                    "",
-                ));
-            }
-            faps.set(fap, *value as f32);
+            let fap = faps.set_named(name, *value, Place::new(file, format!("{place}.set.{name}")))?;
             sets_lids |= (19..=22).contains(&fap.number());
         }
         keys.push(Key {
