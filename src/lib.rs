@@ -124,6 +124,32 @@ pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaIma
     Ok(img.to_rgba8())
 }
 
+/// Reads a face picture and its landmark file, checking that the points were
+/// placed on a picture of this size (when the file says).
+pub fn load_face_files(
+    image_file: &Path,
+    landmarks_file: &Path,
+    limits: &limits::Limits,
+) -> Result<(RgbaImage, Landmarks)> {
+    let image = load_image_within(image_file, limits)?;
+    let (landmarks, size) = face::load_landmarks(landmarks_file)?;
+    if let Some((w, h)) = size
+        && (w, h) != image.dimensions()
+    {
+        return Err(Error::bad(
+            error::Place::new(landmarks_file, "key `image`"),
+            format!(
+                "the points were placed on a {w}×{h} image, but {} is {}×{}",
+                image_file.display(),
+                image.width(),
+                image.height()
+            ),
+            "use the landmarks made for this image, or scale them",
+        ));
+    }
+    Ok((image, landmarks))
+}
+
 impl Subject {
     /// Loads a face image and its landmark file and builds the mesh.
     pub fn load(image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
@@ -132,22 +158,7 @@ impl Subject {
 
     /// [`Subject::load`] within `limits`.
     pub fn load_within(image_file: &Path, landmarks_file: &Path, limits: &limits::Limits) -> Result<Subject> {
-        let image = load_image_within(image_file, limits)?;
-        let (landmarks, size) = face::load_landmarks(landmarks_file)?;
-        if let Some((w, h)) = size
-            && (w, h) != image.dimensions()
-        {
-            return Err(Error::bad(
-                error::Place::new(landmarks_file, "key `image`"),
-                format!(
-                    "the points were placed on a {w}×{h} image, but {} is {}×{}",
-                    image_file.display(),
-                    image.width(),
-                    image.height()
-                ),
-                "use the landmarks made for this image, or scale them",
-            ));
-        }
+        let (image, landmarks) = load_face_files(image_file, landmarks_file, limits)?;
         Self::new(image, landmarks, image_file, landmarks_file)
     }
 

@@ -11,12 +11,12 @@ use rayon::prelude::*;
 
 use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif::GifSink, gif::clip_palette, png_seq::PngSequenceSink};
 use crate::error::{Error, Place, Result};
-use crate::face::{self, Face};
+use crate::face::Face;
 use crate::fap::FapVector;
 use crate::profile::Profiles;
 use crate::sequence::Sequence;
 use crate::timeline::{Format, Timeline};
-use crate::{Subject, load_image_within, output};
+use crate::{Subject, load_face_files, output};
 
 /// Told how far the render has come; returning false stops it (the output
 /// is then not written).
@@ -58,22 +58,7 @@ fn window() -> usize {
 /// Loads the timeline's face; with `size`, a square around the face scaled
 /// to `size` × `size` (the points scaled with it).
 pub fn load_subject(tl: &Timeline) -> Result<Subject> {
-    let image = load_image_within(&tl.face, &tl.limits)?;
-    let (landmarks, dims) = face::load_landmarks(&tl.landmarks)?;
-    if let Some((w, h)) = dims
-        && (w, h) != image.dimensions()
-    {
-        return Err(Error::bad(
-            Place::new(&tl.landmarks, "key `image`"),
-            format!(
-                "the points were placed on a {w}×{h} image, but {} is {}×{}",
-                tl.face.display(),
-                image.width(),
-                image.height()
-            ),
-            "use the landmarks made for this image",
-        ));
-    }
+    let (image, landmarks) = load_face_files(&tl.face, &tl.landmarks, &tl.limits)?;
     let Some(size) = tl.size else {
         return Subject::new(image, landmarks, &tl.face, &tl.landmarks);
     };
