@@ -2,8 +2,8 @@
 //!
 //! - Palette: k-means in Oklab (quantette) over sample frames of the clip,
 //!   255 colours; index 255 is transparent. Each frame is mapped to it
-//!   through a nearest-colour table with Floyd–Steinberg dithering at half
-//!   strength (`DIFFUSION`).
+//!   through a memoised nearest-colour table with Floyd–Steinberg dithering
+//!   at a quarter strength (`DIFFUSION`).
 //! - Only the changed rectangle of a frame is stored; inside it, pixels that
 //!   did not change are transparent ("keep what is there"), which both stops
 //!   dither flicker and compresses well. A frame identical to the one before
@@ -33,8 +33,8 @@ use crate::timeline::Repeat;
 
 /// Floyd–Steinberg error diffusion. Full diffusion costs a photo 0.3 dB and
 /// a flat cartoon 8 dB PSNR (noise where the palette has the colour almost
-/// exactly); half keeps gradients from banding at nearly no cost (measured on
-/// the sample face and scikit-image's astronaut, 255 colours).
+/// exactly); a quarter keeps gradients from banding at nearly no cost
+/// (measured on the sample face and scikit-image's astronaut, 255 colours).
 const DIFFUSION: f32 = 0.25;
 
 /// Maps colours to the clip palette: the exact nearest entry, memoised per
@@ -207,6 +207,10 @@ pub struct GifSink {
     carry: Option<RgbaImage>,
     /// The frame before `carry`, already encoded.
     before: Option<RgbaImage>,
+    /// Whether `carry` turns a pixel of `before` transparent.
+    carry_clears: bool,
+    /// The clip has transparent pixels at all.
+    has_alpha: bool,
     /// Encoded and waiting: an identical successor adds to its delay.
     pending: Option<Box<Frame<'static>>>,
     /// The clip loops and has transparent pixels: the last frame is stored
@@ -241,6 +245,8 @@ impl GifSink {
             next: 0,
             carry: None,
             before: None,
+            carry_clears: false,
+            has_alpha,
             pending: None,
             clear_at_end: has_alpha && clip.repeat != Repeat::Once,
             total: clip.frames,
@@ -267,29 +273,31 @@ impl GifSink {
         Ok(())
     }
 
-    fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, next: Option<&RgbaImage>, is_last: bool) -> Encoded {
-        let px = |img: &RgbaImage| -> Vec<[u8; 4]> {
-            img.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
-        };
-        let cur_px = px(cur);
-        let turns_clear =
-            |a: &[[u8; 4]], b: &[[u8; 4]]| a.iter().zip(b).any(|(p, q)| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT);
-        let prev_px = prev.map(px);
-        let cleared_before = prev_px.as_deref().is_some_and(|p| turns_clear(p, &cur_px));
-        let clear_after = match next {
-            Some(n) => turns_clear(&cur_px, &px(n)),
-            None => is_last && self.clear_at_end,
-        };
+    /// Whether some pixel opaque in `a` is transparent in `b` (then the
+    /// frame showing `a` must be cleared before `b` draws).
+    fn turns_clear(&self, a: &RgbaImage, b: &RgbaImage) -> bool {
+        self.has_alpha
+            && a.as_raw()
+                .chunks_exact(4)
+                .zip(b.as_raw().chunks_exact(4))
+                .any(|(p, q)| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT)
+    }
+
+    /// Encodes `cur` after `prev`; `cleared_before`: the frame before is
+    /// cleared to background (see [`Self::turns_clear`]), `clear_after`: this
+    /// one must be.
+    fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, cleared_before: bool, clear_after: bool) -> Encoded {
         let (w, h) = cur.dimensions();
         let whole = prev.is_none() || cleared_before || clear_after;
         // Which pixels changed since the previous frame (all, for a whole frame).
-        let changed: Vec<bool> = match prev_px.as_deref() {
+        let changed: Vec<bool> = match prev {
             Some(p) if !whole => p
-                .iter()
-                .zip(&cur_px)
+                .as_raw()
+                .chunks_exact(4)
+                .zip(cur.as_raw().chunks_exact(4))
                 .map(|(a, b)| a != b && !(a[3] < ALPHA_CUT && b[3] < ALPHA_CUT))
                 .collect(),
-            _ => vec![true; cur_px.len()],
+            _ => vec![true; (w * h) as usize],
         };
         let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
         for (y, row) in changed.chunks_exact(w as usize).enumerate() {
@@ -330,22 +338,31 @@ impl FrameSink for GifSink {
         let carry = all.pop();
         // Encode every frame but the last (it waits for its successor).
         let n = all.len();
-        let encoded: Vec<Encoded> = {
-            let before = self.before.as_ref();
-            (0..n)
-                .into_par_iter()
-                .map(|k| {
-                    let prev = if k == 0 { before } else { Some(&all[k - 1]) };
-                    let next = all.get(k + 1).or(carry.as_ref());
-                    self.encode(prev, &all[k], next, false)
-                })
-                .collect()
-        };
+        let before = self.before.as_ref();
+        let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
+        let frame = |k: usize| all.get(k).or(carry.as_ref()).expect("frame k ≤ n exists");
+        // clears[k]: frame k turns some pixel of the one before transparent;
+        // each pair is scanned once, for both frames' encoding.
+        let clears: Vec<bool> = (0..=n)
+            .into_par_iter()
+            .map(|k| {
+                if k == 0 {
+                    self.carry_clears
+                } else {
+                    prev(k).is_some_and(|p| self.turns_clear(p, frame(k)))
+                }
+            })
+            .collect();
+        let encoded: Vec<Encoded> = (0..n)
+            .into_par_iter()
+            .map(|k| self.encode(prev(k), &all[k], clears[k], clears[k + 1]))
+            .collect();
         for e in encoded {
             let i = self.next;
             self.next += 1;
             self.write(e, i)?;
         }
+        self.carry_clears = clears[n];
         if let Some(last) = all.pop() {
             self.before = Some(last);
         }
@@ -355,7 +372,8 @@ impl FrameSink for GifSink {
 
     fn finish(mut self: Box<Self>) -> Result<u64> {
         if let Some(last) = self.carry.take() {
-            let e = self.encode(self.before.as_ref(), &last, None, self.next + 1 == self.total);
+            let clear_after = self.next + 1 == self.total && self.clear_at_end;
+            let e = self.encode(self.before.as_ref(), &last, self.carry_clears, clear_after);
             let i = self.next;
             self.next += 1;
             self.write(e, i)?;
