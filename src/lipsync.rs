@@ -41,7 +41,8 @@ pub struct RawCue {
     pub at: Seconds,
     pub end: Seconds,
     pub shape: String,
-    pub line: usize,
+    /// Where it is written: `line 4`, or `mouthCues[2]` in JSON.
+    pub place: String,
 }
 
 /// The shape vocabulary a file uses.
@@ -102,9 +103,8 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
     }
     for w in cues.windows(2) {
         if w[1].at < w[0].at {
-            return Err(bad(
-                file,
-                w[1].line,
+            return Err(Error::bad(
+                Place::new(file, w[1].place.clone()),
                 format!("cue at {} s comes before the one above it ({} s)", w[1].at, w[0].at),
                 "cues go in time order",
             ));
@@ -154,7 +154,12 @@ fn marks_to_cues(marks: Vec<(Seconds, String, usize)>, last: Seconds) -> Vec<Raw
     marks
         .into_iter()
         .zip(ends)
-        .map(|((at, shape, line), end)| RawCue { at, end, shape, line })
+        .map(|((at, shape, line), end)| RawCue {
+            at,
+            end,
+            shape,
+            place: format!("line {line}"),
+        })
         .collect()
 }
 
@@ -210,13 +215,12 @@ struct JsonCue {
     value: String,
 }
 
-fn check_span(file: &Path, line: usize, at: f64, end: f64) -> Result<()> {
+fn check_span(file: &Path, place: &str, at: f64, end: f64) -> Result<()> {
     if at.is_finite() && end.is_finite() && at >= 0.0 && end >= at {
         Ok(())
     } else {
-        Err(bad(
-            file,
-            line,
+        Err(Error::bad(
+            Place::new(file, place),
             format!("cue from {at} to {end} s is not a time span"),
             "start ≥ 0 and end ≥ start",
         ))
@@ -227,19 +231,13 @@ fn read_json(file: &Path, text: &str) -> Result<Vec<RawCue>> {
     let raw: RhubarbJson = crate::error::parse_json(text, file)?;
     let mut cues = Vec::new();
     for (k, c) in raw.mouth_cues.into_iter().enumerate() {
-        check_span(file, 0, c.start, c.end).map_err(|_| {
-            bad(
-                file,
-                0,
-                format!("mouthCues[{k}]: {} to {} s is not a time span", c.start, c.end),
-                "start ≥ 0 and end ≥ start",
-            )
-        })?;
+        let place = format!("mouthCues[{k}]");
+        check_span(file, &place, c.start, c.end)?;
         cues.push(RawCue {
             at: c.start,
             end: c.end,
             shape: c.value,
-            line: k + 1,
+            place,
         });
     }
     Ok(cues)
@@ -286,13 +284,18 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
                         .map_err(|_| bad(file, line, format!("{name}={:?} is not a number", a.value), ""))
                 };
                 let (at, end) = (attr("start")?, attr("end")?);
-                check_span(file, line, at, end)?;
+                check_span(file, &format!("line {line}"), at, end)?;
                 open = Some((at, end, line));
             }
             Event::Text(t) => {
                 if let Some((at, end, line)) = open.take() {
                     let shape = t.as_ref().trim().to_string();
-                    cues.push(RawCue { at, end, shape, line });
+                    cues.push(RawCue {
+                        at,
+                        end,
+                        shape,
+                        place: format!("line {line}"),
+                    });
                 }
             }
             Event::End(e) if e.name().as_ref() == "mouthCue" => {
@@ -369,11 +372,7 @@ pub fn resolve(
     for c in cues {
         let faps: Option<FapVector> = match set {
             ShapeSet::Mien if matches!(c.shape.as_str(), "rest" | "neutral") => None,
-            ShapeSet::Mien => Some(
-                profiles
-                    .viseme(&c.shape, Place::new(file, format!("line {}", c.line)))?
-                    .faps,
-            ),
+            ShapeSet::Mien => Some(profiles.viseme(&c.shape, Place::new(file, c.place.clone()))?.faps),
             ShapeSet::Rhubarb | ShapeSet::PrestonBlair => {
                 let table = if set == ShapeSet::Rhubarb {
                     &profiles.lipsync.rhubarb
@@ -389,9 +388,8 @@ pub fn resolve(
                         } else {
                             "Preston Blair"
                         };
-                        return Err(bad(
-                            file,
-                            c.line,
+                        return Err(Error::bad(
+                            Place::new(file, c.place.clone()),
                             format!("unknown {what} mouth shape {:?}", c.shape),
                             unknown_name_hint(&c.shape, &known),
                         ));
