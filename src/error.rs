@@ -136,7 +136,7 @@ pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Opti
     known
         .into_iter()
         .map(|k| (edit_distance(name, k), k))
-        .filter(|(d, k)| *d <= (k.len().max(name.len()) / 2).max(2))
+        .filter(|(d, k)| *d <= (k.len().max(name.len()) / 2).max(2) && *d < name.chars().count())
         .min_by_key(|(d, _)| *d)
         .map(|(_, k)| k)
 }
@@ -176,5 +176,7 @@ mod tests {
         assert_eq!(closest("simle", known), Some("smile"));
         assert_eq!(closest("suprise", known), Some("surprise"));
         assert_eq!(closest("xylophone", known), None);
+        // A one-letter name is never "close" to another letter.
+        assert_eq!(closest("Q", ["A", "B"]), None);
     }
 }
