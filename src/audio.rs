@@ -46,19 +46,82 @@ impl Flap {
     }
 }
 
-/// The openness curve of mono samples at `rate` Hz.
-pub fn envelope(samples: &[f32], rate: u32, start: Seconds) -> Flap {
-    let win = ((rate as f64 * WINDOW) as usize).max(1);
-    let hop = ((rate as f64 * HOP) as usize).max(1);
-    let mut rms = Vec::new();
-    let mut i = 0;
-    while i < samples.len() {
-        let lo = i.saturating_sub(win / 2);
-        let hi = (i + win / 2).min(samples.len()).max(lo + 1);
-        let s: f64 = samples[lo..hi].iter().map(|x| (*x as f64) * (*x as f64)).sum();
-        rms.push((s / (hi - lo) as f64).sqrt() as f32);
-        i += hop;
+/// Lowest and highest sample rates read (speech below 8 kHz is not
+/// recorded; 384 kHz is the highest rate audio interfaces offer).
+pub const MIN_RATE: u32 = 8_000;
+pub const MAX_RATE: u32 = 384_000;
+
+/// Mean square loudness per hop, accumulated one sample at a time so that a
+/// recording of any length takes memory for its hops only (100 a second).
+///
+/// Hop `k` is centred on sample `b(k) = round(k × rate × HOP)`, computed
+/// from `k` alone, so no rounding accumulates (a 22 050 Hz recording stays
+/// in step at the end of an hour); its window runs from `b(k − 1)` to
+/// `b(k + 1)` (`WINDOW` = 2 × `HOP`).
+struct Loudness {
+    rate: u64,
+    /// Sum of squares of the samples in [b(k), b(k + 1)) for each block k.
+    blocks: Vec<f64>,
+    sum: f64,
+    /// Sample position, and where the current block ends.
+    pos: u64,
+    end: u64,
+}
+
+impl Loudness {
+    fn new(rate: u32) -> Self {
+        let mut l = Loudness {
+            rate: u64::from(rate),
+            blocks: Vec::new(),
+            sum: 0.0,
+            pos: 0,
+            end: 0,
+        };
+        l.end = l.boundary(1);
+        l
     }
+    /// b(k) = round(k × rate / 100), in integers.
+    fn boundary(&self, k: usize) -> u64 {
+        let per_hop = (1.0 / HOP).round() as u64;
+        (2 * k as u64 * self.rate + per_hop) / (2 * per_hop)
+    }
+    fn push(&mut self, x: f32) {
+        if self.pos == self.end {
+            self.blocks.push(self.sum);
+            self.sum = 0.0;
+            self.end = self.boundary(self.blocks.len() + 1);
+        }
+        self.sum += f64::from(x) * f64::from(x);
+        self.pos += 1;
+    }
+    /// RMS per hop.
+    fn finish(mut self) -> Vec<f32> {
+        if self.pos > self.boundary(self.blocks.len()) {
+            self.blocks.push(self.sum);
+        }
+        let len = self.pos;
+        (0..self.blocks.len())
+            .map(|k| {
+                let lo = if k == 0 { 0 } else { self.boundary(k - 1) };
+                let hi = self.boundary(k + 1).min(len);
+                let s = self.blocks[k] + if k == 0 { 0.0 } else { self.blocks[k - 1] };
+                (s / (hi - lo).max(1) as f64).sqrt() as f32
+            })
+            .collect()
+    }
+}
+
+/// The openness curve of mono samples at `rate` Hz (at least 1).
+pub fn envelope(samples: &[f32], rate: u32, start: Seconds) -> Flap {
+    let mut l = Loudness::new(rate.max(1));
+    for &x in samples {
+        l.push(x);
+    }
+    shape(l.finish(), start)
+}
+
+/// Smoothing, gate and scale of the RMS curve.
+fn shape(mut rms: Vec<f32>, start: Seconds) -> Flap {
     // Smoothing.
     let (a_up, a_down) = ((-HOP / ATTACK).exp() as f32, (-HOP / RELEASE).exp() as f32);
     let mut level = 0.0f32;
@@ -86,44 +149,55 @@ pub fn envelope(samples: &[f32], rate: u32, start: Seconds) -> Flap {
     Flap { start, weights }
 }
 
-/// Reads a WAV file (any channel count, integer or float samples).
-pub fn load_wav(path: &Path, offset: Seconds) -> Result<Flap> {
-    let bad = |e: hound::Error| {
-        Error::bad(
-            Place::new(path, ""),
-            format!("not a readable WAV file: {e}"),
-            "give a PCM or float .wav (export one from your audio editor)",
-        )
-    };
-    let mut reader = hound::WavReader::open(path).map_err(|e| match e {
+/// Reads a WAV file (any channel count, integer or float samples), streamed:
+/// memory grows with its length in hops, not samples. Its rate must lie in
+/// [`MIN_RATE`] … [`MAX_RATE`], and it is read within `limits.media_bytes`.
+pub fn load_wav(path: &Path, offset: Seconds, limits: &crate::limits::Limits) -> Result<Flap> {
+    let bad = |e: hound::Error| match e {
         hound::Error::IoError(io) => Error::io(path, "cannot read the audio file", io),
-        other => bad(other),
-    })?;
+        other => Error::bad(
+            Place::new(path, ""),
+            format!("not a readable WAV file: {other}"),
+            "give a PCM or float .wav (export one from your audio editor)",
+        ),
+    };
+    let file = crate::input::open_media(path, "the audio file", limits)?;
+    let mut reader = hound::WavReader::new(file).map_err(bad)?;
     let spec = reader.spec();
-    let channels = spec.channels.max(1) as usize;
-    let mono: Vec<f32> = match spec.sample_format {
+    if !(MIN_RATE..=MAX_RATE).contains(&spec.sample_rate) {
+        return Err(Error::bad(
+            Place::new(path, "header"),
+            format!("a sample rate of {} Hz", spec.sample_rate),
+            format!("mien reads {MIN_RATE}–{MAX_RATE} Hz recordings; export it at 44100 or 48000 Hz"),
+        ));
+    }
+    let channels = usize::from(spec.channels.max(1));
+    let mut loud = Loudness::new(spec.sample_rate);
+    let (mut acc, mut n) = (0.0f32, 0usize);
+    let mut take = |x: f32| {
+        acc += x;
+        n += 1;
+        if n == channels {
+            loud.push(acc / channels as f32);
+            acc = 0.0;
+            n = 0;
+        }
+    };
+    match spec.sample_format {
         hound::SampleFormat::Float => {
-            let s: Vec<f32> = reader
-                .samples::<f32>()
-                .collect::<std::result::Result<_, _>>()
-                .map_err(bad)?;
-            s.chunks(channels)
-                .map(|c| c.iter().sum::<f32>() / c.len() as f32)
-                .collect()
+            for s in reader.samples::<f32>() {
+                take(s.map_err(bad)?);
+            }
         }
         hound::SampleFormat::Int => {
             let scale = 1.0 / (1u64 << (spec.bits_per_sample.clamp(1, 32) - 1)) as f32;
-            let s: Vec<i32> = reader
-                .samples::<i32>()
-                .collect::<std::result::Result<_, _>>()
-                .map_err(bad)?;
-            s.chunks(channels)
-                .map(|c| c.iter().map(|&x| x as f32 * scale).sum::<f32>() / c.len() as f32)
-                .collect()
+            for s in reader.samples::<i32>() {
+                take(s.map_err(bad)? as f32 * scale);
+            }
         }
-    };
-    if mono.is_empty() || spec.sample_rate == 0 {
+    }
+    if loud.pos == 0 {
         return Err(Error::bad(Place::new(path, ""), "holds no audio", ""));
     }
-    Ok(envelope(&mono, spec.sample_rate, offset))
+    Ok(shape(loud.finish(), offset))
 }

@@ -25,6 +25,14 @@ impl Place {
     }
 }
 
+impl Place {
+    /// The same place with its `at` cut to a printable length.
+    pub fn shortened(mut self) -> Self {
+        self.at = shorten(&self.at, 200);
+        self
+    }
+}
+
 impl std::fmt::Display for Place {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         if self.at.is_empty() {
@@ -55,9 +63,21 @@ pub enum Error {
     #[error("{}: {action}: {source}", .file.display())]
     Io {
         file: PathBuf,
-        action: &'static str,
+        action: String,
         #[source]
         source: std::io::Error,
+    },
+    /// A signal (Ctrl-C, SIGTERM, SIGHUP) asked mien to stop; nothing was
+    /// written and the previous output is intact.
+    #[error("stopped by {} before the end; nothing was written", signal_name(*.signal))]
+    Cancelled { signal: i32 },
+    /// An encoder refused the frames (not a file-system error).
+    #[error("{}: {what}: {source}", .file.display())]
+    Encode {
+        file: PathBuf,
+        what: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// An image could not be decoded or encoded.
     #[error("{}: {action}: {source}", .file.display())]
@@ -73,7 +93,40 @@ fn hint_suffix(hint: &str) -> String {
     if hint.is_empty() {
         String::new()
     } else {
-        format!("\n  hint: {hint}")
+        format!("\n  hint: {}", shorten(hint, MAX_MESSAGE))
+    }
+}
+
+/// The usual name of a signal number.
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        0 => "the caller".into(),
+        1 => "SIGHUP".into(),
+        2 => "Ctrl-C (SIGINT)".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
+    }
+}
+
+/// Longest message part printed whole (a hint listing every FAP name fits).
+const MAX_MESSAGE: usize = 2000;
+/// Longest user-written name quoted in a message.
+pub const MAX_QUOTE: usize = 60;
+
+/// `text` cut to `max` characters, with "…" where it was cut.
+pub fn shorten(text: &str, max: usize) -> String {
+    match text.char_indices().nth(max) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}…", &text[..cut]),
+    }
+}
+
+/// A user-written name or value for a message: Debug-quoted and cut to
+/// [`MAX_QUOTE`] characters, so a 20 MB name does not become 20 MB of stderr.
+pub fn quote(text: &str) -> String {
+    match text.char_indices().nth(MAX_QUOTE) {
+        None => format!("{text:?}"),
+        Some((cut, _)) => format!("{:?}… ({} characters)", &text[..cut], text.chars().count()),
     }
 }
 
@@ -81,26 +134,69 @@ impl Error {
     /// A bad-input error at `place`.
     pub fn bad(place: Place, what: impl Into<String>, hint: impl Into<String>) -> Self {
         Error::BadInput {
-            place,
-            what: what.into(),
+            place: place.shortened(),
+            what: shorten(&what.into(), MAX_MESSAGE),
             hint: hint.into(),
         }
     }
 
-    pub fn io(file: impl AsRef<Path>, action: &'static str, source: std::io::Error) -> Self {
+    /// A limit error: `what` exceeds `limit`; raise it with `flag`.
+    pub fn limit(place: Place, what: impl Into<String>, limit: impl Into<String>, flag: &str) -> Self {
+        Error::Limit {
+            place: place.shortened(),
+            what: what.into(),
+            limit: limit.into(),
+            hint: if flag.is_empty() {
+                String::new()
+            } else {
+                format!("raise it with {flag} if you mean it")
+            },
+        }
+    }
+
+    pub fn io(file: impl AsRef<Path>, action: impl Into<String>, source: std::io::Error) -> Self {
         Error::Io {
             file: file.as_ref().to_path_buf(),
-            action,
+            action: action.into(),
             source,
         }
+    }
+
+    /// A write error, naming the file; a full disk or a file-size limit
+    /// (`ulimit -f`) says so.
+    pub fn write(file: impl AsRef<Path>, source: std::io::Error) -> Self {
+        use std::io::ErrorKind as K;
+        let action = match source.kind() {
+            K::StorageFull | K::QuotaExceeded => "cannot write the output: the disk is full",
+            K::FileTooLarge => {
+                "cannot write the output: the file is too large (a file-size limit such as `ulimit -f`, or the disk is full)"
+            }
+            _ => "cannot write the output",
+        };
+        Error::io(file, action, source)
     }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// `x` as an `f32`, if it is finite and within `f32`'s range (1e39 and
+/// 1e308 are refused at `place`, as NaN is).
+pub fn finite_f32(x: f64, place: Place, hint: &str) -> Result<f32> {
+    if x.is_finite() && x.abs() <= f64::from(f32::MAX) {
+        Ok(x as f32)
+    } else {
+        Err(Error::bad(
+            place,
+            format!("{x} is not a finite number within ±3.4e38"),
+            hint,
+        ))
+    }
+}
+
 /// Parses TOML into `T`; a syntax or schema error names the file, line and
 /// column.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    let text = crate::input::strip_bom(text);
     toml::from_str(text).map_err(|e| {
         let at = match e.span() {
             Some(span) => {
@@ -119,6 +215,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Re
 
 /// Parses JSON into `T`; an error names the file, line and column.
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    let text = crate::input::strip_bom(text);
     serde_json::from_str(text).map_err(|e| {
         let what = e.to_string();
         // serde_json appends " at line L column C"; the place says it already.
@@ -159,6 +256,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// A hint that names the closest known name, or lists them all.
 pub fn unknown_name_hint(name: &str, known: &[&str]) -> String {
+    if name.chars().count() > MAX_QUOTE {
+        return format!("known: {}", known.join(", "));
+    }
     match closest(name, known.iter().copied()) {
         Some(c) if known.len() > 16 => format!("did you mean `{c}`? (`mien profiles` lists all {})", known.len()),
         Some(c) => format!("did you mean `{c}`? known: {}", known.join(", ")),

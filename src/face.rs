@@ -29,11 +29,26 @@ pub struct Landmarks {
     pos: [Vec2; N_POINTS],
     /// Points that were estimated rather than given (e.g. by iBUG import).
     derived: [bool; N_POINTS],
+    /// The picture is a mirror image: the subject's right side is on the
+    /// image's right (see [`Face::new`]).
+    mirrored: bool,
 }
 
 impl Landmarks {
     pub fn new(pos: [Vec2; N_POINTS], derived: [bool; N_POINTS]) -> Self {
-        Landmarks { pos, derived }
+        Landmarks {
+            pos,
+            derived,
+            mirrored: false,
+        }
+    }
+    /// Whether the points are declared to be of a mirrored picture.
+    pub fn mirrored(&self) -> bool {
+        self.mirrored
+    }
+    /// Declares the picture mirrored (or not).
+    pub fn set_mirrored(&mut self, mirrored: bool) {
+        self.mirrored = mirrored;
     }
     /// The point with SPEC ID `id` (1..=66).
     pub fn get(&self, id: u8) -> Vec2 {
@@ -62,6 +77,7 @@ impl Landmarks {
         Landmarks {
             pos: self.pos.map(f),
             derived: self.derived,
+            mirrored: self.mirrored,
         }
     }
 }
@@ -299,6 +315,29 @@ impl Face {
                 return bad(at.into(), what.into(), "see the point layout in the README (SPEC §1)");
             }
         }
+        // Handedness: the checks above hold for a mirrored set of points too
+        // (the face's own axes mirror with it). Walking from the subject's
+        // right eye to its left eye, the chin lies clockwise in an upright
+        // or rotated picture (image y points down) and anticlockwise in a
+        // mirror image: a rotation never changes that sign, a mirror always
+        // does.
+        let to_chin = l.get(9) - axes.mid;
+        let clockwise = axes.horizontal.perp_dot(to_chin) > 0.0;
+        if clockwise == landmarks.mirrored {
+            return if landmarks.mirrored {
+                bad(
+                    "key `mirrored`".into(),
+                    "the points are declared mirrored, but the subject's right eye (27–32) is on the image's left as in an unmirrored picture".into(),
+                    "remove `mirrored` (or --mirrored)",
+                )
+            } else {
+                bad(
+                    "points 27–32 / 33–38".into(),
+                    "left and right are mirrored: the subject's right eye (27–32) must be on the image's left".into(),
+                    "swap left and right points (or, if the picture itself is a mirror image, say so with `\"mirrored\": true` in the FDP file, `mirrored = true` in the timeline or --mirrored)",
+                )
+            };
+        }
         Ok(Face {
             landmarks,
             axes,
@@ -339,6 +378,10 @@ pub struct FdpFile {
     /// Size of the image the points were placed on, if known.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub image: Option<ImageSize>,
+    /// The picture is a mirror image (the subject's right on the image's
+    /// right).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirrored: bool,
     pub points: Vec<FdpPoint>,
 }
 
@@ -364,6 +407,7 @@ impl FdpFile {
         FdpFile {
             format: "mien-fdp".into(),
             image: Some(ImageSize { width, height }),
+            mirrored: l.mirrored,
             points: (1..=N_POINTS as u8)
                 .map(|id| FdpPoint {
                     id,
@@ -378,6 +422,7 @@ impl FdpFile {
 
 /// Parses mien's FDP JSON. Point 1 (forehead) may be left out: it is estimated.
 pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32, u32)>)> {
+    let text = crate::input::strip_bom(text);
     let raw: FdpFile = serde_json::from_str(text).map_err(|e| {
         Error::bad(
             Place::new(file, format!("line {}, column {}", e.line(), e.column())),
@@ -388,7 +433,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
     if raw.format != "mien-fdp" {
         return Err(Error::bad(
             Place::new(file, "key `format`"),
-            format!("format is {:?}, expected \"mien-fdp\"", raw.format),
+            format!("format is {}, expected \"mien-fdp\"", crate::error::quote(&raw.format)),
             "",
         ));
     }
@@ -428,6 +473,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
         ));
     }
     let mut l = Landmarks::new(pos, derived);
+    l.mirrored = raw.mirrored;
     if !seen[0] {
         estimate_forehead(&mut l);
     }
@@ -439,6 +485,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
 
 /// Parses an iBUG `.pts` file into its 68 points (0-based as in the layout).
 pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
+    let text = crate::input::strip_bom(text);
     let at = |line: usize| Place::new(file, format!("line {line}"));
     let mut lines = text
         .lines()
@@ -452,23 +499,25 @@ pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
             if v.trim().parse::<f32>().is_err() {
                 return Err(Error::bad(
                     at(no),
-                    format!("bad version {:?}", v.trim()),
+                    format!("bad version {}", crate::error::quote(v.trim())),
                     "the header starts `version: 1`",
                 ));
             }
         } else if let Some(n) = line.strip_prefix("n_points:") {
-            n_points = Some(
-                n.trim()
-                    .parse::<usize>()
-                    .map_err(|_| Error::bad(at(no), format!("bad n_points {:?}", n.trim()), "write `n_points: 68`"))?,
-            );
+            n_points = Some(n.trim().parse::<usize>().map_err(|_| {
+                Error::bad(
+                    at(no),
+                    format!("bad n_points {}", crate::error::quote(n.trim())),
+                    "write `n_points: 68`",
+                )
+            })?);
         } else if line == "{" {
             opened = true;
             break;
         } else {
             return Err(Error::bad(
                 at(no),
-                format!("unexpected header line {line:?}"),
+                format!("unexpected header line {}", crate::error::quote(line)),
                 "a .pts file starts with `version: 1`, `n_points: 68`, `{`",
             ));
         }
@@ -500,7 +549,7 @@ pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
             _ => {
                 return Err(Error::bad(
                     at(no),
-                    format!("expected `x y`, found {line:?}"),
+                    format!("expected `x y`, found {}", crate::error::quote(line)),
                     "each point line holds two numbers",
                 ));
             }
@@ -514,7 +563,11 @@ pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
         ));
     }
     if let Some((no, line)) = lines.next() {
-        return Err(Error::bad(at(no), format!("text after the closing `}}`: {line:?}"), ""));
+        return Err(Error::bad(
+            at(no),
+            format!("text after the closing `}}`: {}", crate::error::quote(line)),
+            "",
+        ));
     }
     if pts.len() != n_points {
         return Err(Error::bad(
@@ -650,8 +703,8 @@ fn estimate_forehead(l: &mut Landmarks) {
 }
 
 /// Reads a landmark file: `.pts` (iBUG 68) or `.json` (mien FDP), by extension.
-pub fn load_landmarks(path: &Path) -> Result<(Landmarks, Option<(u32, u32)>)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "cannot read the landmark file", e))?;
+pub fn load_landmarks(path: &Path, limits: &crate::limits::Limits) -> Result<(Landmarks, Option<(u32, u32)>)> {
+    let text = crate::input::read_text(path, "the landmark file", limits)?;
     match path
         .extension()
         .and_then(|e| e.to_str())

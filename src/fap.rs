@@ -210,14 +210,12 @@ impl FapVector {
         let fap = Fap::from_name(name).ok_or_else(|| {
             Error::bad(
                 place.clone(),
-                format!("unknown FAP name {name:?}"),
+                format!("unknown FAP name {}", crate::error::quote(name)),
                 unknown_name_hint(name, &Fap::names()),
             )
         })?;
-        if !value.is_finite() {
-            return Err(Error::bad(place, format!("{value} is not a finite number"), ""));
-        }
-        self.set(fap, value as f32);
+        let value = crate::error::finite_f32(value, place, "")?;
+        self.set(fap, value);
         Ok(fap)
     }
 

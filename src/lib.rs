@@ -26,12 +26,14 @@
 #![forbid(unsafe_code)]
 
 pub mod audio;
+pub mod cancel;
 pub mod draw;
 pub mod ease;
 pub mod encode;
 pub mod error;
 pub mod face;
 pub mod fap;
+pub mod input;
 pub mod inspect;
 pub mod limits;
 pub mod lipsync;
@@ -84,44 +86,52 @@ pub fn load_image(path: &Path) -> Result<RgbaImage> {
     load_image_within(path, &limits::Limits::default())
 }
 
-/// Reads an image (PNG or JPEG) as RGBA; a picture over `limits` is refused
-/// before it is decoded.
+/// Reads an image (PNG or JPEG) as RGBA, turned upright by its EXIF
+/// orientation (so pixels and points agree). Its size is read from the
+/// header and checked against `limits` before anything is decoded.
 pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaImage> {
-    let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, "cannot open the face image", e))?;
-    let mut reader = reader
+    use image::ImageDecoder;
+    let file = input::open_media(path, "the face image", limits)?;
+    let reader = image::ImageReader::new(file)
         .with_guessed_format()
         .map_err(|e| Error::io(path, "cannot read the face image", e))?;
-    if reader.format().is_none() {
+    if !matches!(
+        reader.format(),
+        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)
+    ) {
         return Err(Error::Unsupported {
             place: error::Place::new(path, ""),
             what: "not a PNG or JPEG image".into(),
             hint: "give the face as a .png or .jpg file".into(),
         });
     }
-    let mut caps = image::Limits::default();
-    caps.max_alloc = Some(limits.image_pixels.saturating_mul(8));
-    reader.limits(caps);
-    let decoded = reader.decode();
-    let img = match decoded {
-        Err(image::ImageError::Limits(_)) => {
-            return Err(Error::Limit {
-                place: error::Place::new(path, ""),
-                what: "the picture".into(),
-                limit: format!("{} pixels", limits.image_pixels),
-                hint: "raise it with --max-image-pixels if you mean it".into(),
-            });
-        }
-        Err(e) => {
-            return Err(Error::Image {
-                file: path.to_path_buf(),
-                action: "cannot decode the face image (is it cut short?)",
-                source: e,
-            });
-        }
-        Ok(img) => img,
+    let undecodable = |e: image::ImageError| match e {
+        image::ImageError::Limits(_) => Error::limit(
+            error::Place::new(path, ""),
+            "the picture",
+            format!("{} pixels", limits.image_pixels),
+            "--max-image-pixels",
+        ),
+        e => Error::Image {
+            file: path.to_path_buf(),
+            action: "cannot decode the face image (is it cut short?)",
+            source: e,
+        },
     };
-    limits.check_image(path, img.width(), img.height())?;
-    Ok(img.to_rgba8())
+    let mut decoder = reader.into_decoder().map_err(undecodable)?;
+    let (w, h) = decoder.dimensions();
+    limits.check_image(path, w, h)?;
+    let orientation = decoder
+        .orientation()
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut caps = image::Limits::default();
+    // The decoded picture (up to 8 bytes a pixel for 16-bit PNGs) and a
+    // little for the decoder's own buffers.
+    caps.max_alloc = Some(limits.image_pixels.saturating_mul(8).saturating_add(64 << 20));
+    decoder.set_limits(caps).map_err(undecodable)?;
+    let mut img = image::DynamicImage::from_decoder(decoder).map_err(undecodable)?;
+    img.apply_orientation(orientation);
+    Ok(img.into_rgba8())
 }
 
 /// Reads a face picture and its landmark file, checking that the points were
@@ -132,7 +142,7 @@ pub fn load_face_files(
     limits: &limits::Limits,
 ) -> Result<(RgbaImage, Landmarks)> {
     let image = load_image_within(image_file, limits)?;
-    let (landmarks, size) = face::load_landmarks(landmarks_file)?;
+    let (landmarks, size) = face::load_landmarks(landmarks_file, limits)?;
     if let Some((w, h)) = size
         && (w, h) != image.dimensions()
     {
@@ -163,7 +173,21 @@ impl Subject {
     }
 
     /// Builds a subject from an image in memory.
+    /// The picture may be at most [`limits::MAX_IMAGE_SIDE`] a side (the
+    /// warp's fixed-point sampler addresses no more).
     pub fn new(image: RgbaImage, landmarks: Landmarks, image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
+        let (w, h) = image.dimensions();
+        if w.max(h) > limits::MAX_IMAGE_SIDE {
+            return Err(Error::limit(
+                error::Place::new(image_file, ""),
+                format!("a {w}×{h} picture"),
+                format!(
+                    "{} pixels a side (the warp's fixed-point range)",
+                    limits::MAX_IMAGE_SIDE
+                ),
+                "",
+            ));
+        }
         let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
         let mesh = Mesh::build(&face);
         Ok(Subject {

@@ -128,7 +128,7 @@ fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
             return Err(bad(
                 file,
                 i + 1,
-                format!("expected `time shape`, found {line:?}"),
+                format!("expected `time shape`, found {}", crate::error::quote(line)),
                 "e.g. `0.40 oh` or `0.40<TAB>D`",
             ));
         };
@@ -136,7 +136,7 @@ fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
             bad(
                 file,
                 i + 1,
-                format!("{t:?} is not a time"),
+                format!("{} is not a time", crate::error::quote(t)),
                 "write seconds (0.40) or minutes:seconds (01:02.50)",
             )
         })?;
@@ -172,7 +172,7 @@ fn read_moho(file: &Path, text: &str, fps: f64) -> Result<Vec<RawCue>> {
             return Err(bad(
                 file,
                 i + 1,
-                format!("expected `MohoSwitch1`, found {:?}", l.trim()),
+                format!("expected `MohoSwitch1`, found {}", crate::error::quote(l.trim())),
                 "a Moho switch file starts with MohoSwitch1",
             ));
         }
@@ -185,7 +185,7 @@ fn read_moho(file: &Path, text: &str, fps: f64) -> Result<Vec<RawCue>> {
             return Err(bad(
                 file,
                 i + 1,
-                format!("expected `frame shape`, found {:?}", l.trim()),
+                format!("expected `frame shape`, found {}", crate::error::quote(l.trim())),
                 "e.g. `12 AI`",
             ));
         };
@@ -193,7 +193,7 @@ fn read_moho(file: &Path, text: &str, fps: f64) -> Result<Vec<RawCue>> {
             bad(
                 file,
                 i + 1,
-                format!("{f:?} is not a frame number (1, 2, 3 …)"),
+                format!("{} is not a frame number (1, 2, 3 …)", crate::error::quote(f)),
                 "Moho frames count from 1",
             )
         })?;
@@ -278,10 +278,14 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
                             "write start=\"0.00\" end=\"0.05\"",
                         )
                     })?;
-                    a.value
-                        .trim()
-                        .parse::<f64>()
-                        .map_err(|_| bad(file, line, format!("{name}={:?} is not a number", a.value), ""))
+                    a.value.trim().parse::<f64>().map_err(|_| {
+                        bad(
+                            file,
+                            line,
+                            format!("{name}={} is not a number", crate::error::quote(&a.value)),
+                            "",
+                        )
+                    })
                 };
                 let (at, end) = (attr("start")?, attr("end")?);
                 check_span(file, &format!("line {line}"), at, end)?;
@@ -390,7 +394,7 @@ pub fn resolve(
                         };
                         return Err(Error::bad(
                             Place::new(file, c.place.clone()),
-                            format!("unknown {what} mouth shape {:?}", c.shape),
+                            format!("unknown {what} mouth shape {}", crate::error::quote(&c.shape)),
                             unknown_name_hint(&c.shape, &known),
                         ));
                     }
@@ -412,8 +416,14 @@ pub fn resolve(
 }
 
 /// Reads and resolves a lip-sync file.
-pub fn load(file: &Path, profiles: &Profiles, offset: Seconds, dat_fps: f64) -> Result<Vec<VisemeCue>> {
-    let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, "cannot read the lip-sync file", e))?;
+pub fn load(
+    file: &Path,
+    profiles: &Profiles,
+    offset: Seconds,
+    dat_fps: f64,
+    limits: &crate::limits::Limits,
+) -> Result<Vec<VisemeCue>> {
+    let text = crate::input::read_text(file, "the lip-sync file", limits)?;
     let (kind, cues) = read(file, &text, dat_fps)?;
     resolve(file, kind, &cues, profiles, offset)
 }

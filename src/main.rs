@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand};
 
 use mien::error::Place;
 use mien::fap::{Fap, FapVector};
-use mien::output::{check_target, write_atomic, write_png};
+use mien::output::{Output, StillFormat, write_atomic, write_image};
 use mien::profile::Profiles;
 use mien::{Subject, face, inspect, sample, sheet};
 
@@ -37,7 +37,11 @@ macro_rules! say {
       mien still   --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
       mien inspect --face me.jpg --landmarks me.pts -o out/me-points.png\n  \
       mien profiles\n  \
-      mien bench"
+      mien bench\n\n\
+    Exit status: 0 done, 1 an error in the input or while writing (the message \
+    says where and what to do), 2 a command-line usage error, 128+N stopped by \
+    signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP) with nothing written.",
+    allow_negative_numbers = true
 )]
 struct Cli {
     #[command(subcommand)]
@@ -49,15 +53,27 @@ struct Cli {
 /// Resource limits (defaults far beyond any sticker).
 #[derive(Args)]
 struct LimitArgs {
-    /// Largest input picture, in pixels [default: 67108864 = 8192×8192].
+    /// Largest input picture, in pixels [default: 48000000].
     #[arg(long, global = true, value_name = "N")]
     max_image_pixels: Option<u64>,
+    /// Widest or tallest input picture, in pixels [default: 16384; at most 32767].
+    #[arg(long, global = true, value_name = "N")]
+    max_image_side: Option<u32>,
     /// Most frames a clip may have [default: 30000].
     #[arg(long, global = true, value_name = "N")]
     max_frames: Option<u64>,
-    /// Widest rendered clip, in pixels [default: 4096].
+    /// Widest rendered clip, in pixels [default: 2048].
     #[arg(long, global = true, value_name = "N")]
     max_size: Option<u32>,
+    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes [default: 16777216].
+    #[arg(long, global = true, value_name = "N")]
+    max_input_bytes: Option<u64>,
+    /// Largest picture or WAV file, in bytes [default: 268435456].
+    #[arg(long, global = true, value_name = "N")]
+    max_media_bytes: Option<u64>,
+    /// Most keys, visemes and lip-sync cues in one timeline [default: 100000].
+    #[arg(long, global = true, value_name = "N")]
+    max_events: Option<u64>,
 }
 
 impl LimitArgs {
@@ -65,14 +81,15 @@ impl LimitArgs {
         let d = mien::limits::Limits::default();
         mien::limits::Limits {
             image_pixels: self.max_image_pixels.unwrap_or(d.image_pixels),
+            image_side: self.max_image_side.unwrap_or(d.image_side),
             frames: self.max_frames.unwrap_or(d.frames),
             output_side: self.max_size.unwrap_or(d.output_side),
+            text_bytes: self.max_input_bytes.unwrap_or(d.text_bytes),
+            media_bytes: self.max_media_bytes.unwrap_or(d.media_bytes),
+            events: self.max_events.unwrap_or(d.events),
         }
     }
 }
-
-/// Set by Ctrl-C: the render stops at the next window and writes nothing.
-static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[derive(Subcommand)]
 enum Command {
@@ -144,6 +161,10 @@ struct FaceArgs {
     /// Its feature points: iBUG 68-point .pts, or mien FDP .json.
     #[arg(long)]
     landmarks: PathBuf,
+    /// The picture is a mirror image (the subject's right eye on the image's
+    /// right); without it, such points are refused as left/right swapped.
+    #[arg(long)]
+    mirrored: bool,
     /// Read profiles from this folder instead of the built-in ones.
     #[arg(long, value_name = "DIR")]
     profiles: Option<PathBuf>,
@@ -172,7 +193,7 @@ struct StillArgs {
     /// Set a FAP by its seed name or number, e.g. open_jaw=0.5 (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
-    /// Output PNG.
+    /// Output picture: .png (keeps transparency) or .jpg.
     #[arg(short, long)]
     output: PathBuf,
 }
@@ -181,10 +202,10 @@ struct StillArgs {
 struct SheetArgs {
     #[command(flatten)]
     face: FaceArgs,
-    /// Output PNG.
+    /// Output picture: .png or .jpg.
     #[arg(short, long, default_value = "out/sheet.png")]
     output: PathBuf,
-    /// Tile width in pixels.
+    /// Tile width in pixels (16 to 1024).
     #[arg(long, default_value_t = 256)]
     tile: u32,
     /// Amount every profile is rendered at.
@@ -196,7 +217,7 @@ struct SheetArgs {
 struct InspectArgs {
     #[command(flatten)]
     face: FaceArgs,
-    /// Output PNG.
+    /// Output picture: .png or .jpg.
     #[arg(short, long)]
     output: PathBuf,
 }
@@ -210,16 +231,20 @@ struct BenchArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // A failed handler only means Ctrl-C kills at once (temporary files may
-    // then stay behind); the render itself is unaffected.
-    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    // Without handlers a signal kills at once; unnamed temporaries still
+    // vanish, named ones (where O_TMPFILE is missing) may stay behind.
+    if let Err(e) = mien::cancel::install() {
+        eprintln!("mien: note: cannot catch signals ({e}); Ctrl-C will stop at once");
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(_) if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) => {
-            eprintln!("mien: interrupted; nothing was written");
-            ExitCode::from(130)
-        }
         Err(e) => {
+            // Only a stop that was the cause is reported as one; any other
+            // error keeps its own message even if a signal came after it.
+            if let Some(mien::Error::Cancelled { signal }) = e.downcast_ref::<mien::Error>() {
+                eprintln!("mien: {e}");
+                return ExitCode::from((128 + signal).clamp(1, 255) as u8);
+            }
             eprintln!("mien: error: {e}");
             let mut source = e.source();
             while let Some(s) = source {
@@ -234,15 +259,21 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_profiles(dir: &Option<PathBuf>) -> Result<Profiles> {
+fn load_profiles(dir: &Option<PathBuf>, limits: &mien::limits::Limits) -> Result<Profiles> {
     Ok(match dir {
-        Some(d) => Profiles::load_dir(d)?,
+        Some(d) => Profiles::load_dir_within(d, limits)?,
         None => Profiles::builtin()?,
     })
 }
 
 fn load_subject(a: &FaceArgs, limits: &mien::limits::Limits) -> Result<Subject> {
-    Ok(Subject::load_within(&a.face, &a.landmarks, limits)?)
+    let (image, mut landmarks) = mien::load_face_files(&a.face, &a.landmarks, limits)?;
+    if a.mirrored {
+        landmarks.set_mirrored(true);
+    }
+    let subject = Subject::new(image, landmarks, &a.face, &a.landmarks)?;
+    mien::cancel::check()?;
+    Ok(subject)
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -251,26 +282,37 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => render(a, limits),
         Command::Still(a) => still(a, &limits),
         Command::Sheet(a) => {
-            check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
-            let profiles = load_profiles(&a.face.profiles)?;
-            let subject = load_subject(&a.face, &limits)?;
-            if a.tile < 16 {
-                bail!("--tile {}: tiles must be at least 16 pixels wide", a.tile);
+            StillFormat::of(&a.output)?;
+            if !(16..=mien::limits::MAX_TILE).contains(&a.tile) {
+                bail!(
+                    "--tile {}: tiles are 16 to {} pixels wide (the sheet is six tiles a row)",
+                    a.tile,
+                    mien::limits::MAX_TILE
+                );
             }
-            let (img, held) = sheet::contact_sheet(&subject, &profiles, a.amount, a.tile);
+            if !a.amount.is_finite() {
+                bail!("--amount {}: must be a finite number", a.amount);
+            }
+            let profiles = load_profiles(&a.face.profiles, &limits)?;
+            let subject = load_subject(&a.face, &limits)?;
+            // Created before the work, so a signal during it finds the
+            // temporary (and removes it).
+            let out = Output::create(&a.output)?;
+            let (img, held) = sheet::contact_sheet(&subject, &profiles, a.amount, a.tile)?;
             if !held.is_empty() {
                 eprintln!(
                     "mien: note: these poses would fold the mesh and were held back (*): {}",
                     held.join(", ")
                 );
             }
-            write_png(&a.output, &img)?;
+            out.write_image(&img)?;
             say!("wrote {} ({}×{})", a.output.display(), img.width(), img.height());
             Ok(())
         }
         Command::Inspect(a) => {
-            check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
+            StillFormat::of(&a.output)?;
             let subject = load_subject(&a.face, &limits)?;
+            let out = Output::create(&a.output)?;
             say!("FAPU of {} (pixels):", a.face.landmarks.display());
             for (name, value, points) in subject.face.fapu.table() {
                 say!("  {name:<12} {value:8.2}   {points}");
@@ -292,12 +334,14 @@ fn run(cli: Cli) -> Result<()> {
                 subject.mesh.vertices.len(),
                 subject.mesh.triangles.len()
             );
-            write_png(&a.output, &inspect::overlay(&subject))?;
+            let overlay = inspect::overlay(&subject);
+            mien::cancel::check()?;
+            out.write_image(&overlay)?;
             say!("wrote {}", a.output.display());
             Ok(())
         }
         Command::Profiles(a) => {
-            let p = load_profiles(&a.profiles)?;
+            let p = load_profiles(&a.profiles, &limits)?;
             say!("Expressions:");
             for e in &p.expressions {
                 say!("  {:<15} {}", e.name, e.description);
@@ -319,7 +363,7 @@ fn run(cli: Cli) -> Result<()> {
             let img = sample::draw();
             let l = sample::landmarks();
             let json = serde_json::to_string_pretty(&face::FdpFile::from_landmarks(&l, sample::SIZE, sample::SIZE))?;
-            write_png(&dir.join("sample.png"), &img)?;
+            write_image(&dir.join("sample.png"), &img)?;
             write_atomic(&dir.join("sample.json"), (json + "\n").as_bytes())?;
             say!("wrote {0}/sample.png and {0}/sample.json", dir.display());
             Ok(())
@@ -333,13 +377,13 @@ struct Bar(indicatif::ProgressBar);
 impl mien::render::Progress for Bar {
     fn advance(&self, frames: u64) -> bool {
         self.0.inc(frames);
-        !INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+        mien::cancel::requested().is_none()
     }
 }
 
 fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     use std::io::IsTerminal;
-    let profiles = load_profiles(&a.profiles)?;
+    let profiles = load_profiles(&a.profiles, &limits)?;
     let overrides = mien::timeline::Overrides {
         output: a.output.clone(),
         fps: a.fps,
@@ -398,7 +442,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     if !a.quiet {
         say!(
             "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
-             (frames {:.0}/s, encoding {:.0}/s)",
+             (frames {:.0}/s, encoding {:.0}/s){}",
             tl.output.display(),
             summary.frames,
             summary.width,
@@ -408,6 +452,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
             summary.total_seconds,
             summary.frames as f64 / summary.render_seconds.max(1e-9),
             summary.frames as f64 / summary.encode_seconds.max(1e-9),
+            summary.note.as_ref().map(|n| format!("; {n}")).unwrap_or_default(),
         );
     }
     Ok(())
@@ -433,11 +478,11 @@ fn apply_sets(sets: &[String], faps: &mut FapVector) -> Result<()> {
 }
 
 fn still(a: StillArgs, limits: &mien::limits::Limits) -> Result<()> {
-    check_target(&a.output, &[&a.face.face, &a.face.landmarks])?;
+    StillFormat::of(&a.output)?;
     if !a.amount.is_finite() {
         bail!("--amount {}: must be a finite number", a.amount);
     }
-    let profiles = load_profiles(&a.face.profiles)?;
+    let profiles = load_profiles(&a.face.profiles, limits)?;
     let mut faps = match (&a.profile, &a.viseme) {
         (Some(p), _) => profiles
             .expression(p, Place::new("--profile", ""))?
@@ -449,6 +494,7 @@ fn still(a: StillArgs, limits: &mien::limits::Limits) -> Result<()> {
     };
     apply_sets(&a.set, &mut faps)?;
     let subject = load_subject(&a.face, limits)?;
+    let out = Output::create(&a.output)?;
     let (img, limited) = subject.render(&profiles.rig, &faps);
     if limited.scale < 1.0 {
         eprintln!(
@@ -456,7 +502,8 @@ fn still(a: StillArgs, limits: &mien::limits::Limits) -> Result<()> {
             limited.scale * 100.0
         );
     }
-    write_png(&a.output, &img)?;
+    mien::cancel::check()?;
+    out.write_image(&img)?;
     say!("wrote {}", a.output.display());
     Ok(())
 }
@@ -499,12 +546,13 @@ fn bench(a: BenchArgs) -> Result<()> {
                         subject.render_pose(pose, &mut out);
                         let t = Instant::now();
                         for _ in 0..a.frames {
+                            mien::cancel::check()?;
                             subject.render_pose(pose, &mut out);
                         }
-                        t.elapsed().as_secs_f64() / a.frames as f64
+                        Ok::<_, mien::Error>(t.elapsed().as_secs_f64() / a.frames as f64)
                     })
                 })
-                .fold(f64::INFINITY, f64::min);
+                .try_fold(f64::INFINITY, |best, t| t.map(|t| best.min(t)))?;
             total += best;
             line += &format!(" {name} {:.3} ms", best * 1000.0);
         }

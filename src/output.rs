@@ -1,93 +1,273 @@
-//! Writing outputs without losing anything: every file is written to a
-//! temporary file beside its target and renamed into place, so a failed run
-//! leaves the previous file intact and no half-written file behind. An output
-//! that is one of the run's inputs is refused.
+//! Writing outputs without losing anything.
+//!
+//! An [`Output`] is written to a temporary beside its target and moved into
+//! place only by [`Output::commit`], when it is complete:
+//!
+//! - On Linux the temporary is an unnamed file (`O_TMPFILE`) in the target's
+//!   folder, linked into place when complete: nothing can be planted at its
+//!   name because it has none, and even SIGKILL or a power cut leaves no
+//!   visible temporary. Elsewhere (or on a file system without `O_TMPFILE`)
+//!   it is a hidden file with an unpredictable name, created exclusively
+//!   (`O_EXCL`, so a symlink planted there is never followed) and removed
+//!   on any error or signal.
+//! - Temporary names are short (`.mien-XXXXXX.tmp`), so any target name the
+//!   file system allows also works for its temporary.
+//! - A target that is a symlink is replaced by the new file; the link's
+//!   target is never written through (what editors do).
+//! - An output that is any input of the run — by identity (device and
+//!   inode), whatever name, hard link or symlink reaches it — is refused,
+//!   when the output is created and again just before it is moved into place.
+//! - A stop asked for by a signal is honoured just before the move: the old
+//!   target stays and the temporary goes.
 
+use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Place, Result};
+use crate::input::{FileId, input_named};
 
-/// Refuses an output path that would overwrite an input or is a folder.
-pub fn check_target(target: &Path, inputs: &[&Path]) -> Result<()> {
-    check_target_kind(target, inputs, false)
-}
-
-/// [`check_target`], where `folder` says the output is itself a folder.
-pub fn check_target_kind(target: &Path, inputs: &[&Path], folder: bool) -> Result<()> {
-    if !folder && target.is_dir() {
+/// Refuses `target` if it is (or links to) a file this run has read.
+pub fn refuse_input(target: &Path) -> Result<()> {
+    if let Some(id) = FileId::of_path(target)
+        && let Some(input) = input_named(id)
+    {
         return Err(Error::bad(
             Place::new(target, ""),
-            "the output is a folder",
-            "give a file name, e.g. out/face.png",
+            format!("the output is the input {}", input.display()),
+            "write the output somewhere else",
         ));
-    }
-    for input in inputs {
-        let same = match (std::fs::canonicalize(target), std::fs::canonicalize(input)) {
-            (Ok(a), Ok(b)) => a == b || (folder && b.starts_with(&a)),
-            _ => false,
-        };
-        if same {
-            return Err(Error::bad(
-                Place::new(target, ""),
-                format!("the output is the input {}", input.display()),
-                "write the output somewhere else",
-            ));
-        }
     }
     Ok(())
 }
 
-/// Creates the folder that will hold `target` and names a temporary path
-/// beside it (hidden, with this process's ID), where the output is written
-/// before [`move_into_place`].
-pub fn temp_for(target: &Path) -> Result<PathBuf> {
+/// The folder a file output goes into (created if missing).
+fn folder_of(target: &Path) -> Result<PathBuf> {
     let dir = target
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "cannot create the output folder", e))?;
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    Ok(dir.join(format!(".{name}.{}.tmp", std::process::id())))
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, "cannot create the output folder", e))?;
+    Ok(dir)
 }
 
-/// Renames the finished temporary `tmp` onto `target`; returns the size
-/// written. If the rename fails the temporary is removed.
-pub fn move_into_place(tmp: &Path, target: &Path) -> Result<u64> {
-    std::fs::rename(tmp, target).map_err(|e| {
-        let _ = std::fs::remove_file(tmp);
-        Error::io(target, "cannot move the output into place", e)
-    })?;
-    Ok(std::fs::metadata(target).map(|m| m.len()).unwrap_or(0))
+/// Names for every named temporary mien makes: hidden and unpredictable.
+fn temp_builder() -> tempfile::Builder<'static, 'static> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut b = tempfile::Builder::new();
+    b.prefix(".mien-")
+        .suffix(".tmp")
+        // Like a file mien creates directly (the umask applies).
+        .permissions(std::fs::Permissions::from_mode(0o666));
+    b
 }
 
-/// Writes `bytes` to `target` atomically (temporary file + rename).
-pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = temp_for(target)?;
-    let written = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    let result = written
-        .map_err(|e| Error::io(target, "cannot write the output", e))
-        .and_then(|()| move_into_place(&tmp, target));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+/// One output file being written.
+pub struct Output {
+    target: PathBuf,
+    dir: PathBuf,
+    file: File,
+    /// `None`: an unnamed `O_TMPFILE`; else a named temporary, removed when
+    /// dropped.
+    named: Option<tempfile::TempPath>,
+}
+
+impl Output {
+    /// Starts writing `target`: refuses a folder or an input, creates the
+    /// target's folder and the temporary.
+    pub fn create(target: &Path) -> Result<Output> {
+        if target.is_dir() {
+            return Err(Error::bad(
+                Place::new(target, ""),
+                "the output is a folder",
+                "give a file name, e.g. out/face.png",
+            ));
+        }
+        refuse_input(target)?;
+        let dir = folder_of(target)?;
+        let (file, named) = match unnamed_in(&dir) {
+            Some(file) => (file, None),
+            None => {
+                let tmp = temp_builder()
+                    .tempfile_in(&dir)
+                    .map_err(|e| Error::io(target, "cannot create the output", e))?;
+                let (file, path) = tmp.into_parts();
+                (file, Some(path))
+            }
+        };
+        Ok(Output {
+            target: target.to_path_buf(),
+            dir,
+            file,
+            named,
+        })
     }
-    result.map(|_| ())
+
+    /// The target path.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// A handle that writes into the temporary (for encoders that own
+    /// their writer).
+    pub fn writer(&self) -> Result<File> {
+        self.file
+            .try_clone()
+            .map_err(|e| Error::io(&self.target, "cannot create the output", e))
+    }
+
+    /// Moves the complete temporary into place; returns its size in bytes.
+    /// A pending stop, an output that turned out to be an input, or a
+    /// failed move leaves the old target as it was and no temporary.
+    pub fn commit(self) -> Result<u64> {
+        crate::cancel::check()?;
+        self.file.sync_all().map_err(|e| Error::write(&self.target, e))?;
+        refuse_input(&self.target)?;
+        let len = self.file.metadata().map_err(|e| Error::write(&self.target, e))?.len();
+        let Output {
+            target,
+            dir,
+            file,
+            named,
+        } = self;
+        let moved = |e: std::io::Error| Error::io(&target, "cannot move the output into place", e);
+        match named {
+            Some(path) => path.persist(&target).map_err(|e| moved(e.error))?,
+            None => link_into_place(&file, &dir, &target).map_err(moved)?,
+        }
+        Ok(len)
+    }
 }
 
-/// Encodes `img` as PNG and writes it atomically.
-pub fn write_png(target: &Path, img: &image::RgbaImage) -> Result<()> {
-    let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .map_err(|e| Error::Image {
-            file: target.to_path_buf(),
-            action: "cannot encode PNG",
-            source: e,
+/// An unnamed temporary in `dir`, where the system has them and they can be
+/// linked in by `/proc/self/fd`.
+fn unnamed_in(dir: &Path) -> Option<File> {
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::fs::{Mode, OFlags};
+        if !Path::new("/proc/self/fd").is_dir() {
+            return None;
+        }
+        let fd = rustix::fs::open(
+            dir,
+            OFlags::WRONLY | OFlags::TMPFILE | OFlags::CLOEXEC,
+            Mode::from_raw_mode(0o666),
+        )
+        .ok()?;
+        Some(File::from(fd))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = dir;
+        None
+    }
+}
+
+/// Gives the unnamed `file` the name `target`: linked straight there when
+/// the name is free, else linked under a fresh hidden name and renamed over
+/// the target (which replaces a symlink rather than following it).
+fn link_into_place(file: &File, dir: &Path, target: &Path) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let proc = format!("/proc/self/fd/{}", file.as_raw_fd());
+    let link = |to: &Path| -> std::io::Result<()> {
+        rustix::fs::linkat(
+            rustix::fs::CWD,
+            proc.as_str(),
+            rustix::fs::CWD,
+            to,
+            rustix::fs::AtFlags::SYMLINK_FOLLOW,
+        )
+        .map_err(std::io::Error::from)
+    };
+    match link(target) {
+        Ok(()) => return Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(e),
+    }
+    let named = temp_builder().make_in(dir, |p| link(p))?;
+    named.into_temp_path().persist(target).map_err(|e| e.error)
+}
+
+/// Writes `bytes` to `target` atomically.
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<()> {
+    let out = Output::create(target)?;
+    out.writer()?.write_all(bytes).map_err(|e| Error::write(target, e))?;
+    out.commit().map(|_| ())
+}
+
+/// The picture formats a still (or sheet, or overlay) can be written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StillFormat {
+    Png,
+    /// Baseline JPEG at quality 92; transparent pixels are flattened on
+    /// white (JPEG has no alpha).
+    Jpeg,
+}
+
+impl StillFormat {
+    /// The format `target`'s extension names, or an error listing those
+    /// mien writes (never one format under another's name).
+    pub fn of(target: &Path) -> Result<StillFormat> {
+        let ext = target.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("png") => Ok(StillFormat::Png),
+            Some("jpg" | "jpeg") => Ok(StillFormat::Jpeg),
+            _ => Err(Error::Unsupported {
+                place: Place::new(target, ""),
+                what: match ext {
+                    Some(e) => format!("mien cannot write a .{} picture", crate::error::shorten(&e, 20)),
+                    None => "the output has no extension to tell its format".into(),
+                },
+                hint: "name it .png (keeps transparency) or .jpg".into(),
+            }),
+        }
+    }
+}
+
+/// Encodes `img` in the format its name asks for (see [`StillFormat`]) and
+/// writes it atomically.
+pub fn write_image(target: &Path, img: &image::RgbaImage) -> Result<()> {
+    StillFormat::of(target)?;
+    Output::create(target)?.write_image(img).map(|_| ())
+}
+
+impl Output {
+    /// Encodes `img` into this output in the format its name asks for and
+    /// moves it into place. (Created before the work that makes `img`, an
+    /// output is checked early and a signal during that work finds it.)
+    pub fn write_image(self, img: &image::RgbaImage) -> Result<u64> {
+        let target = self.target.clone();
+        let format = StillFormat::of(&target)?;
+        let mut w = std::io::BufWriter::new(self.writer()?);
+        let encoded = match format {
+            StillFormat::Png => img.write_to(&mut w, image::ImageFormat::Png),
+            StillFormat::Jpeg => {
+                let flat = flatten_on_white(img);
+                image::codecs::jpeg::JpegEncoder::new_with_quality(&mut w, 92).encode_image(&flat)
+            }
+        };
+        encoded.map_err(|e| match e {
+            image::ImageError::IoError(io) => Error::write(&target, io),
+            other => Error::Encode {
+                file: target.clone(),
+                what: "cannot encode the picture",
+                source: Box::new(other),
+            },
         })?;
-    write_atomic(target, &bytes)
+        w.into_inner()
+            .map_err(|e| Error::write(&target, e.into_error()))?
+            .flush()
+            .map_err(|e| Error::write(&target, e))?;
+        self.commit()
+    }
+}
+
+/// `img` composited on white, without alpha.
+fn flatten_on_white(img: &image::RgbaImage) -> image::RgbImage {
+    image::RgbImage::from_fn(img.width(), img.height(), |x, y| {
+        let p = img.get_pixel(x, y).0;
+        let a = u32::from(p[3]);
+        image::Rgb([0, 1, 2].map(|k| ((u32::from(p[k]) * a + 255 * (255 - a) + 127) / 255) as u8))
+    })
 }

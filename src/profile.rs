@@ -110,7 +110,7 @@ fn resolve_shape(name: &str, shape: &RawShape, file: &Path, visemes: &[Profile])
         RawShape::Rest(r) if r == "rest" => Ok(None),
         RawShape::Rest(r) => Err(Error::bad(
             place(),
-            format!("{r:?} is not \"rest\" or a blend"),
+            format!("{} is not \"rest\" or a blend", crate::error::quote(r)),
             "write e.g. { eh = 0.5 }",
         )),
         RawShape::Blend(parts) => {
@@ -137,7 +137,7 @@ fn resolve_shape(name: &str, shape: &RawShape, file: &Path, visemes: &[Profile])
                             known.extend(["wide", "jaw"]);
                             Error::bad(
                                 place(),
-                                format!("unknown part {other:?}"),
+                                format!("unknown part {}", crate::error::quote(other)),
                                 unknown_name_hint(other, &known),
                             )
                         })?;
@@ -239,7 +239,7 @@ impl States {
                 let known: Vec<&str> = table.keys().map(String::as_str).collect();
                 Error::bad(
                     Place::new(file, format!("key `{key}`")),
-                    format!("unknown {group} state {n:?}"),
+                    format!("unknown {group} state {}", crate::error::quote(n)),
                     unknown_name_hint(n, &known),
                 )
             }),
@@ -250,7 +250,7 @@ impl States {
             let known: Vec<&str> = self.raw.brow.keys().map(String::as_str).collect();
             Error::bad(
                 Place::new(file, format!("key `{key}`")),
-                format!("unknown brow state {n:?}"),
+                format!("unknown brow state {}", crate::error::quote(n)),
                 unknown_name_hint(n, &known),
             )
         })
@@ -263,7 +263,7 @@ fn finite(x: f32, file: &Path, key: &str) -> Result<f32> {
     } else {
         Err(Error::bad(
             Place::new(file, format!("key `{key}`")),
-            format!("{x} is not a finite number"),
+            format!("{x} is not a finite number (or beyond ±3.4e38)"),
             "",
         ))
     }
@@ -282,7 +282,7 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
             let known: Vec<&str> = visemes.iter().map(|p| p.name.as_str()).collect();
             Error::bad(
                 Place::new(file, "key `mouth`"),
-                format!("unknown viseme {m:?}"),
+                format!("unknown viseme {}", crate::error::quote(m)),
                 unknown_name_hint(m, &known),
             )
         })?;
@@ -388,9 +388,14 @@ impl Profiles {
     /// Reads a folder laid out like the repository's `profiles/`. Extra
     /// expressions in `expressions/` are added after the built-in ones.
     pub fn load_dir(dir: &Path) -> Result<Profiles> {
+        Self::load_dir_within(dir, &crate::limits::Limits::default())
+    }
+
+    /// [`Profiles::load_dir`], each file read within `limits`.
+    pub fn load_dir_within(dir: &Path, limits: &crate::limits::Limits) -> Result<Profiles> {
         let mut files = Vec::new();
         let read = |p: PathBuf| -> Result<(PathBuf, String)> {
-            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, "cannot read the profile file", e))?;
+            let t = crate::input::read_text(&p, "the profile file", limits)?;
             Ok((p, t))
         };
         files.push(read(dir.join("rig.toml"))?);
@@ -416,6 +421,10 @@ impl Profiles {
         let find = |name: &str| files.iter().find(|(p, _)| p.ends_with(name));
         let (rig_path, rig_text) = find("rig.toml").expect("rig.toml is read first");
         let rig: RigParams = parse_toml(rig_text, rig_path)?;
+        for (name, value) in rig.constants() {
+            // A number beyond f32 (1e39) arrives as infinity.
+            finite(value, rig_path, name)?;
+        }
         let (states_path, states_text) = find("states.toml").expect("states.toml is read second");
         let states = States {
             raw: parse_toml(states_text, states_path)?,
@@ -501,7 +510,7 @@ fn find<'a>(list: &'a [Profile], name: &str, place: Place, what: &str) -> Result
         let known: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
         Error::bad(
             place,
-            format!("unknown {what} {name:?}"),
+            format!("unknown {what} {}", crate::error::quote(name)),
             unknown_name_hint(name, &known),
         )
     })

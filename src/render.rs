@@ -10,7 +10,7 @@ use image::imageops::{FilterType, resize};
 use rayon::prelude::*;
 
 use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif::GifSink, gif::clip_palette, png_seq::PngSequenceSink};
-use crate::error::{Error, Place, Result};
+use crate::error::{Error, Result};
 use crate::face::Face;
 use crate::fap::FapVector;
 use crate::profile::Profiles;
@@ -48,18 +48,42 @@ pub struct Summary {
     /// The smallest share of a pose the fold guard let through (1 = never
     /// needed).
     pub held_back: f32,
+    /// What the encoder had to say (e.g. older frames removed).
+    pub note: Option<String>,
 }
 
-/// Frames per window: enough to keep every core busy.
-fn window() -> usize {
-    (rayon::current_num_threads() * 2).max(4)
+/// Bytes of frames in flight at once, at most (the window is smaller for
+/// big frames; at least one frame).
+const WINDOW_BYTES: usize = 128 << 20;
+
+/// Frames per window: enough to keep every core busy, and at most
+/// [`WINDOW_BYTES`] of frames. The output does not depend on it.
+fn window(width: u32, height: u32) -> usize {
+    let frame = (width as usize * height as usize * 4).max(1);
+    (rayon::current_num_threads() * 2)
+        .max(4)
+        .min(WINDOW_BYTES / frame)
+        .max(1)
 }
 
 /// Loads the timeline's face; with `size`, a square around the face scaled
 /// to `size` × `size` (the points scaled with it).
 pub fn load_subject(tl: &Timeline) -> Result<Subject> {
-    let (image, landmarks) = load_face_files(&tl.face, &tl.landmarks, &tl.limits)?;
+    let (image, mut landmarks) = load_face_files(&tl.face, &tl.landmarks, &tl.limits)?;
+    if tl.mirrored {
+        landmarks.set_mirrored(true);
+    }
     let Some(size) = tl.size else {
+        // The clip is the picture's size: within the output limit too.
+        let side = image.width().max(image.height());
+        if side > tl.limits.output_side {
+            return Err(Error::Limit {
+                place: crate::error::Place::new(&tl.face, ""),
+                what: format!("a {}×{} clip (the picture's size)", image.width(), image.height()),
+                limit: format!("{} pixels a side", tl.limits.output_side),
+                hint: "scale it with `size = 512` in the timeline or --size 512, or raise --max-size".into(),
+            });
+        }
         return Subject::new(image, landmarks, &tl.face, &tl.landmarks);
     };
     let probe = Face::new(landmarks.clone(), image.width(), image.height(), &tl.landmarks)?;
@@ -81,12 +105,12 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
 /// Renders `tl` to its output.
 pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Result<Summary> {
     let start = Instant::now();
-    output::check_target_kind(
-        &tl.output,
-        &[&tl.face, &tl.landmarks, &tl.file],
-        tl.format == Format::PngSequence,
-    )?;
     let subject = load_subject(tl)?;
+    if tl.format != Format::PngSequence {
+        // Early, before any work (checked again before the output moves
+        // into place; a folder's frames are checked by its sink).
+        output::refuse_input(&tl.output)?;
+    }
     let faps = frame_faps(tl);
     let (w, h) = subject.image().dimensions();
     let clip = ClipInfo {
@@ -113,7 +137,8 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
     };
     let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);
-    for chunk in faps.chunks(window()) {
+    for chunk in faps.chunks(window(w, h)) {
+        crate::cancel::check()?;
         let t = Instant::now();
         let frames: Vec<(RgbaImage, f32)> = chunk.par_iter().map(draw).collect();
         render_s += t.elapsed().as_secs_f64();
@@ -122,21 +147,19 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         sink.push(frames.into_iter().map(|f| f.0).collect())?;
         encode_s += t.elapsed().as_secs_f64();
         if !progress.advance(chunk.len() as u64) {
-            return Err(Error::bad(
-                Place::new(&tl.file, ""),
-                "stopped before the end",
-                "nothing was written",
-            ));
+            crate::cancel::check()?;
+            return Err(Error::Cancelled { signal: 0 });
         }
     }
     let t = Instant::now();
-    let bytes = sink.finish()?;
+    let finished = sink.finish()?;
     encode_s += t.elapsed().as_secs_f64();
     Ok(Summary {
         frames: faps.len(),
         width: w,
         height: h,
-        bytes,
+        bytes: finished.bytes,
+        note: finished.note,
         render_seconds: render_s,
         encode_seconds: encode_s,
         total_seconds: start.elapsed().as_secs_f64(),

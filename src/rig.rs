@@ -70,6 +70,28 @@ impl Default for RigParams {
     }
 }
 
+impl RigParams {
+    /// Every constant with its name, for validation.
+    pub fn constants(&self) -> [(&'static str, f32); 14] {
+        [
+            ("k_brow", self.k_brow),
+            ("k_smile", self.k_smile),
+            ("k_lip", self.k_lip),
+            ("k_sneer", self.k_sneer),
+            ("jaw_chin", self.jaw_chin),
+            ("jaw_contour_near", self.jaw_contour_near),
+            ("jaw_contour_far", self.jaw_contour_far),
+            ("jaw_lip_mid", self.jaw_lip_mid),
+            ("jaw_lip_side", self.jaw_lip_side),
+            ("jaw_lip_corner", self.jaw_lip_corner),
+            ("cheek_follow", self.cheek_follow),
+            ("wide_follow", self.wide_follow),
+            ("smile_follow", self.smile_follow),
+            ("inner_follow", self.inner_follow),
+        ]
+    }
+}
+
 /// SPEC §3: the seed lists pairs of FAPs on the same 2D points (6/53, 7/54,
 /// 12/59, 13/60); they act as one control. Where both differ from neutral
 /// their mean is used, otherwise the one that is set.

@@ -18,15 +18,20 @@ const COLUMNS: u32 = 6;
 /// One square tile per expression and viseme, `tile` pixels wide, framing the
 /// face. Tiles whose pose
 /// the fold guard had to hold back are marked with a `*` and listed in the
-/// returned names.
-pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: u32) -> (RgbaImage, Vec<String>) {
+/// returned names. Stops with [`crate::Error::Cancelled`] between tiles when
+/// a signal asks it to.
+pub fn contact_sheet(
+    subject: &Subject,
+    profiles: &Profiles,
+    amount: f32,
+    tile: u32,
+) -> crate::Result<(RgbaImage, Vec<String>)> {
     let entries: Vec<(String, &crate::fap::FapVector)> = profiles
         .expressions
         .iter()
         .map(|p| (p.name.clone(), &p.faps))
         .chain(profiles.visemes.iter().map(|p| (format!("viseme {}", p.name), &p.faps)))
         .collect();
-    let (w, h) = subject.image().dimensions();
     // Tiles show the face, not the whole picture (a portrait photo's face
     // may be a small part of it).
     let (fx, fy, side) = subject.face.frame(0.25);
@@ -34,15 +39,20 @@ pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: 
     let tiles: Vec<(RgbaImage, bool)> = entries
         .par_iter()
         .map(|(_, faps)| {
+            crate::cancel::check()?;
             let (frame, limited) = subject.render(&profiles.rig, &faps.scaled(amount));
-            let mut flat = RgbaImage::from_pixel(w, h, image::Rgba(BACKGROUND));
-            for (d, s) in flat.pixels_mut().zip(frame.pixels()) {
-                blend(&mut d.0, s.0, 1.0);
+            // Only the framed square is flattened (a big photo's whole frame
+            // is not copied again).
+            let mut face = image::imageops::crop_imm(&frame, fx, fy, side, side).to_image();
+            drop(frame);
+            for p in face.pixels_mut() {
+                let mut d = BACKGROUND;
+                blend(&mut d, p.0, 1.0);
+                p.0 = d;
             }
-            let face = image::imageops::crop_imm(&flat, fx, fy, side, side).to_image();
-            (resize(&face, tile, tile_h, FilterType::Triangle), limited.scale < 1.0)
+            Ok((resize(&face, tile, tile_h, FilterType::Triangle), limited.scale < 1.0))
         })
-        .collect();
+        .collect::<crate::Result<_>>()?;
     let rows = (tiles.len() as u32).div_ceil(COLUMNS);
     let mut sheet = RgbaImage::from_pixel(
         COLUMNS * tile,
@@ -70,5 +80,5 @@ pub fn contact_sheet(subject: &Subject, profiles: &Profiles, amount: f32, tile: 
             &label,
         );
     }
-    (sheet, held)
+    Ok((sheet, held))
 }

@@ -29,6 +29,8 @@ pub const TAIL: Seconds = 0.5;
 struct RawTimeline {
     face: String,
     landmarks: String,
+    #[serde(default)]
+    mirrored: bool,
     fps: Option<f64>,
     duration: Option<f64>,
     size: Option<u32>,
@@ -157,6 +159,8 @@ pub struct Timeline {
     pub file: PathBuf,
     pub face: PathBuf,
     pub landmarks: PathBuf,
+    /// The picture is a mirror image (see `face::Face::new`).
+    pub mirrored: bool,
     pub fps: f64,
     pub duration: Seconds,
     pub size: Option<u32>,
@@ -200,7 +204,7 @@ impl Timeline {
 
 /// Reads and resolves a timeline file.
 pub fn load(file: &Path, profiles: &Profiles, overrides: &Overrides) -> Result<Timeline> {
-    let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, "cannot read the timeline", e))?;
+    let text = crate::input::read_text(file, "the timeline", &overrides.limits)?;
     parse(&text, file, profiles, overrides)
 }
 
@@ -285,7 +289,23 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("mien");
     let (output, written) = match (&ov.output, &raw.output) {
         (Some(o), _) => (PathBuf::from(o), o.clone()),
-        (None, Some(o)) => (dir.join(o), o.clone()),
+        (None, Some(o)) => {
+            // A timeline may come from someone else: its own `output` stays
+            // in its folder, so it cannot replace files elsewhere.
+            let escapes = Path::new(o)
+                .components()
+                .any(|c| !matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir));
+            if escapes || o.is_empty() {
+                return Err(bad(
+                    file,
+                    "key `output`",
+                    format!("{} leaves the timeline's folder", crate::error::quote(o)),
+                    "a timeline's `output` is a name inside its own folder (no `..`, not absolute); \
+                     to write elsewhere, give -o PATH on the command line",
+                ));
+            }
+            (dir.join(o), o.clone())
+        }
         (None, None) => (PathBuf::from("out").join(format!("{stem}.gif")), format!("{stem}.gif")),
     };
     let format = Format::of(&output, &written).ok_or_else(|| {
@@ -293,7 +313,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         bad(
             file,
             at,
-            format!("cannot tell the format of {written:?}"),
+            format!("cannot tell the format of {}", crate::error::quote(&written)),
             "end it in .gif, .png (APNG) or / (a folder of PNG frames)",
         )
     })?;
@@ -320,6 +340,8 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         }
         None => None,
     };
+    ov.limits
+        .check_events(file, "keys and visemes", raw.keys.len() + raw.visemes.len())?;
     let mut keys = Vec::with_capacity(raw.keys.len());
     for (i, k) in raw.keys.iter().enumerate() {
         let at_s = format!("keys[{i}]");
@@ -336,15 +358,11 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             ));
         }
         let profile = profiles.expression(&k.expression, Place::new(file, format!("{place}.expression")))?;
-        let amount = k.amount.unwrap_or(1.0);
-        if !amount.is_finite() {
-            return Err(bad(
-                file,
-                format!("{place}.amount"),
-                format!("amount {amount} is not a finite number"),
-                "0 = neutral, 1 = the profile, above 1 exaggerates",
-            ));
-        }
+        let amount = crate::error::finite_f32(
+            k.amount.unwrap_or(1.0),
+            Place::new(file, format!("{place}.amount")),
+            "0 = neutral, 1 = the profile, above 1 exaggerates",
+        )?;
         let ease = match &k.ease {
             None => Ease::Linear,
             Some(name) => Ease::parse(name).ok_or_else(|| {
@@ -353,12 +371,12 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
                 bad(
                     file,
                     format!("{place}.ease"),
-                    format!("unknown easing {name:?}"),
+                    format!("unknown easing {}", crate::error::quote(name)),
                     unknown_name_hint(name, &known),
                 )
             })?,
         };
-        let mut faps = profile.faps.scaled(amount as f32);
+        let mut faps = profile.faps.scaled(amount);
         let mut sets_lids = false;
         for (name, value) in &k.set {
             let fap = faps.set_named(name, *value, Place::new(file, format!("{place}.set.{name}")))?;
@@ -428,7 +446,8 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .clone()
         .or_else(|| lip.and_then(|l| l.file.as_ref()).map(|f| dir.join(f)));
     if let Some(path) = &lip_file {
-        let cues = crate::lipsync::load(path, profiles, offset, dat_fps)?;
+        let cues = crate::lipsync::load(path, profiles, offset, dat_fps, &ov.limits)?;
+        ov.limits.check_events(path, "", visemes.len() + cues.len())?;
         visemes.extend(cues);
         visemes.sort_by(|a, b| a.at.total_cmp(&b.at));
     }
@@ -437,7 +456,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .clone()
         .or_else(|| lip.and_then(|l| l.audio.as_ref()).map(|f| dir.join(f)));
     let flap = match &audio_file {
-        Some(path) => Some(crate::audio::load_wav(path, offset)?),
+        Some(path) => Some(crate::audio::load_wav(path, offset, &ov.limits)?),
         None => None,
     };
     if keys.is_empty() && visemes.is_empty() && flap.is_none() {
@@ -478,11 +497,12 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "make the clip longer",
         ));
     }
-    ov.limits.check_frames(file, (duration * fps).round() as u64)?;
+    ov.limits.check_frames(file, (duration * fps).round())?;
     Ok(Timeline {
         file: file.to_path_buf(),
         face: dir.join(&raw.face),
         landmarks: dir.join(&raw.landmarks),
+        mirrored: raw.mirrored,
         fps,
         duration,
         size,

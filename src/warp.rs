@@ -238,6 +238,9 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) 
     let xc = x0 as f32 + 0.5;
     let sx = j.m[0] * xc + j.m[1] * yc + j.o.x - 0.5;
     let sy = j.m[2] * xc + j.m[3] * yc + j.o.y - 0.5;
+    // In range: a picture is at most MAX_IMAGE_SIDE (32 767) a side
+    // (`Subject::new` refuses more), so (w − 1) << 16 and every clamped
+    // position fit an i32.
     const ONE: f32 = 65536.0;
     let (u, v) = ((sx * ONE) as i64, (sy * ONE) as i64);
     let (du, dv) = ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64);

@@ -156,7 +156,7 @@ fn bad_inputs_give_one_clear_message_and_touch_nothing() {
     // Face image problems.
     run(
         still(&s(&d("missing.png")), &json, &["--profile", "smile"]),
-        &["missing.png", "cannot open"],
+        &["missing.png", "cannot read the face image"],
     );
     std::fs::write(d("text.png"), "this is not a picture").unwrap();
     run(still(&s(&d("text.png")), &json, &["--profile", "smile"]), &["text.png"]);

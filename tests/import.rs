@@ -224,7 +224,7 @@ fn fapu_of_the_sample_face_matches_its_drawing() {
 #[test]
 fn committed_sample_face_matches_the_generator() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (l, size) = face::load_landmarks(&root.join("faces/sample.json")).unwrap();
+    let (l, size) = face::load_landmarks(&root.join("faces/sample.json"), &Default::default()).unwrap();
     assert_eq!(
         l,
         mien::sample::landmarks(),

@@ -90,7 +90,7 @@ fn moho_switch_files_from_rhubarb_and_papagayo() {
     // Papagayo-NG's trailing rest lines are gaps, not cues.
     let profiles = common::profiles();
     let path = data("papagayo.dat");
-    let cues = lipsync::load(&path, &profiles, 0.0, 24.0).unwrap();
+    let cues = lipsync::load(&path, &profiles, 0.0, 24.0, &Default::default()).unwrap();
     assert_eq!(cues.len(), 6, "MBP, AI, E, WQ, O, etc");
     // Another frame rate moves every cue.
     let at30 = lipsync::read(&path, &std::fs::read_to_string(&path).unwrap(), 30.0)
@@ -214,7 +214,7 @@ fn truncated_and_malformed_files_name_their_line() {
     for (name, text, want) in cases {
         let path = dir.path().join(name);
         std::fs::write(&path, &text).unwrap();
-        let err = lipsync::load(&path, &profiles, 0.0, 24.0)
+        let err = lipsync::load(&path, &profiles, 0.0, 24.0, &Default::default())
             .err()
             .unwrap_or_else(|| panic!("{name} should fail"))
             .to_string();
@@ -265,7 +265,7 @@ fn loudness_opens_the_jaw() {
         w.write_sample((s * 32767.0) as i16).unwrap();
     }
     w.finalize().unwrap();
-    let flap = mien::audio::load_wav(&wav, 0.0).unwrap();
+    let flap = mien::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
     assert!(flap.at(0.25) < 0.05, "silence keeps the mouth shut: {}", flap.at(0.25));
     assert!(flap.at(0.75) > 0.9, "speech opens it: {}", flap.at(0.75));
     assert!(flap.at(1.3) < 0.05, "and it closes again: {}", flap.at(1.3));
@@ -291,6 +291,8 @@ fn loudness_opens_the_jaw() {
     // Not a WAV: a clear error.
     let fake = dir.path().join("fake.wav");
     std::fs::write(&fake, "RIFF but not really").unwrap();
-    let err = mien::audio::load_wav(&fake, 0.0).unwrap_err().to_string();
+    let err = mien::audio::load_wav(&fake, 0.0, &Default::default())
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("fake.wav") && err.contains("WAV"), "{err}");
 }

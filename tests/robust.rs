@@ -217,7 +217,7 @@ fn ctrl_c_keeps_the_previous_output_and_leaves_no_temporary() {
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted"), "{err}");
+    assert!(err.contains("stopped by Ctrl-C"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"previous");
     let left: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()

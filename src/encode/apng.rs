@@ -7,19 +7,26 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
-use super::{ClipInfo, FrameSink};
+use super::{ClipInfo, Finished, FrameSink};
 use crate::error::{Error, Result};
 use crate::output;
 use crate::timeline::Repeat;
 
 pub struct ApngSink {
     target: PathBuf,
-    tmp: PathBuf,
+    out: Option<output::Output>,
     writer: Option<png::Writer<BufWriter<File>>>,
 }
 
 fn png_err(file: &Path, e: png::EncodingError) -> Error {
-    Error::io(file, "cannot write the APNG", std::io::Error::other(e))
+    match e {
+        png::EncodingError::IoError(io) => Error::write(file, io),
+        other => Error::Encode {
+            file: file.to_path_buf(),
+            what: "cannot encode the APNG",
+            source: Box::new(other),
+        },
+    }
 }
 
 /// The frame delay as (numerator, denominator) seconds.
@@ -33,9 +40,8 @@ pub fn frame_delay(fps: f64) -> (u16, u16) {
 
 impl ApngSink {
     pub fn create(target: &Path, clip: &ClipInfo) -> Result<ApngSink> {
-        let tmp = output::temp_for(target)?;
-        let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
-        let mut enc = png::Encoder::new(BufWriter::new(file), clip.width, clip.height);
+        let out = output::Output::create(target)?;
+        let mut enc = png::Encoder::new(BufWriter::new(out.writer()?), clip.width, clip.height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         let plays = match clip.repeat {
@@ -43,14 +49,21 @@ impl ApngSink {
             Repeat::Once => 1,
             Repeat::Times(n) => n as u32 + 1,
         };
-        let frames = u32::try_from(clip.frames).unwrap_or(u32::MAX);
+        let frames = u32::try_from(clip.frames).map_err(|_| {
+            Error::limit(
+                crate::error::Place::new(target, ""),
+                format!("{} frames", clip.frames),
+                "an APNG's 4294967295 frames",
+                "",
+            )
+        })?;
         enc.set_animated(frames, plays).map_err(|e| png_err(target, e))?;
         let (num, den) = frame_delay(clip.fps);
         enc.set_frame_delay(num, den).map_err(|e| png_err(target, e))?;
         let writer = enc.write_header().map_err(|e| png_err(target, e))?;
         Ok(ApngSink {
             target: target.into(),
-            tmp,
+            out: Some(out),
             writer: Some(writer),
         })
     }
@@ -65,18 +78,10 @@ impl FrameSink for ApngSink {
         Ok(())
     }
 
-    fn finish(mut self: Box<Self>) -> Result<u64> {
+    fn finish(mut self: Box<Self>) -> Result<Finished> {
         let w = self.writer.take().expect("finish once");
         w.finish().map_err(|e| png_err(&self.target, e))?;
-        output::move_into_place(&self.tmp, &self.target)
-    }
-}
-
-impl Drop for ApngSink {
-    fn drop(&mut self) {
-        // Unfinished (an error or a cancel): leave no temporary file behind.
-        if self.writer.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
+        // Dropped unfinished (an error or a stop), `out` removes its temporary.
+        Ok(self.out.take().expect("finish once").commit()?.into())
     }
 }

@@ -26,7 +26,7 @@ use quantette::{PaletteSize, Pipeline, QuantizeMethod};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-use super::{ClipInfo, FrameSink, gif_delays};
+use super::{ClipInfo, Finished, FrameSink, gif_delays};
 use crate::error::{Error, Result};
 use crate::output;
 use crate::timeline::Repeat;
@@ -124,7 +124,14 @@ pub const TRANSPARENT: u8 = 255;
 const ALPHA_CUT: u8 = 128;
 
 fn gif_err(file: &Path, e: gif::EncodingError) -> Error {
-    Error::io(file, "cannot write the GIF", std::io::Error::other(e))
+    match e {
+        gif::EncodingError::Io(io) => Error::write(file, io),
+        other => Error::Encode {
+            file: file.to_path_buf(),
+            what: "cannot encode the GIF",
+            source: Box::new(other),
+        },
+    }
 }
 
 /// A clip palette of up to 255 colours from the opaque pixels of `samples`:
@@ -197,7 +204,7 @@ enum Encoded {
 
 pub struct GifSink {
     target: PathBuf,
-    tmp: PathBuf,
+    out: Option<output::Output>,
     encoder: Option<gif::Encoder<BufWriter<File>>>,
     mapper: Mapper,
     delays: Vec<u16>,
@@ -223,12 +230,22 @@ impl GifSink {
     /// `palette` from [`clip_palette`]; `has_alpha` whether the clip has
     /// transparent pixels.
     pub fn create(target: &Path, clip: &ClipInfo, palette: Vec<[u8; 3]>, has_alpha: bool) -> Result<GifSink> {
-        let tmp = output::temp_for(target)?;
-        let file = File::create(&tmp).map_err(|e| Error::io(target, "cannot create the output", e))?;
+        let side = |v: u32| {
+            u16::try_from(v).map_err(|_| {
+                Error::limit(
+                    crate::error::Place::new(target, ""),
+                    format!("a {}×{} GIF", clip.width, clip.height),
+                    "65535 pixels a side (the GIF format's)",
+                    "",
+                )
+            })
+        };
+        let (w, h) = (side(clip.width)?, side(clip.height)?);
+        let out = output::Output::create(target)?;
         let mut flat: Vec<u8> = palette.iter().flatten().copied().collect();
         flat.resize(256 * 3, 0);
-        let (w, h) = (clip.width as u16, clip.height as u16);
-        let mut encoder = gif::Encoder::new(BufWriter::new(file), w, h, &flat).map_err(|e| gif_err(target, e))?;
+        let mut encoder =
+            gif::Encoder::new(BufWriter::new(out.writer()?), w, h, &flat).map_err(|e| gif_err(target, e))?;
         match clip.repeat {
             Repeat::Forever => encoder.set_repeat(gif::Repeat::Infinite),
             Repeat::Times(n) => encoder.set_repeat(gif::Repeat::Finite(n)),
@@ -238,7 +255,7 @@ impl GifSink {
         let mapper = Mapper::new(palette);
         Ok(GifSink {
             target: target.into(),
-            tmp,
+            out: Some(out),
             encoder: Some(encoder),
             mapper,
             delays: gif_delays(clip.frames, clip.fps),
@@ -297,7 +314,7 @@ impl GifSink {
                 .zip(cur.as_raw().chunks_exact(4))
                 .map(|(a, b)| a != b && !(a[3] < ALPHA_CUT && b[3] < ALPHA_CUT))
                 .collect(),
-            _ => vec![true; (w * h) as usize],
+            _ => vec![true; w as usize * h as usize],
         };
         let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
         for (y, row) in changed.chunks_exact(w as usize).enumerate() {
@@ -314,11 +331,13 @@ impl GifSink {
         let (rw, rh) = (x1 - x0, y1 - y0);
         let mut indices = self.mapper.dither(cur, (x0, y0, rw, rh));
         for (k, idx) in indices.iter_mut().enumerate() {
-            let (x, y) = (x0 + k as u32 % rw, y0 + k as u32 / rw);
-            if !changed[(y * w + x) as usize] {
+            let (x, y) = (x0 as usize + k % rw as usize, y0 as usize + k / rw as usize);
+            if !changed[y * w as usize + x] {
                 *idx = TRANSPARENT;
             }
         }
+        // Every side and offset is at most the frame's, which `create`
+        // checked fits a u16.
         let mut f = Frame::from_indexed_pixels(rw as u16, rh as u16, indices, Some(TRANSPARENT));
         f.left = x0 as u16;
         f.top = y0 as u16;
@@ -370,7 +389,7 @@ impl FrameSink for GifSink {
         Ok(())
     }
 
-    fn finish(mut self: Box<Self>) -> Result<u64> {
+    fn finish(mut self: Box<Self>) -> Result<Finished> {
         if let Some(last) = self.carry.take() {
             let clear_after = self.next + 1 == self.total && self.clear_at_end;
             let e = self.encode(self.before.as_ref(), &last, self.carry_clears, clear_after);
@@ -385,17 +404,8 @@ impl FrameSink for GifSink {
         }
         let file = enc.into_inner().map_err(|e| gif_err(&self.target, e))?;
         file.into_inner()
-            .map_err(|e| Error::io(&self.target, "cannot write the GIF", e.into_error()))?
-            .sync_all()
-            .map_err(|e| Error::io(&self.target, "cannot write the GIF", e))?;
-        output::move_into_place(&self.tmp, &self.target)
-    }
-}
-
-impl Drop for GifSink {
-    fn drop(&mut self) {
-        if self.encoder.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
+            .map_err(|e| Error::write(&self.target, e.into_error()))?;
+        // Dropped unfinished (an error or a stop), `out` removes its temporary.
+        Ok(self.out.take().expect("finish once").commit()?.into())
     }
 }

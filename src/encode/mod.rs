@@ -1,8 +1,8 @@
 //! Encoders behind one [`FrameSink`] trait: animated GIF, APNG and a folder of
 //! PNG frames, chosen by the output's name (SPEC §7). Each writes to a
-//! temporary name beside the target (`output::temp_for`) and renames into
-//! place only when the whole clip is written, so a failed run leaves what
-//! was there.
+//! temporary beside the target ([`crate::output::Output`]) and moves it into
+//! place only when the whole clip is written, so a failed or stopped run
+//! leaves what was there.
 
 pub mod apng;
 pub mod gif;
@@ -17,9 +17,23 @@ use crate::timeline::Repeat;
 pub trait FrameSink: Send {
     /// Takes the next frames (in order; never empty).
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()>;
-    /// Writes out the rest and moves the file into place; returns its size
-    /// in bytes.
-    fn finish(self: Box<Self>) -> Result<u64>;
+    /// Writes out the rest and moves the output into place.
+    fn finish(self: Box<Self>) -> Result<Finished>;
+}
+
+/// What an encoder wrote.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Finished {
+    /// Bytes written.
+    pub bytes: u64,
+    /// Something the summary line should say (e.g. older frames removed).
+    pub note: Option<String>,
+}
+
+impl From<u64> for Finished {
+    fn from(bytes: u64) -> Self {
+        Finished { bytes, note: None }
+    }
 }
 
 /// What every encoder needs to know about the clip.

@@ -1,20 +1,27 @@
-//! A folder of PNG frames, `frame_0001.png` …, written into a temporary
-//! folder beside the target and swapped into place when complete.
+//! A folder of PNG frames, `frame_0001.png` …
+//!
+//! The folder may hold anything else: mien only ever replaces or removes the
+//! `frame_NNNN.png` files it writes itself, and only once the new set is
+//! complete. Frames are written into a private hidden staging folder inside
+//! the target (`.mien-XXXXXX.tmp`, mode 0700, removed on any error or
+//! signal), then each is renamed onto its name; frames left from an earlier,
+//! longer render (`frame_NNNN.png` past the new count, in exactly mien's
+//! spelling) are removed after, and the summary says how many. Every other
+//! file in the folder stays byte-identical.
 
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 use rayon::prelude::*;
 
-use super::FrameSink;
-use crate::error::{Error, Result};
+use super::{Finished, FrameSink};
+use crate::error::{Error, Place, Result};
 use crate::output;
 
 pub struct PngSequenceSink {
     target: PathBuf,
-    tmp: PathBuf,
+    staging: Option<tempfile::TempDir>,
     next: usize,
-    done: bool,
 }
 
 /// File name of frame `i` (0-based).
@@ -22,22 +29,52 @@ pub fn frame_name(i: usize) -> String {
     format!("frame_{:04}.png", i + 1)
 }
 
+/// The 0-based index of a file named exactly as [`frame_name`] names one.
+pub fn frame_index(name: &str) -> Option<usize> {
+    let digits = name.strip_prefix("frame_")?.strip_suffix(".png")?;
+    if !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let n: usize = digits.parse().ok()?;
+    (n >= 1 && frame_name(n - 1) == name).then_some(n - 1)
+}
+
+/// The existing frame files in `dir`, by index.
+fn existing_frames(dir: &Path) -> Result<Vec<(usize, PathBuf)>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "cannot list the output folder", e))?;
+    let mut found = Vec::new();
+    for e in entries.flatten() {
+        if let Some(i) = e.file_name().to_str().and_then(frame_index) {
+            found.push((i, e.path()));
+        }
+    }
+    found.sort();
+    Ok(found)
+}
+
 impl PngSequenceSink {
     pub fn create(target: &Path) -> Result<PngSequenceSink> {
         if target.exists() && !target.is_dir() {
             return Err(Error::bad(
-                crate::error::Place::new(target, ""),
+                Place::new(target, ""),
                 "exists and is not a folder",
                 "a PNG sequence goes into a folder: name one that is free or a folder",
             ));
         }
-        let tmp = output::temp_for(target)?;
-        std::fs::create_dir_all(&tmp).map_err(|e| Error::io(target, "cannot create the output folder", e))?;
+        std::fs::create_dir_all(target).map_err(|e| Error::io(target, "cannot create the output folder", e))?;
+        // Refuse early if a frame this render would replace is an input.
+        for (_, path) in existing_frames(target)? {
+            output::refuse_input(&path)?;
+        }
+        let staging = tempfile::Builder::new()
+            .prefix(".mien-")
+            .suffix(".tmp")
+            .tempdir_in(target)
+            .map_err(|e| Error::io(target, "cannot create a staging folder in the output folder", e))?;
         Ok(PngSequenceSink {
             target: target.into(),
-            tmp,
+            staging: Some(staging),
             next: 0,
-            done: false,
         })
     }
 }
@@ -46,53 +83,51 @@ impl FrameSink for PngSequenceSink {
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
         let first = self.next;
         self.next += frames.len();
+        let dir = self.staging.as_ref().expect("push before finish").path().to_path_buf();
         frames.par_iter().enumerate().try_for_each(|(k, f)| {
-            let path = self.tmp.join(frame_name(first + k));
-            f.save_with_format(&path, image::ImageFormat::Png)
-                .map_err(|e| Error::Image {
+            let path = dir.join(frame_name(first + k));
+            f.save_with_format(&path, image::ImageFormat::Png).map_err(|e| match e {
+                image::ImageError::IoError(io) => Error::write(&path, io),
+                other => Error::Encode {
                     file: path.clone(),
-                    action: "cannot write the frame",
-                    source: e,
-                })
+                    what: "cannot encode the frame",
+                    source: Box::new(other),
+                },
+            })
         })
     }
 
-    fn finish(mut self: Box<Self>) -> Result<u64> {
-        let size: u64 = std::fs::read_dir(&self.tmp)
-            .map(|d| d.filter_map(|e| e.ok()?.metadata().ok()).map(|m| m.len()).sum())
-            .unwrap_or(0);
-        // Swap: an existing folder is moved aside, replaced, then removed.
-        let old = self.target.with_file_name(format!(
-            ".{}.{}.old",
-            self.target
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            std::process::id()
-        ));
-        let had = self.target.exists();
-        if had {
-            std::fs::rename(&self.target, &old)
-                .map_err(|e| Error::io(&self.target, "cannot replace the output folder", e))?;
+    fn finish(mut self: Box<Self>) -> Result<Finished> {
+        crate::cancel::check()?;
+        let staging = self.staging.take().expect("finish once");
+        let mut bytes = 0;
+        // Check every name first, so that a refusal changes nothing.
+        for i in 0..self.next {
+            output::refuse_input(&self.target.join(frame_name(i)))?;
         }
-        if let Err(e) = std::fs::rename(&self.tmp, &self.target) {
-            if had {
-                let _ = std::fs::rename(&old, &self.target);
+        for i in 0..self.next {
+            let (from, to) = (staging.path().join(frame_name(i)), self.target.join(frame_name(i)));
+            bytes += std::fs::metadata(&from).map(|m| m.len()).unwrap_or(0);
+            std::fs::rename(&from, &to).map_err(|e| Error::io(&to, "cannot move the frame into place", e))?;
+        }
+        let mut removed = 0;
+        for (i, path) in existing_frames(&self.target)? {
+            if i >= self.next {
+                output::refuse_input(&path)?;
+                std::fs::remove_file(&path).map_err(|e| Error::io(&path, "cannot remove an older frame", e))?;
+                removed += 1;
             }
-            return Err(Error::io(&self.target, "cannot move the output into place", e));
         }
-        if had {
-            let _ = std::fs::remove_dir_all(&old);
-        }
-        self.done = true;
-        Ok(size)
-    }
-}
-
-impl Drop for PngSequenceSink {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_dir_all(&self.tmp);
-        }
+        staging
+            .close()
+            .map_err(|e| Error::io(&self.target, "cannot remove the staging folder", e))?;
+        let note = (removed > 0).then(|| {
+            format!(
+                "removed {removed} older frame{} past {} (left from a longer render)",
+                if removed == 1 { "" } else { "s" },
+                frame_name(self.next - 1)
+            )
+        });
+        Ok(Finished { bytes, note })
     }
 }

@@ -1,0 +1,163 @@
+//! Reading inputs safely: every file mien reads goes through [`open`].
+//!
+//! - Only regular files are read. A FIFO, a device (`/dev/zero`), a socket or
+//!   a folder — named directly or through a symlink — is refused with its
+//!   name. The file is opened non-blocking, so opening a FIFO cannot wait for
+//!   a writer, and then checked on the open descriptor, so it cannot be
+//!   swapped between the check and the read.
+//! - Every read is bounded: text inputs by [`Limits::text_bytes`], pictures
+//!   and recordings by [`Limits::media_bytes`]; a longer file is a limit
+//!   error naming the file, the limit and its flag.
+//! - A leading UTF-8 byte-order mark (Windows editors write one) is dropped
+//!   from every text input.
+//! - Each file opened is remembered by identity (device and inode, after
+//!   symlinks), so that [`crate::output`] can refuse to write over any input
+//!   of the run, whatever name or link it is reached by.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use crate::error::{Error, Place, Result};
+use crate::limits::Limits;
+
+/// A file's identity: the same for every name, hard link or symlink of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileId {
+    dev: u64,
+    ino: u64,
+}
+
+impl FileId {
+    pub fn of(meta: &std::fs::Metadata) -> FileId {
+        use std::os::unix::fs::MetadataExt;
+        FileId {
+            dev: meta.dev(),
+            ino: meta.ino(),
+        }
+    }
+    /// The identity of what `path` names (symlinks followed), if it exists.
+    pub fn of_path(path: &Path) -> Option<FileId> {
+        std::fs::metadata(path).ok().map(|m| FileId::of(&m))
+    }
+}
+
+/// Every input opened by this process, by identity.
+static OPENED: Mutex<Vec<(PathBuf, FileId)>> = Mutex::new(Vec::new());
+
+fn remember(path: &Path, id: FileId) {
+    let mut opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
+    if !opened.iter().any(|(_, i)| *i == id) {
+        opened.push((path.to_path_buf(), id));
+    }
+}
+
+/// The input (as it was named) that `id` is, if any.
+pub fn input_named(id: FileId) -> Option<PathBuf> {
+    let opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
+    opened.iter().find(|(_, i)| *i == id).map(|(p, _)| p.clone())
+}
+
+/// What a non-regular file is, for the message.
+fn kind_of(ft: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if ft.is_dir() {
+        "a folder"
+    } else if ft.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if ft.is_char_device() || ft.is_block_device() {
+        "a device"
+    } else if ft.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Opens `path` for reading if it is a regular file, and remembers it as an
+/// input. `what` names it in errors ("the timeline", "the face image").
+pub fn open(path: &Path, what: &'static str) -> Result<(File, u64)> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(rustix::fs::OFlags::NONBLOCK.bits() as i32)
+        .open(path)
+        .map_err(|e| Error::io(path, read_action(what), e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, read_action(what), e))?;
+    if !meta.is_file() {
+        return Err(Error::bad(
+            Place::new(path, ""),
+            format!(
+                "cannot read {what}: it is {}, not a regular file",
+                kind_of(meta.file_type())
+            ),
+            "give a file saved on disk",
+        ));
+    }
+    remember(path, FileId::of(&meta));
+    Ok((file, meta.len()))
+}
+
+fn read_action(what: &str) -> String {
+    format!("cannot read {what}")
+}
+
+fn too_big(path: &Path, size: u64, limit: u64, flag: &str) -> Error {
+    Error::limit(
+        Place::new(path, ""),
+        format!("a file of {} bytes or more", size),
+        format!("{limit} bytes"),
+        flag,
+    )
+}
+
+/// Reads at most `limit` bytes of `path`; a longer file (or one that grows
+/// while it is read) is a limit error.
+fn read_bounded(path: &Path, what: &'static str, limit: u64, flag: &str) -> Result<Vec<u8>> {
+    let (file, len) = open(path, what)?;
+    if len > limit {
+        return Err(too_big(path, len, limit, flag));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, read_action(what), e))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big(path, bytes.len() as u64, limit, flag));
+    }
+    Ok(bytes)
+}
+
+/// Reads a text input: a regular file, at most `limits.text_bytes`, UTF-8,
+/// without a leading byte-order mark.
+pub fn read_text(path: &Path, what: &'static str, limits: &Limits) -> Result<String> {
+    let bytes = read_bounded(path, what, limits.text_bytes, "--max-input-bytes")?;
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(strip_bom(&text).to_string()),
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            Err(Error::bad(
+                Place::new(path, format!("line {line}")),
+                format!("{what} is not UTF-8 text (byte {at})"),
+                "save it as UTF-8",
+            ))
+        }
+    }
+}
+
+/// Opens a picture or recording for a streaming decoder: a regular file of
+/// at most `limits.media_bytes`, read through a bound.
+pub fn open_media(path: &Path, what: &'static str, limits: &Limits) -> Result<std::io::BufReader<File>> {
+    let (file, len) = open(path, what)?;
+    if len > limits.media_bytes {
+        return Err(too_big(path, len, limits.media_bytes, "--max-media-bytes"));
+    }
+    Ok(std::io::BufReader::new(file))
+}
+
+/// `text` without a leading UTF-8 byte-order mark.
+pub fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
