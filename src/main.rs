@@ -40,8 +40,7 @@ macro_rules! say {
       mien bench\n\n\
     Exit status: 0 done, 1 an error in the input or while writing (the message \
     says where and what to do), 2 a command-line usage error, 128+N stopped by \
-    signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP) with nothing written.",
-    allow_negative_numbers = true
+    signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP) with nothing written."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -129,10 +128,10 @@ struct RenderArgs {
     #[arg(short, long)]
     output: Option<String>,
     /// Square output of N×N pixels, framed on the face.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     size: Option<u32>,
     /// Frames per second (GIF: at most 50).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
     fps: Option<f64>,
     /// Drive the mouth from a lip-sync file: Rhubarb (.tsv/.json/.xml),
     /// Papagayo/Moho (.dat) or a `time viseme` script; replaces the
@@ -184,8 +183,8 @@ struct StillArgs {
     /// Expression profile (see `mien profiles`).
     #[arg(long, conflicts_with = "viseme")]
     profile: Option<String>,
-    /// 0 = neutral, 1 = the profile, above 1 exaggerates.
-    #[arg(long, default_value_t = 1.0)]
+    /// 0 = neutral, 1 = the profile, above 1 exaggerates, below 0 inverts.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     amount: f32,
     /// Viseme: mm, eh, ah or oh.
     #[arg(long)]
@@ -209,7 +208,7 @@ struct SheetArgs {
     #[arg(long, default_value_t = 256)]
     tile: u32,
     /// Amount every profile is rendered at.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     amount: f32,
 }
 

@@ -5,26 +5,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn mien(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mien"))
-        .args(args)
-        .output()
-        .expect("run mien")
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn sample(name: &str) -> String {
-    root().join("faces").join(name).to_string_lossy().into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{fails, mien, root, sample, stderr};
 
 #[test]
 fn still_sheet_inspect_and_profiles_write_what_they_say() {
@@ -110,28 +92,6 @@ fn still_takes_set_overrides_and_ibug_landmarks() {
     assert_ne!(image::open(&out).unwrap().to_rgba8(), mien::sample::draw());
 }
 
-/// Runs a failing command and checks the rules every error must follow.
-fn fails(args: &[&str], out: &Path, must_mention: &[&str]) {
-    let before = std::fs::read(out).ok();
-    let o = mien(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{args:?} should exit 1; stderr: {err}");
-    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert!(err.starts_with("mien: error: "), "{err}");
-    for m in must_mention {
-        assert!(err.contains(m), "{args:?}: message should mention {m:?}: {err}");
-    }
-    assert_eq!(std::fs::read(out).ok(), before, "{args:?} touched the output");
-    let parent = out.parent().unwrap();
-    if parent.exists() {
-        let stray: Vec<_> = std::fs::read_dir(parent)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
-            .collect();
-        assert!(stray.is_empty(), "temporary files left behind");
-    }
-}
 
 #[test]
 fn bad_inputs_give_one_clear_message_and_touch_nothing() {

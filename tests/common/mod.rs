@@ -1,7 +1,9 @@
 //! Shared test helpers: the synthetic faces the tests pose.
 #![allow(dead_code)]
 
-use std::path::Path;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use glam::Vec2;
 use mien::Subject;
@@ -109,4 +111,73 @@ pub fn pts_text(points: &[Vec2]) -> String {
         s += &format!("{} {}\n", q.x, q.y);
     }
     s + "}\n"
+}
+
+/// Runs the `mien` binary.
+pub fn mien(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mien"))
+        .args(args)
+        .output()
+        .expect("run mien")
+}
+
+/// The repository.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A file of the shipped sample face.
+pub fn sample(name: &str) -> String {
+    root().join("faces").join(name).to_string_lossy().into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs a failing command and checks the rules every error must follow.
+pub fn fails(args: &[&str], out: &Path, must_mention: &[&str]) {
+    let before = std::fs::read(out).ok();
+    let o = mien(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{args:?} should exit 1; stderr: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(err.starts_with("mien: error: "), "{err}");
+    for m in must_mention {
+        assert!(err.contains(m), "{args:?}: message should mention {m:?}: {err}");
+    }
+    assert_eq!(std::fs::read(out).ok(), before, "{args:?} touched the output");
+    let parent = out.parent().unwrap();
+    if parent.exists() {
+        let stray: Vec<_> = std::fs::read_dir(parent)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(stray.is_empty(), "temporary files left behind");
+    }
+}
+
+/// Every entry under `dir` (recursively): file bytes, or a symlink's target.
+pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let meta = std::fs::symlink_metadata(&p).unwrap();
+            if meta.file_type().is_symlink() {
+                let t = std::fs::read_link(&p).unwrap();
+                out.insert(p, format!("-> {}", t.display()).into_bytes());
+            } else if meta.is_dir() {
+                out.insert(p.clone(), b"<dir>".to_vec());
+                stack.push(p);
+            } else if meta.is_file() {
+                out.insert(p.clone(), std::fs::read(&p).unwrap());
+            } else {
+                out.insert(p, b"<special>".to_vec());
+            }
+        }
+    }
+    out
 }
