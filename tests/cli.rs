@@ -92,7 +92,6 @@ fn still_takes_set_overrides_and_ibug_landmarks() {
     assert_ne!(image::open(&out).unwrap().to_rgba8(), mien::sample::draw());
 }
 
-
 #[test]
 fn bad_inputs_give_one_clear_message_and_touch_nothing() {
     let dir = tempfile::tempdir().unwrap();

@@ -83,7 +83,10 @@ fn a_folder_output_replaces_only_its_own_frames() {
         let f = frames.join(format!("frame_{i:04}.png"));
         assert_eq!(image::open(&f).unwrap().width(), 64, "{}", f.display());
     }
-    assert!(!frames.join("frame_0500.png").exists(), "the old frame past the new count");
+    assert!(
+        !frames.join("frame_0500.png").exists(),
+        "the old frame past the new count"
+    );
     assert!(out.contains("removed 1 older frame past frame_0010.png"), "{out}");
     for (name, bytes) in others {
         assert_eq!(std::fs::read(frames.join(name)).unwrap(), bytes, "{name}");
@@ -113,7 +116,11 @@ fn a_timelines_own_output_stays_in_its_folder() {
             ),
         )
         .unwrap();
-        refused(d, &["render", &s(&tl)], &["key `output`", "leaves the timeline's folder", "-o"]);
+        refused(
+            d,
+            &["render", &s(&tl)],
+            &["key `output`", "leaves the timeline's folder", "-o"],
+        );
     }
 }
 
@@ -127,10 +134,32 @@ fn every_input_is_protected_by_identity_not_name() {
     let tl = s(&d.join("t.toml"));
     // A WAV named like the output.
     write_wav(&d.join("speech.gif"), 16_000, 0.5, |_| 0.2);
-    refused(d, &["render", &tl, "--audio", &s(&d.join("speech.gif")), "-o", &s(&d.join("speech.gif"))], &["is the input"]);
+    refused(
+        d,
+        &[
+            "render",
+            &tl,
+            "--audio",
+            &s(&d.join("speech.gif")),
+            "-o",
+            &s(&d.join("speech.gif")),
+        ],
+        &["is the input"],
+    );
     // A lip-sync file reached through a symlink.
     std::os::unix::fs::symlink(d.join("cues.txt"), d.join("cues.gif")).unwrap();
-    refused(d, &["render", &tl, "--lipsync", &s(&d.join("cues.txt")), "-o", &s(&d.join("cues.gif"))], &["is the input"]);
+    refused(
+        d,
+        &[
+            "render",
+            &tl,
+            "--lipsync",
+            &s(&d.join("cues.txt")),
+            "-o",
+            &s(&d.join("cues.gif")),
+        ],
+        &["is the input"],
+    );
     // The timeline itself, through a hard link.
     std::fs::hard_link(d.join("t.toml"), d.join("t.gif")).unwrap();
     refused(d, &["render", &tl, "-o", &s(&d.join("t.gif"))], &["is the input"]);
@@ -165,7 +194,11 @@ fn every_input_is_protected_by_identity_not_name() {
     std::fs::hard_link(d.join("face.json"), d.join("points.png")).unwrap();
     for out in ["link.png", "points.png"] {
         let args = still(&d.join(out));
-        refused(d, &args.iter().map(String::as_str).collect::<Vec<_>>(), &["is the input"]);
+        refused(
+            d,
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            &["is the input"],
+        );
     }
     // A frame of a folder output that is the face.
     let frames = d.join("frames");
@@ -177,7 +210,11 @@ fn every_input_is_protected_by_identity_not_name() {
          [[keys]]\nat = 0\nexpression = \"smile\"\n",
     )
     .unwrap();
-    refused(d, &["render", &s(&d.join("f.toml")), "-o", &format!("{}/", s(&frames))], &["is the input"]);
+    refused(
+        d,
+        &["render", &s(&d.join("f.toml")), "-o", &format!("{}/", s(&frames))],
+        &["is the input"],
+    );
 }
 
 /// A GIF's width, read by the gif crate (image is built without GIF).
@@ -331,7 +368,12 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
             still(&link("png"), &d.join("face.json"), &[]),
             still(&d.join("face.png"), &link("json"), &[]),
             vec!["render".into(), s(&link("toml"))],
-            vec!["render".into(), s(&d.join("t.toml")), "--lipsync".into(), s(&link("tsv"))],
+            vec![
+                "render".into(),
+                s(&d.join("t.toml")),
+                "--lipsync".into(),
+                s(&link("tsv")),
+            ],
             vec!["render".into(), s(&d.join("t.toml")), "--audio".into(), s(&link("wav"))],
         ];
         for args in cases {
@@ -344,11 +386,19 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
         // A profile file.
         std::fs::remove_file(prof.join("rig.toml")).unwrap();
         std::os::unix::fs::symlink(&special, prof.join("rig.toml")).unwrap();
-        let args = still(&d.join("face.png"), &d.join("face.json"), &["--profiles", prof.to_str().unwrap()]);
+        let args = still(
+            &d.join("face.png"),
+            &d.join("face.json"),
+            &["--profiles", prof.to_str().unwrap()],
+        );
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = run_with_deadline(&a, 20);
         assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-        assert!(stderr(&o).contains("rig.toml") && stderr(&o).contains(kind), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("rig.toml") && stderr(&o).contains(kind),
+            "{}",
+            stderr(&o)
+        );
     }
     assert!(!d.join("out.png").exists());
 }
@@ -360,9 +410,17 @@ fn text_inputs_are_read_within_a_bound() {
     // A sparse 17 MiB timeline: refused by its size, not read.
     let big = d.join("big.toml");
     std::fs::File::create(&big).unwrap().set_len(17 << 20).unwrap();
-    refused(d, &["render", &s(&big)], &["big.toml", "16777216 bytes", "--max-input-bytes"]);
+    refused(
+        d,
+        &["render", &s(&big)],
+        &["big.toml", "16777216 bytes", "--max-input-bytes"],
+    );
     // The flag lowers (and raises) it, for every text input.
-    refused(d, &["render", &s(&d.join("t.toml")), "--max-input-bytes", "50"], &["t.toml", "--max-input-bytes"]);
+    refused(
+        d,
+        &["render", &s(&d.join("t.toml")), "--max-input-bytes", "50"],
+        &["t.toml", "--max-input-bytes"],
+    );
     refused(
         d,
         &[
@@ -444,18 +502,34 @@ fn picture_limits_are_checked_from_the_header_before_decoding() {
     png_header_only(&d.join("huge.png"), 16_000, 16_000);
     let a = still(&d.join("huge.png"));
     // The header's size is named: nothing was decoded to learn it.
-    refused(d, &a.iter().map(String::as_str).collect::<Vec<_>>(), &["16000×16000", "--max-image-pixels"]);
+    refused(
+        d,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["16000×16000", "--max-image-pixels"],
+    );
     png_header_only(&d.join("huger.png"), 22_000, 22_000);
     let a = still(&d.join("huger.png"));
-    refused(d, &a.iter().map(String::as_str).collect::<Vec<_>>(), &["22000×22000", "--max-image-side"]);
+    refused(
+        d,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["22000×22000", "--max-image-side"],
+    );
     png_header_only(&d.join("wide.png"), 20_000, 10);
     let a = still(&d.join("wide.png"));
-    refused(d, &a.iter().map(String::as_str).collect::<Vec<_>>(), &["20000×10", "16384 pixels a side", "--max-image-side"]);
+    refused(
+        d,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["20000×10", "16384 pixels a side", "--max-image-side"],
+    );
     // The warp's own bound cannot be raised past.
     png_header_only(&d.join("wider.png"), 40_000, 10);
     let mut a = still(&d.join("wider.png"));
     a.extend(["--max-image-side".into(), "50000".into()]);
-    refused(d, &a.iter().map(String::as_str).collect::<Vec<_>>(), &["32767 pixels a side"]);
+    refused(
+        d,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["32767 pixels a side"],
+    );
 }
 
 #[test]
@@ -477,13 +551,21 @@ fn sizes_tiles_and_event_counts_have_limits() {
         ],
         &["--tile 100000", "1024"],
     );
-    refused(d, &["render", &s(&d.join("t.toml")), "--size", "4096"], &["--size", "2048", "--max-size"]);
+    refused(
+        d,
+        &["render", &s(&d.join("t.toml")), "--size", "4096"],
+        &["--size", "2048", "--max-size"],
+    );
     let mut text = String::from("face = \"face.png\"\nlandmarks = \"face.json\"\n");
     for k in 0..100_001 {
         text += &format!("[[keys]]\nat = {}\nexpression = \"smile\"\n", k as f64 * 0.01);
     }
     std::fs::write(d.join("many.toml"), text).unwrap();
-    refused(d, &["render", &s(&d.join("many.toml"))], &["100001 keys", "--max-events"]);
+    refused(
+        d,
+        &["render", &s(&d.join("many.toml"))],
+        &["100001 keys", "--max-events"],
+    );
 }
 
 // ---------------------------------------------------------------------------
@@ -510,7 +592,9 @@ fn the_widest_picture_the_warp_addresses_renders_and_one_more_is_a_limit_error()
     let (w, h) = frame.dimensions();
     assert_eq!((w, h), (32_767, 64));
     let region = |img: &image::RgbaImage| -> Vec<u8> {
-        (0..64).flat_map(|y| (w - 64..w).flat_map(move |x| img.get_pixel(x, y).0)).collect()
+        (0..64)
+            .flat_map(|y| (w - 64..w).flat_map(move |x| img.get_pixel(x, y).0))
+            .collect()
     };
     assert_ne!(region(&frame), region(subject.image()), "the smile moved the face");
     assert_eq!(frame.get_pixel(10, 10), subject.image().get_pixel(10, 10));
@@ -532,7 +616,11 @@ fn the_widest_gif_is_written_and_one_more_is_a_limit_error() {
     let out = dir.path().join("wide.gif");
     let mut sink = Box::new(GifSink::create(&out, &clip(65_535), vec![[0, 0, 0], [255, 255, 255]], false).unwrap());
     sink.push(vec![image::RgbaImage::from_fn(65_535, 1, |x, _| {
-        image::Rgba(if x % 2 == 0 { [0, 0, 0, 255] } else { [255, 255, 255, 255] })
+        image::Rgba(if x % 2 == 0 {
+            [0, 0, 0, 255]
+        } else {
+            [255, 255, 255, 255]
+        })
     })])
     .unwrap();
     sink.finish().unwrap();
@@ -584,8 +672,13 @@ fn exif_orientation_turns_every_phone_picture_upright() {
         let mut bytes = Vec::new();
         let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 95);
         enc.set_exif_metadata(exif_orientation(o)).unwrap();
-        enc.write_image(stored.as_bytes(), stored.width(), stored.height(), image::ExtendedColorType::Rgb8)
-            .unwrap();
+        enc.write_image(
+            stored.as_bytes(),
+            stored.width(),
+            stored.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap();
         std::fs::write(&path, bytes).unwrap();
         let loaded = mien::load_image(&path).unwrap();
         assert_eq!(loaded.dimensions(), (512, 640), "orientation {o}");
@@ -626,7 +719,11 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
         ]
     };
     let a = base("x.png");
-    refused(d, &a.iter().map(String::as_str).collect::<Vec<_>>(), &["flip.json", "mirrored", "--mirrored"]);
+    refused(
+        d,
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["flip.json", "mirrored", "--mirrored"],
+    );
     // Declared, the wink shuts the subject's right eye — now on the
     // image's right: the render is the mirror image of the unmirrored one.
     let mut a = base("m.png");
@@ -645,9 +742,10 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
     ]);
     let m = image::open(d.join("m.png")).unwrap().to_rgba8();
     let plain = image::imageops::flip_horizontal(&image::open(d.join("plain.png")).unwrap().to_rgba8());
-    let differ = m.pixels().zip(plain.pixels()).filter(|(a, b)| {
-        (0..3).any(|k| (a.0[k] as i32 - b.0[k] as i32).abs() > 24)
-    });
+    let differ = m
+        .pixels()
+        .zip(plain.pixels())
+        .filter(|(a, b)| (0..3).any(|k| (a.0[k] as i32 - b.0[k] as i32).abs() > 24));
     let n = differ.count();
     assert!(n < 512 * 512 / 200, "{n} pixels differ from the mirrored wink");
     // The same declared in the FDP file.
@@ -655,7 +753,10 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
     raw["mirrored"] = serde_json::Value::Bool(true);
     std::fs::write(d.join("flip.json"), raw.to_string()).unwrap();
     ok(&base("f.png").iter().map(String::as_str).collect::<Vec<_>>());
-    assert_eq!(std::fs::read(d.join("f.png")).unwrap(), std::fs::read(d.join("m.png")).unwrap());
+    assert_eq!(
+        std::fs::read(d.join("f.png")).unwrap(),
+        std::fs::read(d.join("m.png")).unwrap()
+    );
     // Declared on an unmirrored face: a contradiction, refused.
     let (face, lm) = (sample("sample.png"), sample("sample.json"));
     let o = mien(&[
@@ -697,7 +798,11 @@ fn a_still_is_written_in_the_format_its_name_says_or_refused() {
     for name in ["x.jpg", "x.JPEG", "x.png"] {
         ok(&still(name).iter().map(String::as_str).collect::<Vec<_>>());
         let bytes = std::fs::read(d.join(name)).unwrap();
-        let want = if name.ends_with("png") { image::ImageFormat::Png } else { image::ImageFormat::Jpeg };
+        let want = if name.ends_with("png") {
+            image::ImageFormat::Png
+        } else {
+            image::ImageFormat::Jpeg
+        };
         assert_eq!(image::guess_format(&bytes).unwrap(), want, "{name}");
     }
     // The JPEG is the PNG's picture, flattened on white.
@@ -712,12 +817,24 @@ fn a_still_is_written_in_the_format_its_name_says_or_refused() {
         / (512.0 * 512.0 * 3.0);
     assert!(diff < 3.0, "{diff}");
     for name in ["x.webp", "x.gif", "x"] {
-        refused(d, &still(name).iter().map(String::as_str).collect::<Vec<_>>(), &[".png", ".jpg"]);
+        refused(
+            d,
+            &still(name).iter().map(String::as_str).collect::<Vec<_>>(),
+            &[".png", ".jpg"],
+        );
     }
     for cmd in ["sheet", "inspect"] {
         refused(
             d,
-            &[cmd, "--face", &s(&d.join("face.png")), "--landmarks", &s(&d.join("face.json")), "-o", &s(&d.join("y.webp"))],
+            &[
+                cmd,
+                "--face",
+                &s(&d.join("face.png")),
+                "--landmarks",
+                &s(&d.join("face.json")),
+                "-o",
+                &s(&d.join("y.webp")),
+            ],
             &["y.webp", ".png"],
         );
     }
@@ -751,7 +868,14 @@ fn a_byte_order_mark_is_accepted_in_every_text_input() {
     copy_dir(&root().join("profiles"), &prof);
     bom(&prof.join("rig.toml"));
     bom(&prof.join("expressions/smile.toml"));
-    ok(&["render", &s(&d.join("j.json")), "-o", &s(&d.join("j.gif")), "--lipsync", &s(&d.join("cues.txt"))]);
+    ok(&[
+        "render",
+        &s(&d.join("j.json")),
+        "-o",
+        &s(&d.join("j.gif")),
+        "--lipsync",
+        &s(&d.join("cues.txt")),
+    ]);
     ok(&[
         "still",
         "--face",
@@ -783,7 +907,11 @@ fn huge_names_are_quoted_short() {
         assert!(err.len() < 4000, "{name}: {} bytes of message", err.len());
     }
     std::fs::write(d.join("shape.txt"), format!("0.0 {long}\n")).unwrap();
-    let err = refused(d, &["render", &s(&d.join("t.toml")), "--lipsync", &s(&d.join("shape.txt"))], &["shape.txt"]);
+    let err = refused(
+        d,
+        &["render", &s(&d.join("t.toml")), "--lipsync", &s(&d.join("shape.txt"))],
+        &["shape.txt"],
+    );
     assert!(err.len() < 4000, "{} bytes of message", err.len());
 }
 
@@ -827,13 +955,20 @@ fn numbers_beyond_f32_are_refused_with_their_place() {
         refused(d, &["render", &s(&d.join("n.toml"))], &["n.toml", place, "finite"]);
     }
     // In a profile folder: the rig's constants and an expression's values.
-    for (file, line) in [("rig.toml", "k_brow = 1e39\n"), ("expressions/smile.toml", "jaw = 1e308\n")] {
+    for (file, line) in [
+        ("rig.toml", "k_brow = 1e39\n"),
+        ("expressions/smile.toml", "jaw = 1e308\n"),
+    ] {
         let prof = d.join(format!("p-{}", file.replace('/', "-")));
         copy_dir(&root().join("profiles"), &prof);
         let text = std::fs::read_to_string(prof.join(file)).unwrap();
         // Replace the key if the file has it, else add it at the top.
         let key = line.split(" =").next().unwrap();
-        let mut lines: Vec<String> = text.lines().filter(|l| !l.starts_with(&format!("{key} ="))).map(String::from).collect();
+        let mut lines: Vec<String> = text
+            .lines()
+            .filter(|l| !l.starts_with(&format!("{key} =")))
+            .map(String::from)
+            .collect();
         lines.insert(0, line.trim_end().to_string());
         std::fs::write(prof.join(file), lines.join("\n") + "\n").unwrap();
         refused(
@@ -859,5 +994,9 @@ fn numbers_beyond_f32_are_refused_with_their_place() {
         &s(&d.join("b.png")),
     ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("bad.json: point 6") && stderr(&o).contains("finite"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("bad.json: point 6") && stderr(&o).contains("finite"),
+        "{}",
+        stderr(&o)
+    );
 }

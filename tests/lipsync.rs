@@ -296,3 +296,80 @@ fn loudness_opens_the_jaw() {
         .to_string();
     assert!(err.contains("fake.wav") && err.contains("WAV"), "{err}");
 }
+
+/// Writes `seconds` of mono 16-bit audio at `rate`: silence with a loud
+/// tone from `on` to `on + 0.5` s.
+fn tone_wav(path: &std::path::Path, rate: u32, seconds: f64, on: f64) {
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: rate,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(path, spec).unwrap();
+    for i in 0..(seconds * rate as f64) as u64 {
+        let t = i as f64 / rate as f64;
+        let s = if (on..on + 0.5).contains(&t) {
+            0.5 * (t * 440.0 * std::f64::consts::TAU).sin()
+        } else {
+            0.0
+        };
+        w.write_sample((s * 32767.0) as i16).unwrap();
+    }
+    w.finalize().unwrap();
+}
+
+#[test]
+fn loudness_stays_in_step_at_every_common_sample_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let hop = mien::audio::HOP;
+    let mut onsets = Vec::new();
+    for rate in [22_050, 44_100, 48_000] {
+        let wav = dir.path().join(format!("r{rate}.wav"));
+        tone_wav(&wav, rate, 60.0, 59.0);
+        let flap = mien::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
+        // The recording's length, to the hop.
+        assert!((flap.end() - 60.0).abs() <= hop, "{rate} Hz ends at {}", flap.end());
+        // When the mouth is half open, stepping through time by a tenth of a hop.
+        let onset = (0..600_000)
+            .map(|k| 58.9 + k as f64 * hop / 10.0)
+            .find(|&t| flap.at(t) > 0.5)
+            .expect("the tone opens the mouth");
+        onsets.push((rate, onset));
+    }
+    for &(rate, t) in &onsets {
+        // Within a hop of the tone (plus the 15 ms attack's lag).
+        assert!(
+            (59.0 - hop..59.0 + 3.0 * hop).contains(&t),
+            "{rate} Hz opens at {t:.3} s"
+        );
+        assert!(
+            (t - onsets[2].1).abs() <= hop,
+            "{rate} Hz is out of step with 48 kHz: {onsets:?}"
+        );
+    }
+}
+
+#[test]
+fn sample_rates_outside_speech_recordings_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for rate in [1, 7_999, 384_001] {
+        let wav = dir.path().join(format!("r{rate}.wav"));
+        tone_wav(&wav, rate, 0.01f64.max(2.0 / rate as f64), 0.0);
+        let err = mien::audio::load_wav(&wav, 0.0, &Default::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("{rate} Hz")) && err.contains("8000–384000"),
+            "{err}"
+        );
+    }
+    for rate in [8_000, 384_000] {
+        let wav = dir.path().join(format!("ok{rate}.wav"));
+        tone_wav(&wav, rate, 0.2, 0.0);
+        assert!(
+            mien::audio::load_wav(&wav, 0.0, &Default::default()).is_ok(),
+            "{rate} Hz"
+        );
+    }
+}

@@ -1,7 +1,6 @@
 //! Bad input never crashes mien and never loses a file: every example and
 //! fixture cut at many points gives an error or a result, never a panic;
-//! limits name themselves and their flag; Ctrl-C leaves the previous output
-//! and no temporary file.
+//! limits name themselves and their flag. (Signals: `tests/signals.rs`.)
 
 mod common;
 
@@ -10,9 +9,7 @@ use std::process::Command;
 
 use mien::timeline::{self, Overrides};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::root;
 
 /// About 60 cut points through `len` bytes (every byte of short files).
 fn cuts(text: &str) -> Vec<usize> {
@@ -179,53 +176,6 @@ fn limits_name_themselves_and_their_flag() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-#[test]
-fn ctrl_c_keeps_the_previous_output_and_leaves_no_temporary() {
-    let dir = tempfile::tempdir().unwrap();
-    let tl = dir.path().join("long.toml");
-    let face = root().join("faces/sample.png");
-    let lm = root().join("faces/sample.json");
-    let mut text = format!("face = {:?}\nlandmarks = {:?}\nfps = 25\nduration = 120\n", face, lm);
-    for k in 0..60 {
-        let name = ["laugh", "surprise", "smile", "angry"][k % 4];
-        text += &format!("[[keys]]\nat = {}\nexpression = \"{name}\"\n", k * 2);
-    }
-    std::fs::write(&tl, text).unwrap();
-    let out = dir.path().join("clip.gif");
-    std::fs::write(&out, b"previous").unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_mien"))
-        .args(["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap()])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Let it start writing, then interrupt.
-    let t = std::time::Instant::now();
-    while t.elapsed().as_millis() < 3000 {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        let tmp = std::fs::read_dir(dir.path())
-            .unwrap()
-            .any(|e| e.unwrap().file_name().to_string_lossy().ends_with(".tmp"));
-        if tmp {
-            break;
-        }
-    }
-    let status = Command::new("/usr/bin/kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
-    assert!(err.contains("stopped by Ctrl-C"), "{err}");
-    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
-    let left: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert!(left.iter().all(|n| !n.ends_with(".tmp")), "{left:?}");
-}
-
 /// Inputs the fuzzers found crashing mien, kept so they stay fixed.
 #[test]
 fn fuzz_findings_stay_fixed() {
@@ -250,4 +200,88 @@ fn fuzz_findings_stay_fixed() {
         let _ = mien::face::parse_pts(&text, Path::new("f.pts"));
         let _ = mien::face::parse_fdp_json(&text, Path::new("f.json"));
     }
+}
+
+/// Every loader that reads a file goes through the bounded reader: cut
+/// files, read from disk, give an error or a result; a bound one byte below
+/// a file's size is a limit error naming the file and the flag.
+#[test]
+fn cut_files_read_from_disk_give_errors_or_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let profiles = common::profiles();
+    let json_tl = format!(
+        "{{\"face\": {:?}, \"landmarks\": {:?}, \"keys\": [{{\"at\": 0, \"expression\": \"smile\"}}]}}",
+        root().join("faces/sample.png"),
+        root().join("faces/sample.json")
+    );
+    let wav = d.join("src.wav");
+    {
+        let spec = hound::WavSpec {
+            channels: 2,
+            sample_rate: 8000,
+            bits_per_sample: 16,
+            sample_format: hound::SampleFormat::Int,
+        };
+        let mut w = hound::WavWriter::create(&wav, spec).unwrap();
+        for i in 0..1600i32 {
+            w.write_sample(((i * 37) % 2000 - 1000) as i16).unwrap();
+        }
+        w.finalize().unwrap();
+    }
+    let mut jpeg = Vec::new();
+    image::DynamicImage::ImageRgba8(mien::sample::draw())
+        .to_rgb8()
+        .write_to(&mut std::io::Cursor::new(&mut jpeg), image::ImageFormat::Jpeg)
+        .unwrap();
+    let sources: Vec<(&str, Vec<u8>)> = vec![
+        ("t.toml", std::fs::read(root().join("timelines/hello.toml")).unwrap()),
+        ("t.json", json_tl.into_bytes()),
+        ("l.json", std::fs::read(root().join("faces/sample.json")).unwrap()),
+        ("l.pts", common::pts_text(&common::sample_ibug()).into_bytes()),
+        (
+            "c.tsv",
+            std::fs::read(root().join("timelines/lipsync/hi-there.tsv")).unwrap(),
+        ),
+        ("a.wav", std::fs::read(&wav).unwrap()),
+        ("f.jpg", jpeg),
+    ];
+    let limits = mien::limits::Limits::default();
+    let load = |name: &str, path: &Path, limits: &mien::limits::Limits| -> Result<(), mien::Error> {
+        let ov = Overrides {
+            limits: *limits,
+            ..Default::default()
+        };
+        match name {
+            "t.toml" | "t.json" => timeline::load(path, &profiles, &ov).map(drop),
+            "l.json" | "l.pts" => mien::face::load_landmarks(path, limits).map(drop),
+            "c.tsv" => mien::lipsync::load(path, &profiles, 0.0, 24.0, limits).map(drop),
+            "a.wav" => mien::audio::load_wav(path, 0.0, limits).map(drop),
+            _ => mien::load_image_within(path, limits).map(drop),
+        }
+    };
+    let mut n = 0;
+    for (name, bytes) in &sources {
+        let path = d.join(name);
+        for k in 0..=40 {
+            let cut = bytes.len() * k / 40;
+            std::fs::write(&path, &bytes[..cut]).unwrap();
+            let r = std::panic::catch_unwind(|| load(name, &path, &limits));
+            assert!(r.is_ok(), "{name} cut at {cut} panicked");
+            n += 1;
+        }
+        std::fs::write(&path, bytes).unwrap();
+        assert!(load(name, &path, &limits).is_ok(), "{name} whole");
+        let tight = mien::limits::Limits {
+            text_bytes: bytes.len() as u64 - 1,
+            media_bytes: bytes.len() as u64 - 1,
+            ..limits
+        };
+        let err = load(name, &path, &tight).unwrap_err().to_string();
+        assert!(
+            err.contains(name) && (err.contains("--max-input-bytes") || err.contains("--max-media-bytes")),
+            "{name}: {err}"
+        );
+    }
+    assert!(n > 250);
 }
