@@ -48,7 +48,7 @@ impl Default for Limits {
             // A clip up to 2048 × 2048 (stickers are 512).
             output_side: 2048,
             // Real timelines and cue files are kilobytes.
-            text_bytes: 16 << 20,
+            text_bytes: 8 << 20,
             media_bytes: 256 << 20,
             events: 100_000,
         }

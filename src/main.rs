@@ -64,7 +64,7 @@ struct LimitArgs {
     /// Widest rendered clip, in pixels [default: 2048].
     #[arg(long, global = true, value_name = "N")]
     max_size: Option<u32>,
-    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes [default: 16777216].
+    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes [default: 8388608].
     #[arg(long, global = true, value_name = "N")]
     max_input_bytes: Option<u64>,
     /// Largest picture or WAV file, in bytes [default: 268435456].

@@ -54,7 +54,7 @@ pub struct Summary {
 
 /// Bytes of frames in flight at once, at most (the window is smaller for
 /// big frames; at least one frame).
-const WINDOW_BYTES: usize = 128 << 20;
+pub const WINDOW_BYTES: usize = 128 << 20;
 
 /// Frames per window: enough to keep every core busy, and at most
 /// [`WINDOW_BYTES`] of frames. The output does not depend on it.

@@ -35,24 +35,15 @@ pub fn contact_sheet(
     // Tiles show the face, not the whole picture (a portrait photo's face
     // may be a small part of it).
     let (fx, fy, side) = subject.face.frame(0.25);
+    // Whole frames in flight at once: all of them for a sticker-sized face,
+    // one at a time for a big photo (memory does not grow with the cores).
+    let frame_bytes = subject.image().as_raw().len().max(1);
+    let at_once = (crate::render::WINDOW_BYTES / frame_bytes).max(1);
+    let mut tiles: Vec<(RgbaImage, bool)> = Vec::with_capacity(entries.len());
+    for chunk in entries.chunks(at_once) {
+        tiles.extend(render_tiles(subject, profiles, chunk, amount, tile, (fx, fy, side))?);
+    }
     let tile_h = tile;
-    let tiles: Vec<(RgbaImage, bool)> = entries
-        .par_iter()
-        .map(|(_, faps)| {
-            crate::cancel::check()?;
-            let (frame, limited) = subject.render(&profiles.rig, &faps.scaled(amount));
-            // Only the framed square is flattened (a big photo's whole frame
-            // is not copied again).
-            let mut face = image::imageops::crop_imm(&frame, fx, fy, side, side).to_image();
-            drop(frame);
-            for p in face.pixels_mut() {
-                let mut d = BACKGROUND;
-                blend(&mut d, p.0, 1.0);
-                p.0 = d;
-            }
-            Ok((resize(&face, tile, tile_h, FilterType::Triangle), limited.scale < 1.0))
-        })
-        .collect::<crate::Result<_>>()?;
     let rows = (tiles.len() as u32).div_ceil(COLUMNS);
     let mut sheet = RgbaImage::from_pixel(
         COLUMNS * tile,
@@ -81,4 +72,32 @@ pub fn contact_sheet(
         );
     }
     Ok((sheet, held))
+}
+
+/// Renders, frames and scales one tile per entry, in parallel.
+fn render_tiles(
+    subject: &Subject,
+    profiles: &Profiles,
+    entries: &[(String, &crate::fap::FapVector)],
+    amount: f32,
+    tile: u32,
+    (fx, fy, side): (u32, u32, u32),
+) -> crate::Result<Vec<(RgbaImage, bool)>> {
+    entries
+        .par_iter()
+        .map(|(_, faps)| {
+            crate::cancel::check()?;
+            let (frame, limited) = subject.render(&profiles.rig, &faps.scaled(amount));
+            // Only the framed square is flattened (a big photo's whole frame
+            // is not copied again).
+            let mut face = image::imageops::crop_imm(&frame, fx, fy, side, side).to_image();
+            drop(frame);
+            for p in face.pixels_mut() {
+                let mut d = BACKGROUND;
+                blend(&mut d, p.0, 1.0);
+                p.0 = d;
+            }
+            Ok((resize(&face, tile, tile, FilterType::Triangle), limited.scale < 1.0))
+        })
+        .collect()
 }

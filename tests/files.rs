@@ -407,13 +407,13 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
 fn text_inputs_are_read_within_a_bound() {
     let dir = scratch();
     let d = dir.path();
-    // A sparse 17 MiB timeline: refused by its size, not read.
+    // A sparse 9 MiB timeline: refused by its size, not read.
     let big = d.join("big.toml");
-    std::fs::File::create(&big).unwrap().set_len(17 << 20).unwrap();
+    std::fs::File::create(&big).unwrap().set_len(9 << 20).unwrap();
     refused(
         d,
         &["render", &s(&big)],
-        &["big.toml", "16777216 bytes", "--max-input-bytes"],
+        &["big.toml", "8388608 bytes", "--max-input-bytes"],
     );
     // The flag lowers (and raises) it, for every text input.
     refused(
