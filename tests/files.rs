@@ -316,7 +316,7 @@ fn a_name_the_file_system_allows_is_not_too_long_for_its_temporary() {
 
 /// Runs mien with a deadline: a hang is a failure, not a stuck test.
 fn run_with_deadline(args: &[&str], secs: u64) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mien"))
+    let mut child = Command::new(common::bin())
         .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -598,7 +598,10 @@ fn the_widest_picture_the_warp_addresses_renders_and_one_more_is_a_limit_error()
     };
     assert_ne!(region(&frame), region(subject.image()), "the smile moved the face");
     assert_eq!(frame.get_pixel(10, 10), subject.image().get_pixel(10, 10));
-    let err = wide_subject(32_768).unwrap_err().to_string();
+    let err = match wide_subject(32_768) {
+        Ok(_) => panic!("a 32768-wide picture was accepted"),
+        Err(e) => e.to_string(),
+    };
     assert!(err.contains("32768×64") && err.contains("32767"), "{err}");
 }
 

@@ -108,7 +108,7 @@ fn cut_pictures_are_refused() {
 }
 
 fn mien(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mien")).args(args).output().unwrap()
+    Command::new(common::bin()).args(args).output().unwrap()
 }
 
 #[test]

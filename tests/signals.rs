@@ -41,7 +41,7 @@ fn writing_into(pid: u32, dir: &Path) -> bool {
 
 /// Starts mien, waits until it writes into `dir`, sends `signal`.
 fn signal_while_writing(args: &[String], dir: &Path, signal: &str) -> std::process::Output {
-    let child: Child = Command::new(env!("CARGO_BIN_EXE_mien"))
+    let child: Child = Command::new(common::bin())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -160,7 +160,8 @@ fn a_file_size_limit_is_a_clear_error_and_loses_nothing() {
     let o = out.path();
     std::fs::write(o.join("still.png"), b"old").unwrap();
     std::fs::write(o.join("clip.gif"), b"old").unwrap();
-    let mien = env!("CARGO_BIN_EXE_mien");
+    let mien = common::bin();
+    let mien = mien.display();
     let (face, lm) = (sample("sample.png"), sample("sample.json"));
     let hello = common::root().join("timelines/hello.toml");
     let before = snapshot(o);

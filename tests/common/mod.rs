@@ -113,12 +113,15 @@ pub fn pts_text(points: &[Vec2]) -> String {
     s + "}\n"
 }
 
+/// The `mien` binary under test: this build's, or the one `MIEN_BIN` names
+/// (to run the command-line tests against another build, e.g. an older one).
+pub fn bin() -> PathBuf {
+    std::env::var_os("MIEN_BIN").map_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_mien")), PathBuf::from)
+}
+
 /// Runs the `mien` binary.
 pub fn mien(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mien"))
-        .args(args)
-        .output()
-        .expect("run mien")
+    Command::new(bin()).args(args).output().expect("run mien")
 }
 
 /// The repository.
