@@ -77,6 +77,12 @@ impl Output {
     /// Starts writing `target`: refuses a folder or an input, creates the
     /// target's folder and the temporary.
     pub fn create(target: &Path) -> Result<Output> {
+        Self::create_as(target, true)
+    }
+
+    /// [`Output::create`]; `unnamed: false` skips `O_TMPFILE` (the fallback
+    /// path, tested on systems that have it).
+    fn create_as(target: &Path, unnamed: bool) -> Result<Output> {
         if target.is_dir() {
             return Err(Error::bad(
                 Place::new(target, ""),
@@ -86,7 +92,7 @@ impl Output {
         }
         refuse_input(target)?;
         let dir = folder_of(target)?;
-        let (file, named) = match unnamed_in(&dir) {
+        let (file, named) = match unnamed.then(|| unnamed_in(&dir)).flatten() {
             Some(file) => (file, None),
             None => {
                 let tmp = temp_builder()
@@ -270,4 +276,70 @@ fn flatten_on_white(img: &image::RgbaImage) -> image::RgbImage {
         let a = u32::from(p[3]);
         image::Rgb([0, 1, 2].map(|k| ((u32::from(p[k]) * a + 255 * (255 - a) + 127) / 255) as u8))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn both_kinds_of_temporary_commit_or_vanish() {
+        for unnamed in [true, false] {
+            let dir = tempfile::tempdir().unwrap();
+            let target = dir.path().join("out.bin");
+            std::fs::write(&target, b"old").unwrap();
+            // Dropped before commit: the old file stays, no temporary.
+            let out = Output::create_as(&target, unnamed).unwrap();
+            out.writer().unwrap().write_all(b"half").unwrap();
+            let during = entries(dir.path());
+            drop(out);
+            assert_eq!(std::fs::read(&target).unwrap(), b"old");
+            assert_eq!(entries(dir.path()), vec!["out.bin"], "unnamed: {unnamed}");
+            if unnamed {
+                assert_eq!(during, vec!["out.bin"], "an unnamed temporary is invisible");
+            } else {
+                assert_eq!(during.len(), 2, "{during:?}");
+                assert!(
+                    during[0].starts_with(".mien-") && during[0].ends_with(".tmp"),
+                    "{during:?}"
+                );
+            }
+            // Committed: replaced in place, nothing else left.
+            let out = Output::create_as(&target, unnamed).unwrap();
+            out.writer().unwrap().write_all(b"new").unwrap();
+            assert_eq!(out.commit().unwrap(), 3);
+            assert_eq!(std::fs::read(&target).unwrap(), b"new");
+            assert_eq!(entries(dir.path()), vec!["out.bin"]);
+            // With the permissions of a file created directly (the umask
+            // applies), not a temporary's 0600.
+            use std::os::unix::fs::PermissionsExt;
+            let plain = dir.path().join("plain");
+            std::fs::File::create(&plain).unwrap();
+            let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode(&target), mode(&plain), "unnamed: {unnamed}");
+            std::fs::remove_file(&plain).unwrap();
+            // A new name, and a target that is a symlink (replaced, not
+            // followed).
+            std::fs::write(dir.path().join("real"), b"keep").unwrap();
+            std::os::unix::fs::symlink(dir.path().join("real"), dir.path().join("link")).unwrap();
+            for name in ["fresh", "link"] {
+                let t = dir.path().join(name);
+                let out = Output::create_as(&t, unnamed).unwrap();
+                out.writer().unwrap().write_all(b"x").unwrap();
+                out.commit().unwrap();
+                assert!(std::fs::symlink_metadata(&t).unwrap().is_file());
+            }
+            assert_eq!(std::fs::read(dir.path().join("real")).unwrap(), b"keep");
+            assert_eq!(entries(dir.path()), vec!["fresh", "link", "out.bin", "real"]);
+        }
+    }
 }

@@ -183,3 +183,37 @@ fn a_file_size_limit_is_a_clear_error_and_loses_nothing() {
         assert_eq!(snapshot(o), before, "{args}");
     }
 }
+
+#[test]
+fn bench_stops_at_once_on_ctrl_c() {
+    use std::io::BufRead;
+    let mut child = Command::new(common::bin())
+        .args(["bench", "--frames", "1000000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its first line is printed just before the timed runs start.
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert!(line.contains("frames per figure"), "{line}");
+    std::thread::sleep(Duration::from_millis(200));
+    let sent = Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let r = child.wait_with_output().unwrap();
+    // A million frames take minutes; stopping takes one frame.
+    assert!(
+        sent.elapsed() < Duration::from_secs(2),
+        "bench ran on for {:?}",
+        sent.elapsed()
+    );
+    assert_eq!(r.status.code(), Some(130), "{}", String::from_utf8_lossy(&r.stderr));
+}
