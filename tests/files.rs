@@ -32,11 +32,33 @@ fn scratch() -> tempfile::TempDir {
     dir
 }
 
+/// `mien CMD --face FACE --landmarks LM -o OUT` then `extra`; a still
+/// poses `--profile smile` unless `extra` names a pose.
+fn face_cmd(cmd: &str, face: &Path, lm: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = vec![cmd.into(), "--face".into(), s(face), "--landmarks".into(), s(lm)];
+    v.extend(["-o".into(), s(out)]);
+    if cmd == "still" && !extra.iter().any(|a| matches!(*a, "--profile" | "--viseme" | "--set")) {
+        v.extend(["--profile".into(), "smile".into()]);
+    }
+    v.extend(extra.iter().map(|x| x.to_string()));
+    v
+}
+
+/// [`face_cmd`] on the scratch folder's face.
+fn scratch_cmd(cmd: &str, d: &Path, out: &str, extra: &[&str]) -> Vec<String> {
+    face_cmd(cmd, &d.join("face.png"), &d.join("face.json"), &d.join(out), extra)
+}
+
+fn strs<S: AsRef<str>>(args: &[S]) -> Vec<&str> {
+    args.iter().map(AsRef::as_ref).collect()
+}
+
 /// Runs mien and checks it failed cleanly: exit 1, one message mentioning
 /// each of `mention`, and every file under `dir` byte-identical.
-fn refused(dir: &Path, args: &[&str], mention: &[&str]) -> String {
+fn refused<S: AsRef<str>>(dir: &Path, args: &[S], mention: &[&str]) -> String {
+    let args = strs(args);
     let before = snapshot(dir);
-    let o = mien(args);
+    let o = mien(&args);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
@@ -47,8 +69,9 @@ fn refused(dir: &Path, args: &[&str], mention: &[&str]) -> String {
     err
 }
 
-fn ok(args: &[&str]) -> String {
-    let o = mien(args);
+fn ok<S: AsRef<str>>(args: &[S]) -> String {
+    let args = strs(args);
+    let o = mien(&args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -133,7 +156,7 @@ fn every_input_is_protected_by_identity_not_name() {
     let d = dir.path();
     let tl = s(&d.join("t.toml"));
     // A WAV named like the output.
-    write_wav(&d.join("speech.gif"), 16_000, 0.5, |_| 0.2);
+    common::write_wav(&d.join("speech.gif"), 16_000, 0.5, |_| 0.2);
     refused(
         d,
         &[
@@ -172,33 +195,13 @@ fn every_input_is_protected_by_identity_not_name() {
         &["render", &tl, "--profiles", &s(&prof), "-o", &s(&d.join("rig.png"))],
         &["is the input"],
     );
-    let still = |out: &Path| {
-        vec![
-            "still".to_string(),
-            "--face".into(),
-            s(&d.join("face.png")),
-            "--landmarks".into(),
-            s(&d.join("face.json")),
-            "--profile".into(),
-            "smile".into(),
-            "-o".into(),
-            s(out),
-        ]
-    };
-    let args = still(&d.join("rig.png"));
-    let mut with_profiles: Vec<&str> = args.iter().map(String::as_str).collect();
-    with_profiles.extend(["--profiles", prof.to_str().unwrap()]);
-    refused(d, &with_profiles, &["is the input"]);
+    let args = scratch_cmd("still", d, "rig.png", &["--profiles", prof.to_str().unwrap()]);
+    refused(d, &args, &["is the input"]);
     // The face and the points, through a symlink and a hard link.
     std::os::unix::fs::symlink(d.join("face.png"), d.join("link.png")).unwrap();
     std::fs::hard_link(d.join("face.json"), d.join("points.png")).unwrap();
     for out in ["link.png", "points.png"] {
-        let args = still(&d.join(out));
-        refused(
-            d,
-            &args.iter().map(String::as_str).collect::<Vec<_>>(),
-            &["is the input"],
-        );
+        refused(d, &scratch_cmd("still", d, out, &[]), &["is the input"]);
     }
     // A frame of a folder output that is the face.
     let frames = d.join("frames");
@@ -237,21 +240,6 @@ fn copy_dir(from: &Path, to: &Path) {
             std::fs::copy(&p, &dest).unwrap();
         }
     }
-}
-
-pub fn write_wav(path: &Path, rate: u32, seconds: f64, f: impl Fn(f64) -> f64) {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: rate,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let mut w = hound::WavWriter::create(path, spec).unwrap();
-    for i in 0..(seconds * rate as f64) as u64 {
-        let x = f(i as f64 / rate as f64).clamp(-1.0, 1.0);
-        w.write_sample((x * 32000.0) as i16).unwrap();
-    }
-    w.finalize().unwrap();
 }
 
 // ---------------------------------------------------------------------------
@@ -297,17 +285,7 @@ fn a_name_the_file_system_allows_is_not_too_long_for_its_temporary() {
     let d = dir.path();
     let name = format!("{}.png", "n".repeat(250));
     assert_eq!(name.len(), 254);
-    ok(&[
-        "still",
-        "--face",
-        &s(&d.join("face.png")),
-        "--landmarks",
-        &s(&d.join("face.json")),
-        "--profile",
-        "smile",
-        "-o",
-        &s(&d.join(&name)),
-    ]);
+    ok(&scratch_cmd("still", d, &name, &[]));
     assert_eq!(image::open(d.join(&name)).unwrap().width(), 512);
 }
 
@@ -341,21 +319,8 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
     let prof = d.join("profiles");
     copy_dir(&root().join("profiles"), &prof);
-    let still = |face: &Path, lm: &Path, extra: &[&str]| {
-        let mut v = vec![
-            "still".to_string(),
-            "--face".into(),
-            s(face),
-            "--landmarks".into(),
-            s(lm),
-            "--profile".into(),
-            "smile".into(),
-            "-o".into(),
-            s(&d.join("out.png")),
-        ];
-        v.extend(extra.iter().map(|x| x.to_string()));
-        v
-    };
+    let out = d.join("out.png");
+    let still = |face: &Path, lm: &Path, extra: &[&str]| face_cmd("still", face, lm, &out, extra);
     for (special, kind) in [(fifo.clone(), "named pipe"), (PathBuf::from("/dev/zero"), "a device")] {
         // Reached by a name with the right extension (a symlink).
         let link = |ext: &str| {
@@ -377,7 +342,7 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
             vec!["render".into(), s(&d.join("t.toml")), "--audio".into(), s(&link("wav"))],
         ];
         for args in cases {
-            let a: Vec<&str> = args.iter().map(String::as_str).collect();
+            let a = strs(&args);
             let o = run_with_deadline(&a, 20);
             let err = stderr(&o);
             assert_eq!(o.status.code(), Some(1), "{a:?}: {err}");
@@ -391,8 +356,7 @@ fn fifos_devices_and_folders_are_refused_without_waiting() {
             &d.join("face.json"),
             &["--profiles", prof.to_str().unwrap()],
         );
-        let a: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = run_with_deadline(&a, 20);
+        let o = run_with_deadline(&strs(&args), 20);
         assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
         assert!(
             stderr(&o).contains("rig.toml") && stderr(&o).contains(kind),
@@ -423,19 +387,7 @@ fn text_inputs_are_read_within_a_bound() {
     );
     refused(
         d,
-        &[
-            "still",
-            "--face",
-            &s(&d.join("face.png")),
-            "--landmarks",
-            &s(&d.join("face.json")),
-            "--profile",
-            "smile",
-            "-o",
-            &s(&d.join("o.png")),
-            "--max-input-bytes",
-            "1000",
-        ],
+        &scratch_cmd("still", d, "o.png", &["--max-input-bytes", "1000"]),
         &["face.json", "--max-input-bytes"],
     );
     refused(
@@ -484,50 +436,26 @@ fn png_header_only(path: &Path, w: u32, h: u32) {
 fn picture_limits_are_checked_from_the_header_before_decoding() {
     let dir = scratch();
     let d = dir.path();
-    let still = |face: &Path| {
-        vec![
-            "still".to_string(),
-            "--face".into(),
-            s(face),
-            "--landmarks".into(),
-            s(&d.join("face.json")),
-            "--profile".into(),
-            "smile".into(),
-            "-o".into(),
-            s(&d.join("o.png")),
-        ]
-    };
+    let still =
+        |face: &str, extra: &[&str]| face_cmd("still", &d.join(face), &d.join("face.json"), &d.join("o.png"), extra);
     // 256 megapixels of grey: small enough for the decoder's own cap, so
     // only a check of the header refuses it before it is decoded.
     png_header_only(&d.join("huge.png"), 16_000, 16_000);
-    let a = still(&d.join("huge.png"));
     // The header's size is named: nothing was decoded to learn it.
-    refused(
-        d,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        &["16000×16000", "--max-image-pixels"],
-    );
+    refused(d, &still("huge.png", &[]), &["16000×16000", "--max-image-pixels"]);
     png_header_only(&d.join("huger.png"), 22_000, 22_000);
-    let a = still(&d.join("huger.png"));
-    refused(
-        d,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        &["22000×22000", "--max-image-side"],
-    );
+    refused(d, &still("huger.png", &[]), &["22000×22000", "--max-image-side"]);
     png_header_only(&d.join("wide.png"), 20_000, 10);
-    let a = still(&d.join("wide.png"));
     refused(
         d,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &still("wide.png", &[]),
         &["20000×10", "16384 pixels a side", "--max-image-side"],
     );
     // The warp's own bound cannot be raised past.
     png_header_only(&d.join("wider.png"), 40_000, 10);
-    let mut a = still(&d.join("wider.png"));
-    a.extend(["--max-image-side".into(), "50000".into()]);
     refused(
         d,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+        &still("wider.png", &["--max-image-side", "50000"]),
         &["32767 pixels a side"],
     );
 }
@@ -538,17 +466,7 @@ fn sizes_tiles_and_event_counts_have_limits() {
     let d = dir.path();
     refused(
         d,
-        &[
-            "sheet",
-            "--face",
-            &s(&d.join("face.png")),
-            "--landmarks",
-            &s(&d.join("face.json")),
-            "--tile",
-            "100000",
-            "-o",
-            &s(&d.join("sheet.png")),
-        ],
+        &scratch_cmd("sheet", d, "sheet.png", &["--tile", "100000"]),
         &["--tile 100000", "1024"],
     );
     refused(
@@ -708,41 +626,26 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
     let l = mien::sample::landmarks().map(|p| glam::Vec2::new(512.0 - p.x, p.y));
     let json = serde_json::to_string(&mien::face::FdpFile::from_landmarks(&l, 512, 512)).unwrap();
     std::fs::write(d.join("flip.json"), &json).unwrap();
-    let base = |out: &str| {
-        vec![
-            "still".to_string(),
-            "--face".into(),
-            s(&d.join("flip.png")),
-            "--landmarks".into(),
-            s(&d.join("flip.json")),
-            "--profile".into(),
-            "blink".into(),
-            "-o".into(),
-            s(&d.join(out)),
-        ]
+    let base = |out: &str, extra: &[&str]| {
+        let mut extra = extra.to_vec();
+        extra.extend(["--profile", "blink"]);
+        face_cmd("still", &d.join("flip.png"), &d.join("flip.json"), &d.join(out), &extra)
     };
-    let a = base("x.png");
-    refused(
-        d,
-        &a.iter().map(String::as_str).collect::<Vec<_>>(),
-        &["flip.json", "mirrored", "--mirrored"],
-    );
+    refused(d, &base("x.png", &[]), &["flip.json", "mirrored", "--mirrored"]);
     // Declared, the wink shuts the subject's right eye — now on the
     // image's right: the render is the mirror image of the unmirrored one.
-    let mut a = base("m.png");
-    a.push("--mirrored".into());
-    ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
-    ok(&[
+    ok(&base("m.png", &["--mirrored"]));
+    let (face, lm) = (
+        PathBuf::from(sample("sample.png")),
+        PathBuf::from(sample("sample.json")),
+    );
+    ok(&face_cmd(
         "still",
-        "--face",
-        &sample("sample.png"),
-        "--landmarks",
-        &sample("sample.json"),
-        "--profile",
-        "blink",
-        "-o",
-        &s(&d.join("plain.png")),
-    ]);
+        &face,
+        &lm,
+        &d.join("plain.png"),
+        &["--profile", "blink"],
+    ));
     let m = image::open(d.join("m.png")).unwrap().to_rgba8();
     let plain = image::imageops::flip_horizontal(&image::open(d.join("plain.png")).unwrap().to_rgba8());
     let differ = m
@@ -755,25 +658,19 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
     let mut raw: serde_json::Value = serde_json::from_str(&json).unwrap();
     raw["mirrored"] = serde_json::Value::Bool(true);
     std::fs::write(d.join("flip.json"), raw.to_string()).unwrap();
-    ok(&base("f.png").iter().map(String::as_str).collect::<Vec<_>>());
+    ok(&base("f.png", &[]));
     assert_eq!(
         std::fs::read(d.join("f.png")).unwrap(),
         std::fs::read(d.join("m.png")).unwrap()
     );
     // Declared on an unmirrored face: a contradiction, refused.
-    let (face, lm) = (sample("sample.png"), sample("sample.json"));
-    let o = mien(&[
+    let o = mien(&strs(&face_cmd(
         "still",
-        "--face",
         &face,
-        "--landmarks",
         &lm,
-        "--profile",
-        "smile",
-        "--mirrored",
-        "-o",
-        "/nonexistent/x.png",
-    ]);
+        Path::new("/nonexistent/x.png"),
+        &["--mirrored"],
+    )));
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("declared mirrored"), "{}", stderr(&o));
 }
@@ -785,21 +682,8 @@ fn mirrored_points_are_refused_unless_the_picture_is_declared_mirrored() {
 fn a_still_is_written_in_the_format_its_name_says_or_refused() {
     let dir = scratch();
     let d = dir.path();
-    let still = |out: &str| {
-        vec![
-            "still".to_string(),
-            "--face".into(),
-            s(&d.join("face.png")),
-            "--landmarks".into(),
-            s(&d.join("face.json")),
-            "--profile".into(),
-            "smile".into(),
-            "-o".into(),
-            s(&d.join(out)),
-        ]
-    };
     for name in ["x.jpg", "x.JPEG", "x.png"] {
-        ok(&still(name).iter().map(String::as_str).collect::<Vec<_>>());
+        ok(&scratch_cmd("still", d, name, &[]));
         let bytes = std::fs::read(d.join(name)).unwrap();
         let want = if name.ends_with("png") {
             image::ImageFormat::Png
@@ -820,26 +704,10 @@ fn a_still_is_written_in_the_format_its_name_says_or_refused() {
         / (512.0 * 512.0 * 3.0);
     assert!(diff < 3.0, "{diff}");
     for name in ["x.webp", "x.gif", "x"] {
-        refused(
-            d,
-            &still(name).iter().map(String::as_str).collect::<Vec<_>>(),
-            &[".png", ".jpg"],
-        );
+        refused(d, &scratch_cmd("still", d, name, &[]), &[".png", ".jpg"]);
     }
     for cmd in ["sheet", "inspect"] {
-        refused(
-            d,
-            &[
-                cmd,
-                "--face",
-                &s(&d.join("face.png")),
-                "--landmarks",
-                &s(&d.join("face.json")),
-                "-o",
-                &s(&d.join("y.webp")),
-            ],
-            &["y.webp", ".png"],
-        );
+        refused(d, &scratch_cmd(cmd, d, "y.webp", &[]), &["y.webp", ".png"]);
     }
 }
 
@@ -879,19 +747,13 @@ fn a_byte_order_mark_is_accepted_in_every_text_input() {
         "--lipsync",
         &s(&d.join("cues.txt")),
     ]);
-    ok(&[
+    ok(&face_cmd(
         "still",
-        "--face",
-        &s(&d.join("face.png")),
-        "--landmarks",
-        &s(&pts),
-        "--profile",
-        "smile",
-        "--profiles",
-        &s(&prof),
-        "-o",
-        &s(&d.join("p.png")),
-    ]);
+        &d.join("face.png"),
+        &pts,
+        &d.join("p.png"),
+        &["--profiles", &s(&prof)],
+    ));
 }
 
 #[test]
@@ -922,19 +784,12 @@ fn huge_names_are_quoted_short() {
 fn negative_values_after_value_flags_are_values() {
     let dir = scratch();
     let d = dir.path();
-    ok(&[
+    ok(&scratch_cmd(
         "still",
-        "--face",
-        &s(&d.join("face.png")),
-        "--landmarks",
-        &s(&d.join("face.json")),
-        "--profile",
-        "smile",
-        "--amount",
-        "-1",
-        "-o",
-        &s(&d.join("neg.png")),
-    ]);
+        d,
+        "neg.png",
+        &["--profile", "smile", "--amount", "-1"],
+    ));
     assert!(d.join("neg.png").exists());
     // A real usage error exits 2, as --help says.
     let o = mien(&["still", "--no-such-flag"]);
@@ -985,17 +840,13 @@ fn numbers_beyond_f32_are_refused_with_their_place() {
         serde_json::from_str(&std::fs::read_to_string(d.join("face.json")).unwrap()).unwrap();
     raw["points"][5]["x"] = serde_json::json!(1e39);
     std::fs::write(d.join("bad.json"), raw.to_string()).unwrap();
-    let o = mien(&[
+    let o = mien(&strs(&face_cmd(
         "still",
-        "--face",
-        &s(&d.join("face.png")),
-        "--landmarks",
-        &s(&d.join("bad.json")),
-        "--profile",
-        "smile",
-        "-o",
-        &s(&d.join("b.png")),
-    ]);
+        &d.join("face.png"),
+        &d.join("bad.json"),
+        &d.join("b.png"),
+        &[],
+    )));
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("bad.json: point 6") && stderr(&o).contains("finite"),

@@ -300,23 +300,13 @@ fn loudness_opens_the_jaw() {
 /// Writes `seconds` of mono 16-bit audio at `rate`: silence with a loud
 /// tone from `on` to `on + 0.5` s.
 fn tone_wav(path: &std::path::Path, rate: u32, seconds: f64, on: f64) {
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: rate,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let mut w = hound::WavWriter::create(path, spec).unwrap();
-    for i in 0..(seconds * rate as f64) as u64 {
-        let t = i as f64 / rate as f64;
-        let s = if (on..on + 0.5).contains(&t) {
+    common::write_wav(path, rate, seconds, |t| {
+        if (on..on + 0.5).contains(&t) {
             0.5 * (t * 440.0 * std::f64::consts::TAU).sin()
         } else {
             0.0
-        };
-        w.write_sample((s * 32767.0) as i16).unwrap();
-    }
-    w.finalize().unwrap();
+        }
+    });
 }
 
 #[test]

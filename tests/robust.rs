@@ -216,19 +216,7 @@ fn cut_files_read_from_disk_give_errors_or_results() {
         root().join("faces/sample.json")
     );
     let wav = d.join("src.wav");
-    {
-        let spec = hound::WavSpec {
-            channels: 2,
-            sample_rate: 8000,
-            bits_per_sample: 16,
-            sample_format: hound::SampleFormat::Int,
-        };
-        let mut w = hound::WavWriter::create(&wav, spec).unwrap();
-        for i in 0..1600i32 {
-            w.write_sample(((i * 37) % 2000 - 1000) as i16).unwrap();
-        }
-        w.finalize().unwrap();
-    }
+    common::write_wav(&wav, 8000, 0.2, |t| ((t * 1000.0).fract() - 0.5) * 0.6);
     let mut jpeg = Vec::new();
     image::DynamicImage::ImageRgba8(mien::sample::draw())
         .to_rgb8()

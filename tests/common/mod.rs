@@ -184,3 +184,19 @@ pub fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     }
     out
 }
+
+/// Writes `seconds` of mono 16-bit audio at `rate`, sample values `f(t)`.
+pub fn write_wav(path: &Path, rate: u32, seconds: f64, f: impl Fn(f64) -> f64) {
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: rate,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(path, spec).unwrap();
+    for i in 0..(seconds * rate as f64) as u64 {
+        let x = f(i as f64 / rate as f64).clamp(-1.0, 1.0);
+        w.write_sample((x * 32000.0) as i16).unwrap();
+    }
+    w.finalize().unwrap();
+}
