@@ -38,21 +38,26 @@ pub const MAX_TILE: u32 = 1024;
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits {
-            // 48 megapixels (an 8000 × 6000 phone photo): with its RGBA copy,
-            // the warp's table and a frame, under 1 GiB.
-            image_pixels: 48_000_000,
-            image_side: 16_384,
-            // 20 minutes at 25 fps.
-            frames: 30_000,
-            // A clip up to 2048 × 2048 (stickers are 512).
-            output_side: 2048,
-            // Real timelines and cue files are kilobytes.
-            text_bytes: 8 << 20,
-            media_bytes: 256 << 20,
-            events: 100_000,
-        }
+        Limits::DEFAULT
     }
+}
+
+impl Limits {
+    /// The defaults (also [`Limits::default`]).
+    pub const DEFAULT: Limits = Limits {
+        // 48 megapixels (an 8000 × 6000 phone photo): with its RGBA copy,
+        // the warp's table and a frame, under 1 GiB.
+        image_pixels: 48_000_000,
+        image_side: 16_384,
+        // 20 minutes at 25 fps.
+        frames: 30_000,
+        // A clip up to 2048 × 2048 (stickers are 512).
+        output_side: 2048,
+        // Real timelines and cue files are kilobytes.
+        text_bytes: 8 << 20,
+        media_bytes: 256 << 20,
+        events: 100_000,
+    };
 }
 
 fn over(file: &Path, at: &str, what: String, limit: String, flag: &str) -> Error {

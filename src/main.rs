@@ -49,43 +49,44 @@ struct Cli {
     limits: LimitArgs,
 }
 
-/// Resource limits (defaults far beyond any sticker).
+/// Resource limits (defaults far beyond any sticker; `mien::limits`).
 #[derive(Args)]
 struct LimitArgs {
-    /// Largest input picture, in pixels [default: 48000000].
-    #[arg(long, global = true, value_name = "N")]
-    max_image_pixels: Option<u64>,
-    /// Widest or tallest input picture, in pixels [default: 16384; at most 32767].
-    #[arg(long, global = true, value_name = "N")]
-    max_image_side: Option<u32>,
-    /// Most frames a clip may have [default: 30000].
-    #[arg(long, global = true, value_name = "N")]
-    max_frames: Option<u64>,
-    /// Widest rendered clip, in pixels [default: 2048].
-    #[arg(long, global = true, value_name = "N")]
-    max_size: Option<u32>,
-    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes [default: 8388608].
-    #[arg(long, global = true, value_name = "N")]
-    max_input_bytes: Option<u64>,
-    /// Largest picture or WAV file, in bytes [default: 268435456].
-    #[arg(long, global = true, value_name = "N")]
-    max_media_bytes: Option<u64>,
-    /// Most keys, visemes and lip-sync cues in one timeline [default: 100000].
-    #[arg(long, global = true, value_name = "N")]
-    max_events: Option<u64>,
+    /// Largest input picture, in pixels.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.image_pixels)]
+    max_image_pixels: u64,
+    /// Widest or tallest input picture, in pixels (at most 32767).
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.image_side)]
+    max_image_side: u32,
+    /// Most frames a clip may have.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.frames)]
+    max_frames: u64,
+    /// Widest rendered clip, in pixels.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.output_side)]
+    max_size: u32,
+    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.text_bytes)]
+    max_input_bytes: u64,
+    /// Largest picture or WAV file, in bytes.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.media_bytes)]
+    max_media_bytes: u64,
+    /// Most keys, visemes and lip-sync cues in one timeline.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.events)]
+    max_events: u64,
 }
+
+const DEFAULT_LIMITS: mien::limits::Limits = mien::limits::Limits::DEFAULT;
 
 impl LimitArgs {
     fn limits(&self) -> mien::limits::Limits {
-        let d = mien::limits::Limits::default();
         mien::limits::Limits {
-            image_pixels: self.max_image_pixels.unwrap_or(d.image_pixels),
-            image_side: self.max_image_side.unwrap_or(d.image_side),
-            frames: self.max_frames.unwrap_or(d.frames),
-            output_side: self.max_size.unwrap_or(d.output_side),
-            text_bytes: self.max_input_bytes.unwrap_or(d.text_bytes),
-            media_bytes: self.max_media_bytes.unwrap_or(d.media_bytes),
-            events: self.max_events.unwrap_or(d.events),
+            image_pixels: self.max_image_pixels,
+            image_side: self.max_image_side,
+            frames: self.max_frames,
+            output_side: self.max_size,
+            text_bytes: self.max_input_bytes,
+            media_bytes: self.max_media_bytes,
+            events: self.max_events,
         }
     }
 }
