@@ -40,6 +40,9 @@ pub struct Sequence {
     frames: Vec<Keyframe<[f32; N_FAPS]>>,
     sets_lids: Vec<bool>,
     visemes: Vec<VisemeCue>,
+    /// `latest_end[i]`: the latest end among cues `0..=i` (cues are sorted
+    /// by start, not by end), to find the first cue that can still be heard.
+    latest_end: Vec<Seconds>,
     /// Blink start times.
     blinks: Vec<Seconds>,
     /// Loudness lip-flap, and the open mouth it blends toward.
@@ -125,6 +128,14 @@ impl Sequence {
             frames,
             sets_lids: tl.keys.iter().map(|k| k.sets_lids).collect(),
             visemes: tl.visemes.clone(),
+            latest_end: tl
+                .visemes
+                .iter()
+                .scan(f64::NEG_INFINITY, |m, c| {
+                    *m = m.max(c.end);
+                    Some(*m)
+                })
+                .collect(),
             blinks,
             flap: tl.flap.clone().map(|f| {
                 let open = VisemeCue {
@@ -163,13 +174,24 @@ impl Sequence {
         }
     }
 
+    /// The cues that may have weight at `t`, as a range of `visemes`: those
+    /// starting less than ATTACK later and not all ended more than RELEASE
+    /// before (with a margin; the rest have weight exactly 0). Keeps a long
+    /// lip-sync track from costing every cue on every frame, and keeps the
+    /// sum in cue order, so the result is the same as over all cues.
+    fn audible(&self, t: Seconds) -> std::ops::Range<usize> {
+        const MARGIN: Seconds = 1e-6;
+        let lo = self.latest_end.partition_point(|&e| t - e > RELEASE + MARGIN);
+        let hi = self.visemes.partition_point(|c| c.at - t <= ATTACK + MARGIN);
+        lo..hi.max(lo)
+    }
+
     /// The full FAP vector at `t`.
     pub fn at(&self, t: Seconds) -> FapVector {
         let mut v = self.expression_at(t);
         // Visemes: a weighted blend of the active cues; the expression's own
         // mouth keeps whatever weight they leave.
-        let mut active: Vec<(f64, &VisemeCue)> = self
-            .visemes
+        let mut active: Vec<(f64, &VisemeCue)> = self.visemes[self.audible(t)]
             .iter()
             .map(|c| (cue_weight(c, t), c))
             .filter(|(w, _)| *w > 0.0)

@@ -346,3 +346,44 @@ fn every_example_timeline_parses_and_renders() {
     }
     assert!(seen >= 4, "the four example timelines");
 }
+
+/// A long track of overlapping cues of every length (ends out of order):
+/// each frame blends exactly the cues with weight, in cue order, as a sum
+/// over all of them does.
+#[test]
+fn only_cues_with_weight_are_blended_and_the_result_is_exact() {
+    use mien::fap::FAPS;
+    use mien::sequence::{cue_weight, viseme_owns};
+    let mut text = String::from(HEAD);
+    let names = ["ah", "oh", "eh", "mm"];
+    for i in 0..400 {
+        let d = [0.02, 0.5, 0.07, 1.3, 0.2][i % 5];
+        text += &format!(
+            "[[visemes]]\nat = {}\nviseme = \"{}\"\nduration = {d}\n",
+            i as f64 * 0.05,
+            names[i % 4]
+        );
+    }
+    text += "[[keys]]\nat = 0\nexpression = \"smile\"\n";
+    let tl = parse(&text).unwrap();
+    let seq = Sequence::new(&tl);
+    for k in 0..2200 {
+        let t = k as f64 * 0.01 - 0.5;
+        let mut want = seq.expression_at(t);
+        let active: Vec<(f64, &mien::timeline::VisemeCue)> = tl
+            .visemes
+            .iter()
+            .map(|c| (cue_weight(c, t), c))
+            .filter(|(w, _)| *w > 0.0)
+            .collect();
+        let total: f64 = active.iter().map(|(w, _)| w).sum();
+        if total > 0.0 {
+            let (norm, keep) = (total.max(1.0), (1.0 - total).max(0.0));
+            for info in FAPS.iter().filter(|i| viseme_owns(i.fap)) {
+                let mouth: f64 = active.iter().map(|(w, c)| w / norm * c.faps.get(info.fap) as f64).sum();
+                want.set(info.fap, (mouth + keep * want.get(info.fap) as f64) as f32);
+            }
+        }
+        assert_eq!(seq.at(t), want, "at {t} s");
+    }
+}
