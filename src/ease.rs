@@ -1,4 +1,4 @@
-//! Easing curves by name (SPEC §7): `linear`, `quad|cubic|quart|quint|sine|
+//! Easing curves by name (docs/timeline.md): `linear`, `quad|cubic|quart|quint|sine|
 //! expo|circ` with `-in`, `-out` or `-in-out`, `step`, and
 //! `bezier(x1, y1, x2, y2)`. The `keyframe` crate supplies linear, the
 //! polynomial and sine curves and the Bézier; expo and circ, which it lacks,

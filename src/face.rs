@@ -1,5 +1,5 @@
-//! The neutral face: its 66 2D feature points (SPEC §1), the face's own axes, and
-//! the FAPU units measured on it (SPEC §2).
+//! The neutral face: its 66 2D feature points (docs/points.md), the face's own axes, and
+//! the FAPU units measured on it (docs/fapu.md).
 //!
 //! Loads mien's FDP JSON and imports the iBUG 300-W 68-point `.pts` layout,
 //! validates the points (count, IDs, inside the image, no duplicates, units not
@@ -15,14 +15,14 @@ use crate::error::{Error, Place, Result};
 /// Number of 2D-FDP points (IDs 1..=66).
 pub const N_POINTS: usize = 66;
 
-/// Subject's left or right (SPEC: MPEG-4's convention, the subject's own side).
+/// Subject's left or right (docs/points.md: MPEG-4's convention, the subject's own side).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
     Left,
     Right,
 }
 
-/// The 66 feature points, indexed by ID (1-based, as in SPEC §1).
+/// The 66 feature points, indexed by ID (1-based, as in docs/points.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Landmarks {
     /// Pixel coordinates; pixel (i, j) covers [i, i+1) × [j, j+1).
@@ -50,7 +50,7 @@ impl Landmarks {
     pub fn set_mirrored(&mut self, mirrored: bool) {
         self.mirrored = mirrored;
     }
-    /// The point with SPEC ID `id` (1..=66).
+    /// The point with ID `id` (1..=66, docs/points.md).
     pub fn get(&self, id: u8) -> Vec2 {
         self.pos[id as usize - 1]
     }
@@ -82,7 +82,7 @@ impl Landmarks {
     }
 }
 
-/// The face's own frame (SPEC, "Orientation").
+/// The face's own frame (docs/points.md, "Left and right, up").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Axes {
     /// Unit vector from the right-eye centre to the left-eye centre.
@@ -110,7 +110,7 @@ impl Axes {
     }
 }
 
-/// FAPU, measured on the neutral face (SPEC §2). Per-side arrays are
+/// FAPU, measured on the neutral face (docs/fapu.md). Per-side arrays are
 /// `[left, right]` (the subject's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fapu {
@@ -134,10 +134,10 @@ pub fn side_index(side: Side) -> usize {
     }
 }
 
-/// The IDs of a lip's polygon (SPEC §1).
+/// The IDs of a lip's polygon (docs/points.md).
 pub const UPPER_LIP: [u8; 8] = [51, 52, 53, 54, 55, 56, 57, 58];
 pub const LOWER_LIP: [u8; 8] = [59, 60, 61, 62, 63, 64, 65, 66];
-/// The mouth cavity polygon (SPEC §1).
+/// The mouth cavity polygon (docs/points.md).
 pub const CAVITY: [u8; 10] = [51, 58, 57, 56, 55, 63, 64, 65, 66, 59];
 
 impl Fapu {
@@ -209,7 +209,7 @@ pub struct Face {
 /// Smallest FAPU accepted (pixels).
 pub const MIN_UNIT: f32 = 0.1;
 
-/// Pairs of points that SPEC §1 allows to coincide on a closed mouth.
+/// Pairs of points that docs/points.md allows to coincide on a closed mouth.
 const MAY_COINCIDE: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58, 66)];
 
 impl Face {
@@ -257,7 +257,7 @@ impl Face {
         }
         let fapu = Fapu::measure(&landmarks);
         let l = &landmarks;
-        // Units must be positive (SPEC §2). A unit under a tenth of a pixel
+        // Units must be positive (docs/fapu.md). A unit under a tenth of a pixel
         // cannot drive a visible motion even on a 16-pixel sticker and means
         // points were swapped or collapsed.
         for (name, value, points) in fapu.table() {
@@ -265,7 +265,7 @@ impl Face {
                 return bad(
                     format!("points {points}"),
                     format!("the unit {name} is {value:.2} px, too small to animate"),
-                    "the points that measure it coincide or are out of order; check the layout in the README",
+                    "the points that measure it coincide or are out of order; check the layout in docs/points.md",
                 );
             }
         }
@@ -312,7 +312,7 @@ impl Face {
         ];
         for (ok, at, what) in checks {
             if !ok {
-                return bad(at.into(), what.into(), "see the point layout in the README (SPEC §1)");
+                return bad(at.into(), what.into(), "see the point layout in docs/points.md");
             }
         }
         // Handedness: the checks above hold for a mirrored set of points too
@@ -369,7 +369,7 @@ impl Face {
 // ---------------------------------------------------------------------------
 // mien's FDP JSON
 
-/// mien's own landmark file (documented in the README).
+/// mien's own landmark file (docs/points.md, "FDP JSON").
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FdpFile {
@@ -427,7 +427,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
         Error::bad(
             Place::new(file, format!("line {}, column {}", e.line(), e.column())),
             format!("not a valid mien FDP file: {e}"),
-            "see the FDP JSON schema in the README",
+            "see the FDP JSON format in docs/points.md",
         )
     })?;
     if raw.format != "mien-fdp" {
@@ -607,10 +607,10 @@ fn resample(line: &[Vec2], n: usize) -> Vec<Vec2> {
         .collect()
 }
 
-/// Default brow thickness as a fraction of the brow–eye gap (SPEC §1).
+/// Default brow thickness as a fraction of the brow–eye gap (docs/points.md).
 pub const BROW_THICKNESS: f32 = 0.18;
 
-/// iBUG 68 (0-based) → 2D-FDP, as SPEC §1 gives it. Derived points are marked.
+/// iBUG 68 (0-based) → 2D-FDP, as docs/points.md gives it. Derived points are marked.
 pub fn from_ibug(p: &[Vec2]) -> Landmarks {
     assert_eq!(p.len(), 68, "from_ibug takes the 68 points parse_pts returns");
     let mut l = Landmarks::new([Vec2::ZERO; N_POINTS], [false; N_POINTS]);

@@ -1,5 +1,5 @@
 //! The 31 MPEG-4 Facial Animation Parameters that mien implements (seed Table 6.2,
-//! SPEC §3): their numbers, the seed's exact names, neutral values and ranges, and
+//! docs/faps.md): their numbers, the seed's exact names, neutral values and ranges, and
 //! [`FapVector`], one value per FAP.
 //!
 //! Pure data; what a value *does* to the points is `rig.rs`'s business.
@@ -57,7 +57,7 @@ pub struct FapInfo {
     pub name: &'static str,
     /// The value that moves nothing.
     pub neutral: f32,
-    /// The seed's range, where it gives one (SPEC §3).
+    /// The seed's range, where it gives one (docs/faps.md).
     pub range: Option<(f32, f32)>,
     /// The 2D-FDP control points (seed Table 6.2).
     pub points: &'static [u8],
@@ -151,7 +151,7 @@ impl Fap {
     }
 }
 
-/// One value per FAP, in the FAPs' own units (SPEC §3: a value equal to the
+/// One value per FAP, in the FAPs' own units (docs/faps.md: a value equal to the
 /// FAP's neutral value moves nothing).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FapVector(pub [f32; N_FAPS]);
@@ -186,7 +186,7 @@ impl FapVector {
         Fap::all().all(|f| self.delta(f) == 0.0)
     }
     /// `self` scaled toward neutral: 0 gives neutral, 1 gives `self`, above 1
-    /// exaggerates (SPEC §5 `amount`).
+    /// exaggerates (docs/expressions.md `amount`).
     pub fn scaled(&self, amount: f32) -> Self {
         let mut out = *self;
         for f in Fap::all() {
@@ -225,7 +225,7 @@ impl FapVector {
     }
 }
 
-/// The mouth-and-jaw group that a viseme defines (SPEC §4): jaw, inner lips,
+/// The mouth-and-jaw group that a viseme defines (docs/expressions.md): jaw, inner lips,
 /// WIDE, SMILE and SNEER.
 pub fn is_mouth(fap: Fap) -> bool {
     matches!(fap.number(), 3..=13 | 53..=60)

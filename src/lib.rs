@@ -11,7 +11,7 @@
 //!                                 │    Rhubarb/Papagayo/scripts, audio.rs WAVs)
 //!                   sample ──▶ FapVector per frame (sequence.rs, ease.rs)
 //!                                 │
-//!                     pose ──▶ 66 posed points (rig.rs, SPEC §3)
+//!                     pose ──▶ 66 posed points (rig.rs, docs/faps.md)
 //!                                 │   fold guard (mesh.rs)
 //!                     warp ──▶ frame (warp.rs over mesh.rs; mouth.rs paints
 //!                                 │    the open mouth's interior)

@@ -99,7 +99,12 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
         Kind::RhubarbXml => read_xml(file, text)?,
     };
     if cues.is_empty() {
-        return Err(bad(file, 0, "holds no mouth cues", "see the formats in the README"));
+        return Err(bad(
+            file,
+            0,
+            "holds no mouth cues",
+            "see the formats in docs/lipsync.md",
+        ));
     }
     for w in cues.windows(2) {
         if w[1].at < w[0].at {

@@ -3,7 +3,7 @@
 //! pose; and the fold-over guard.
 //!
 //! Anchors sit on the image border and on a ring around the face; they never
-//! move, so hair and background stay still (SPEC §6). The lip lines and the
+//! move, so hair and background stay still (docs/rendering.md). The lip lines and the
 //! eyelids are densified with points on a Catmull-Rom curve through their
 //! feature points, so warped lips and lids bend smoothly instead of kinking at
 //! each feature point; a curve point moves as the same curve through the posed
@@ -282,7 +282,7 @@ pub struct Limited {
     pub scale: f32,
 }
 
-/// SPEC §6 fold-over guard: if `points` would turn a triangle over, scale
+/// docs/rendering.md fold-over guard: if `points` would turn a triangle over, scale
 /// every displacement from `neutral` down to the largest share that keeps the
 /// mesh unfolded (bisection to 1/1024), and say by how much.
 pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; N_POINTS]) -> Limited {

@@ -1,4 +1,4 @@
-//! The mouth interior (SPEC §6): when a pose opens the mouth, the cavity between
+//! The mouth interior (docs/rendering.md): when a pose opens the mouth, the cavity between
 //! the inner lip lines is painted as a dark mouth with a band of upper teeth and
 //! a hint of tongue, with an antialiased edge, instead of showing the lip pixels
 //! that the warp stretched across the gap.

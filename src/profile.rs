@@ -1,4 +1,4 @@
-//! `profiles/` files → named FAP vectors: expressions (SPEC §5), visemes (§4) and
+//! `profiles/` files → named FAP vectors: expressions (docs/expressions.md), visemes (§4) and
 //! the FCAD named states they are written in, plus the rig constants.
 //!
 //! The files are TOML, meant to be edited by hand. The copies in the repository
@@ -15,7 +15,7 @@ use crate::error::{Error, Place, Result, parse_toml, unknown_name_hint};
 use crate::fap::{Fap, FapVector, is_mouth};
 use crate::rig::RigParams;
 
-/// The expressions in SPEC order; `sheet` and `profiles` list them so.
+/// The expressions in the seed's order (docs/expressions.md); `sheet` and `profiles` list them so.
 pub const EXPRESSIONS: [&str; 14] = [
     "neutral",
     "angry",

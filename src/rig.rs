@@ -1,4 +1,4 @@
-//! FAP values → displaced feature points: the rules of SPEC §3.
+//! FAP values → displaced feature points: the rules of docs/faps.md.
 //!
 //! Takes a validated neutral [`Face`], the tunable [`RigParams`] (from
 //! `profiles/rig.toml`) and a [`FapVector`]; returns the 66 posed points. Every
@@ -12,7 +12,7 @@ use serde::Deserialize;
 use crate::face::{Face, LOWER_LIP, N_POINTS, UPPER_LIP};
 use crate::fap::{Fap, FapVector};
 
-/// The rig's constants. Defaults are SPEC §3's; `profiles/rig.toml` records the
+/// The rig's constants. Defaults are docs/faps.md's; `profiles/rig.toml` records the
 /// tuned values and why they differ.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -36,15 +36,15 @@ pub struct RigParams {
     /// A smile lifts the cheek on its side by this × the corner's lift.
     pub cheek_follow: f32,
     /// Share of a corner's horizontal scaling (WIDE) that the lip mid points
-    /// on its side follow. SPEC moves only the corners (0).
+    /// on its side follow. The seed moves only the corners (0).
     pub wide_follow: f32,
     /// Share of a corner's lift (SMILE) that the lip mid points on its side
-    /// follow. SPEC moves only the corners (0).
+    /// follow. The seed moves only the corners (0).
     pub smile_follow: f32,
     /// Share of a side inner-lip point's motion (FAPs 8–11) that the outer
-    /// mid point beside it follows. SPEC moves only the inner point (0).
+    /// mid point beside it follows. The seed moves only the inner point (0).
     pub inner_follow: f32,
-    /// Whether the iris points close with the lids (SPEC leaves them put).
+    /// Whether the iris points close with the lids (the seed leaves them put).
     pub iris_follow_lids: bool,
 }
 
@@ -92,7 +92,7 @@ impl RigParams {
     }
 }
 
-/// SPEC §3: the seed lists pairs of FAPs on the same 2D points (6/53, 7/54,
+/// docs/faps.md: the seed lists pairs of FAPs on the same 2D points (6/53, 7/54,
 /// 12/59, 13/60); they act as one control. Where both differ from neutral
 /// their mean is used, otherwise the one that is set.
 fn paired(v: &FapVector, a: Fap, b: Fap) -> f32 {
@@ -253,7 +253,7 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         }
     }
     // Outer mid points 53 and 61 follow their lip neighbours and the inner mid
-    // point next to them (SPEC §3, unnamed points).
+    // point next to them (docs/faps.md, unnamed points).
     for (id, a, b, inner) in [(53, 52, 54, 57), (61, 60, 62, 65)] {
         let d = (own.get(a) + own.get(b)) * 0.5 + up * own.get(inner).dot(up);
         own.add(id, d);

@@ -18,7 +18,7 @@ fn mx(x: f32) -> f32 {
     SIZE as f32 - x
 }
 
-/// The sample face's 66 points (SPEC §1 layout), frontal, 512 × 512.
+/// The sample face's 66 points (docs/points.md layout), frontal, 512 × 512.
 pub fn landmarks() -> Landmarks {
     let mut p = [Vec2::ZERO; N_POINTS];
     let mut set = |id: u8, x: f32, y: f32| p[id as usize - 1] = Vec2::new(x, y);

@@ -1,4 +1,4 @@
-//! Timeline × time → FAP vector (SPEC §7): expression keys eased into each
+//! Timeline × time → FAP vector (docs/timeline.md): expression keys eased into each
 //! other (the `keyframe` crate, with the arriving key's easing), visemes
 //! owning the mouth while they sound, with attack and release ramps so that
 //! neighbours blend (coarticulation), and automatic blinks.
@@ -10,7 +10,7 @@ use keyframe::Keyframe;
 use crate::fap::{FAPS, Fap, FapVector, N_FAPS};
 use crate::timeline::{Seconds, Timeline, VisemeCue};
 
-/// Viseme ramps (SPEC §7 defaults): full at the cue's start after ramping in
+/// Viseme ramps (docs/timeline.md defaults): full at the cue's start after ramping in
 /// over `ATTACK` before it; fading over `RELEASE` after its end.
 pub const ATTACK: Seconds = 0.06;
 pub const RELEASE: Seconds = 0.08;
@@ -36,7 +36,7 @@ const LIDS: [Fap; 4] = [
 /// A timeline ready to be sampled.
 pub struct Sequence {
     /// Keyframe i carries the easing of key i + 1 (keyframe applies a key's
-    /// easing on the way to the next; SPEC puts it on the arriving key).
+    /// easing on the way to the next; docs/timeline.md puts it on the arriving key).
     frames: Vec<Keyframe<[f32; N_FAPS]>>,
     sets_lids: Vec<bool>,
     visemes: Vec<VisemeCue>,

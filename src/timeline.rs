@@ -1,4 +1,4 @@
-//! Timeline files (SPEC §7) → a validated [`Timeline`]: paths resolved against
+//! Timeline files (docs/timeline.md) → a validated [`Timeline`]: paths resolved against
 //! the file's folder, names resolved to FAP vectors, units converted, every
 //! value checked. TOML and JSON share one serde schema; errors name the file,
 //! the line and column (syntax) or the key and its time (meaning), and what
@@ -105,7 +105,7 @@ pub enum Repeat {
     Once,
 }
 
-/// What the output is, by its name (SPEC §7).
+/// What the output is, by its name (docs/timeline.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     Gif,
@@ -192,7 +192,7 @@ pub struct Overrides {
 }
 
 impl Timeline {
-    /// Number of frames: round(duration × fps) (SPEC §7), at least one.
+    /// Number of frames: round(duration × fps) (docs/timeline.md), at least one.
     pub fn frame_count(&self) -> usize {
         ((self.duration * self.fps).round() as usize).max(1)
     }

@@ -14,7 +14,8 @@ fuzz_target!(|data: &[u8]| {
         image_pixels: 1 << 20,
         ..Default::default()
     };
-    let profiles = mien::profile::Profiles::builtin().expect("built-in profiles");
+    static PROFILES: std::sync::OnceLock<mien::profile::Profiles> = std::sync::OnceLock::new();
+    let profiles = PROFILES.get_or_init(|| mien::profile::Profiles::builtin().expect("built-in profiles"));
     let ov = mien::timeline::Overrides {
         limits,
         ..Default::default()
@@ -25,9 +26,9 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
         let _ = match name {
-            "t.toml" | "t.json" => mien::timeline::load(&path, &profiles, &ov).map(drop),
+            "t.toml" | "t.json" => mien::timeline::load(&path, profiles, &ov).map(drop),
             "l.json" | "l.pts" => mien::face::load_landmarks(&path, &limits).map(drop),
-            "c.tsv" | "c.xml" | "c.dat" => mien::lipsync::load(&path, &profiles, 0.0, 24.0, &limits).map(drop),
+            "c.tsv" | "c.xml" | "c.dat" => mien::lipsync::load(&path, profiles, 0.0, 24.0, &limits).map(drop),
             "a.wav" => mien::audio::load_wav(&path, 0.0, &limits).map(drop),
             _ => mien::load_image_within(&path, &limits).map(drop),
         };

@@ -1,5 +1,5 @@
 //! Encoders behind one [`FrameSink`] trait: animated GIF, APNG and a folder of
-//! PNG frames, chosen by the output's name (SPEC §7). Each writes to a
+//! PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
 //! temporary beside the target ([`crate::output::Output`]) and moves it into
 //! place only when the whole clip is written, so a failed or stopped run
 //! leaves what was there.
@@ -47,7 +47,7 @@ pub struct ClipInfo {
 }
 
 /// GIF delays in 1/100 s, rounded so the running total stays exact: frame
-/// i ends at round((i + 1) × 100 / fps) cs (SPEC §7; 25 fps → 4 each, 24 fps
+/// i ends at round((i + 1) × 100 / fps) cs (docs/timeline.md; 25 fps → 4 each, 24 fps
 /// → 4, 4, 5, 4, 4, 4, … six frames in 25 cs).
 pub fn gif_delays(frames: usize, fps: f64) -> Vec<u16> {
     let end = |i: usize| (i as f64 * 100.0 / fps).round() as i64;
