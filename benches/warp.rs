@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use mien::profile::Profiles;
+use mien::motion::profile::Profiles;
 use mien::{Pose, Subject, sample};
 
 fn main() {
@@ -55,7 +55,9 @@ fn warp_only_1_thread(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
-    bencher.bench_local(|| pool.install(|| mien::warp::warp(&subject.source, &subject.mesh, &pose.vertices, &mut out)));
+    bencher.bench_local(|| {
+        pool.install(|| mien::picture::warp::warp(&subject.source, &subject.mesh, &pose.vertices, &mut out))
+    });
 }
 
 /// The mouth interior alone.
@@ -63,7 +65,9 @@ fn warp_only_1_thread(bencher: divan::Bencher) {
 fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let mut out = subject.image().clone();
-    bencher.bench_local(|| mien::mouth::paint(&subject.face, &subject.mesh, &pose.points, &pose.vertices, &mut out));
+    bencher.bench_local(|| {
+        mien::picture::mouth::paint(&subject.face, &subject.mesh, &pose.points, &pose.vertices, &mut out)
+    });
 }
 
 /// Posing (rig + fold guard), no pixels.

@@ -193,41 +193,6 @@ pub fn finite_f32(x: f64, place: Place, hint: &str) -> Result<f32> {
     }
 }
 
-/// Parses TOML into `T`; a syntax or schema error names the file, line and
-/// column.
-pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
-    let text = crate::input::strip_bom(text);
-    toml::from_str(text).map_err(|e| {
-        let at = match e.span() {
-            Some(span) => {
-                // Byte positions: count bytes, so a span inside a multi-byte
-                // character cannot panic.
-                let before = &text.as_bytes()[..span.start.min(text.len())];
-                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-                let col = before.len() - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
-                format!("line {line}, column {col}")
-            }
-            None => String::new(),
-        };
-        Error::bad(Place::new(file, at), e.message().trim_end().to_string(), "")
-    })
-}
-
-/// Parses JSON into `T`; an error names the file, line and column.
-pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
-    let text = crate::input::strip_bom(text);
-    serde_json::from_str(text).map_err(|e| {
-        let what = e.to_string();
-        // serde_json appends " at line L column C"; the place says it already.
-        let what = what.split(" at line ").next().unwrap_or(&what).to_string();
-        Error::bad(
-            Place::new(file, format!("line {}, column {}", e.line(), e.column())),
-            what,
-            "",
-        )
-    })
-}
-
 /// The known name closest to `name` (edit distance), for "did you mean" hints.
 pub fn closest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     known

@@ -11,7 +11,7 @@
 //! - A leading UTF-8 byte-order mark (Windows editors write one) is dropped
 //!   from every text input.
 //! - Each file opened is remembered by identity (device and inode, after
-//!   symlinks), so that [`crate::output`] can refuse to write over any input
+//!   symlinks), so that [`crate::encode::write`] can refuse to write over any input
 //!   of the run, whatever name or link it is reached by.
 
 use std::fs::File;
@@ -160,4 +160,39 @@ pub fn open_media(path: &Path, what: &'static str, limits: &Limits) -> Result<st
 /// `text` without a leading UTF-8 byte-order mark.
 pub fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+/// Parses TOML into `T`; a syntax or schema error names the file, line and
+/// column.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    let text = strip_bom(text);
+    toml::from_str(text).map_err(|e| {
+        let at = match e.span() {
+            Some(span) => {
+                // Byte positions: count bytes, so a span inside a multi-byte
+                // character cannot panic.
+                let before = &text.as_bytes()[..span.start.min(text.len())];
+                let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+                let col = before.len() - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1) + 1;
+                format!("line {line}, column {col}")
+            }
+            None => String::new(),
+        };
+        Error::bad(Place::new(file, at), e.message().trim_end().to_string(), "")
+    })
+}
+
+/// Parses JSON into `T`; an error names the file, line and column.
+pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
+    let text = strip_bom(text);
+    serde_json::from_str(text).map_err(|e| {
+        let what = e.to_string();
+        // serde_json appends " at line L column C"; the place says it already.
+        let what = what.split(" at line ").next().unwrap_or(&what).to_string();
+        Error::bad(
+            Place::new(file, format!("line {}, column {}", e.line(), e.column())),
+            what,
+            "",
+        )
+    })
 }

@@ -7,8 +7,8 @@ use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 
 use crate::Subject;
-use crate::draw::{blend, ellipse, fill_polygon, line, text};
-use crate::mesh::VertexKind;
+use crate::picture::draw::{blend, ellipse, fill_polygon, line, text};
+use crate::picture::mesh::VertexKind;
 
 const MESH: [u8; 4] = [40, 90, 220, 150];
 const POINT: [u8; 4] = [220, 30, 30, 255];

@@ -1,232 +1,113 @@
 //! mien makes one face picture talk and emote, with MPEG-4 Facial Animation
 //! Parameters and a piecewise-affine mesh warp. No neural network, no GPU.
+//! The formats and the face model are documented in the repository's
+//! `docs/` (points, units, parameters, expressions, timelines, lip-sync).
 //!
-//! The pipeline, and the file that owns each step:
+//! # A still
 //!
-//! ```text
-//!  image + landmarks ──load──▶ Face (face.rs: points, axes, FAPU; limits.rs)
-//!                                 │
-//!  profiles/*.toml ──resolve──▶ FapVector (profile.rs, fap.rs)
-//!  timeline .toml/.json ──────▶ Timeline (timeline.rs; lipsync.rs reads
-//!                                 │    Rhubarb/Papagayo/scripts, audio.rs WAVs)
-//!                   sample ──▶ FapVector per frame (sequence.rs, ease.rs)
-//!                                 │
-//!                     pose ──▶ 66 posed points (rig.rs, docs/faps.md)
-//!                                 │   fold guard (mesh.rs)
-//!                     warp ──▶ frame (warp.rs over mesh.rs; mouth.rs paints
-//!                                 │    the open mouth's interior)
-//!                   encode ──▶ GIF / APNG / PNG frames (encode/, driven by
-//!                              render.rs a window at a time); stills, the
-//!                              contact sheet (sheet.rs) and the overlay
-//!                              (inspect.rs) as PNG (output.rs)
+//! Load a picture and its landmark file into a [`Subject`], resolve an
+//! expression from the built-in profiles, and render it:
+//!
+//! ```
+//! use std::path::Path;
+//! use mien::motion::profile::Profiles;
+//!
+//! let faces = Path::new(env!("CARGO_MANIFEST_DIR")).join("faces");
+//! let subject = mien::Subject::load(&faces.join("sample.png"), &faces.join("sample.json"))?;
+//! let profiles = Profiles::builtin()?;
+//! let smile = profiles.expression("smile", mien::error::Place::new("example", ""))?;
+//! let (frame, limited) = subject.render(&profiles.rig, &smile.faps.scaled(1.0));
+//! assert_eq!(frame.dimensions(), subject.image().dimensions());
+//! assert_eq!(limited.scale, 1.0); // the fold guard did not have to step in
+//! assert_ne!(&frame, subject.image()); // the smile moved the mouth
+//! # Ok::<(), mien::Error>(())
 //! ```
 //!
-//! [`Subject`] holds what is built once per face (image, validated face,
-//! mesh); [`Subject::render`] turns a FAP vector into a frame and cannot fail.
+//! # A clip
+//!
+//! Load a timeline (it names its face; paths in it are relative to it) and
+//! render it to the file its name asks for:
+//!
+//! ```
+//! use std::path::Path;
+//! use mien::motion::{profile::Profiles, timeline};
+//!
+//! let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+//! let out = std::env::temp_dir().join(format!("mien-doc-{}.gif", std::process::id()));
+//! let profiles = Profiles::builtin()?;
+//! let overrides = timeline::Overrides {
+//!     output: Some(out.to_string_lossy().into_owned()),
+//!     size: Some(64),
+//!     ..Default::default()
+//! };
+//! let tl = timeline::load(&root.join("timelines/wink.toml"), &profiles, &overrides)?;
+//! let summary = mien::render::render(&tl, &profiles, &mien::render::Silent)?;
+//! assert_eq!(summary.frames, tl.frame_count());
+//! assert_eq!(std::fs::metadata(&out)?.len(), summary.bytes);
+//! # std::fs::remove_file(&out)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! # The pipeline, and the folder that owns each step
+//!
+//! ```text
+//!  load      picture + landmark file ─▶ Face       face/ (model; fdp.rs, ibug.rs:
+//!                                                  the file formats), subject.rs
+//!  resolve   profiles/*.toml ─▶ FapVector          motion/profile.rs, fap.rs
+//!            timeline ─▶ Timeline                  motion/timeline.rs (lipsync.rs,
+//!                                                  audio.rs, cue.rs)
+//!  sequence  Timeline × t ─▶ FapVector             motion/sequence.rs, ease.rs
+//!  pose      FapVector ─▶ 66 posed points          motion/rig.rs
+//!  mesh      posed points ─▶ mesh vertices,        picture/mesh.rs
+//!            held back if a triangle would fold
+//!  warp      vertices ─▶ pixels                    picture/warp.rs
+//!  paint     the open mouth's interior             picture/mouth.rs
+//!  encode    frames ─▶ GIF / APNG / PNG frames,    encode/ (write.rs: every file
+//!            stills                                mien writes, atomically)
+//! ```
+//!
+//! `render.rs` drives a timeline through the whole pipeline a window of
+//! frames at a time; `sheet.rs` and `inspect.rs` make the pictures to look at
+//! (every expression on one grid; the points and the mesh over the face);
+//! `sample.rs` draws the built-in sample face.
+//!
+//! # The module graph
+//!
+//! Each stage imports only from the stages below it (`tests/architecture.rs`
+//! checks this on every file):
+//!
+//! ```text
+//!  top       lib, subject, render, sheet, inspect, sample
+//!              │
+//!  stages    motion     picture     encode      (siblings: none imports another)
+//!              │          │           │
+//!  model     face ────────┘           │
+//!              │                      │
+//!  ground    input ─ limits, cancel ─ error, clip
+//! ```
+//!
+//! The ground modules are what every stage shares: the error type
+//! (`error`), the clip's time unit, repeat and output kind (`clip`), resource
+//! limits (`limits`), bounded reading of input files (`input`) and stopping
+//! on a signal (`cancel`). Folders group a stage's files so that adding to a
+//! stage (a landmark finder in `face/`, an encoder in `encode/`) touches one
+//! folder.
 #![forbid(unsafe_code)]
 
-pub mod audio;
 pub mod cancel;
-pub mod draw;
-pub mod ease;
+pub mod clip;
 pub mod encode;
 pub mod error;
 pub mod face;
-pub mod fap;
 pub mod input;
 pub mod inspect;
 pub mod limits;
-pub mod lipsync;
-pub mod mesh;
-pub mod mouth;
-pub mod output;
-pub mod profile;
+pub mod motion;
+pub mod picture;
 pub mod render;
-pub mod rig;
 pub mod sample;
-pub mod sequence;
 pub mod sheet;
-pub mod timeline;
-pub mod warp;
-
-use std::path::{Path, PathBuf};
-
-use glam::Vec2;
-use image::RgbaImage;
+mod subject;
 
 pub use error::{Error, Result};
-use face::{Face, Landmarks, N_POINTS};
-use fap::FapVector;
-use mesh::{Limited, Mesh};
-use rig::RigParams;
-
-/// A face ready to animate: the input picture, its validated neutral face and
-/// the mesh built on it.
-#[derive(Debug, Clone)]
-pub struct Subject {
-    /// The input picture, as loaded and as the warp samples it.
-    pub source: warp::Source,
-    pub face: Face,
-    pub mesh: Mesh,
-    pub image_file: PathBuf,
-    pub landmarks_file: PathBuf,
-}
-
-/// A posed face: where the points went, and whether the fold guard had to
-/// hold the pose back.
-#[derive(Debug, Clone)]
-pub struct Pose {
-    pub points: [Vec2; N_POINTS],
-    pub vertices: Vec<Vec2>,
-    pub limited: Limited,
-}
-
-/// Reads an image (PNG or JPEG) as RGBA, within the default [`limits::Limits`].
-pub fn load_image(path: &Path) -> Result<RgbaImage> {
-    load_image_within(path, &limits::Limits::default())
-}
-
-/// Reads an image (PNG or JPEG) as RGBA, turned upright by its EXIF
-/// orientation (so pixels and points agree). Its size is read from the
-/// header and checked against `limits` before anything is decoded.
-pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaImage> {
-    use image::ImageDecoder;
-    let file = input::open_media(path, "the face image", limits)?;
-    let reader = image::ImageReader::new(file)
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, "cannot read the face image", e))?;
-    if !matches!(
-        reader.format(),
-        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)
-    ) {
-        return Err(Error::Unsupported {
-            place: error::Place::new(path, ""),
-            what: "not a PNG or JPEG image".into(),
-            hint: "give the face as a .png or .jpg file".into(),
-        });
-    }
-    let undecodable = |e: image::ImageError| match e {
-        image::ImageError::Limits(_) => Error::limit(
-            error::Place::new(path, ""),
-            "the picture",
-            format!("{} pixels", limits.image_pixels),
-            "--max-image-pixels",
-        ),
-        e => Error::Image {
-            file: path.to_path_buf(),
-            action: "cannot decode the face image (is it cut short?)",
-            source: e,
-        },
-    };
-    let mut decoder = reader.into_decoder().map_err(undecodable)?;
-    let (w, h) = decoder.dimensions();
-    limits.check_image(path, w, h)?;
-    let orientation = decoder
-        .orientation()
-        .unwrap_or(image::metadata::Orientation::NoTransforms);
-    let mut caps = image::Limits::default();
-    // The decoded picture (up to 8 bytes a pixel for 16-bit PNGs) and a
-    // little for the decoder's own buffers.
-    caps.max_alloc = Some(limits.image_pixels.saturating_mul(8).saturating_add(64 << 20));
-    decoder.set_limits(caps).map_err(undecodable)?;
-    let mut img = image::DynamicImage::from_decoder(decoder).map_err(undecodable)?;
-    img.apply_orientation(orientation);
-    Ok(img.into_rgba8())
-}
-
-/// Reads a face picture and its landmark file, checking that the points were
-/// placed on a picture of this size (when the file says).
-pub fn load_face_files(
-    image_file: &Path,
-    landmarks_file: &Path,
-    limits: &limits::Limits,
-) -> Result<(RgbaImage, Landmarks)> {
-    let image = load_image_within(image_file, limits)?;
-    let (landmarks, size) = face::load_landmarks(landmarks_file, limits)?;
-    if let Some((w, h)) = size
-        && (w, h) != image.dimensions()
-    {
-        return Err(Error::bad(
-            error::Place::new(landmarks_file, "key `image`"),
-            format!(
-                "the points were placed on a {w}×{h} image, but {} is {}×{}",
-                image_file.display(),
-                image.width(),
-                image.height()
-            ),
-            "use the landmarks made for this image, or scale them",
-        ));
-    }
-    Ok((image, landmarks))
-}
-
-impl Subject {
-    /// Loads a face image and its landmark file and builds the mesh.
-    pub fn load(image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
-        Self::load_within(image_file, landmarks_file, &limits::Limits::default())
-    }
-
-    /// [`Subject::load`] within `limits`.
-    pub fn load_within(image_file: &Path, landmarks_file: &Path, limits: &limits::Limits) -> Result<Subject> {
-        let (image, landmarks) = load_face_files(image_file, landmarks_file, limits)?;
-        Self::new(image, landmarks, image_file, landmarks_file)
-    }
-
-    /// Builds a subject from an image in memory.
-    /// The picture may be at most [`limits::MAX_IMAGE_SIDE`] a side (the
-    /// warp's fixed-point sampler addresses no more).
-    pub fn new(image: RgbaImage, landmarks: Landmarks, image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
-        let (w, h) = image.dimensions();
-        if w.max(h) > limits::MAX_IMAGE_SIDE {
-            return Err(Error::limit(
-                error::Place::new(image_file, ""),
-                format!("a {w}×{h} picture"),
-                format!(
-                    "{} pixels a side (the warp's fixed-point range)",
-                    limits::MAX_IMAGE_SIDE
-                ),
-                "",
-            ));
-        }
-        let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
-        let mesh = Mesh::build(&face);
-        Ok(Subject {
-            source: warp::Source::new(image, &mesh),
-            face,
-            mesh,
-            image_file: image_file.into(),
-            landmarks_file: landmarks_file.into(),
-        })
-    }
-
-    /// The input picture.
-    pub fn image(&self) -> &RgbaImage {
-        &self.source.image
-    }
-
-    /// Poses the face for `faps`, held back by the fold guard if needed.
-    pub fn pose(&self, rig: &RigParams, faps: &FapVector) -> Pose {
-        let mut points = rig::pose(&self.face, rig, faps);
-        let limited = mesh::limit_folds(&self.mesh, self.face.landmarks.positions(), &mut points);
-        let vertices = self.mesh.posed_vertices(&points);
-        Pose {
-            points,
-            vertices,
-            limited,
-        }
-    }
-
-    /// Draws `pose` into `out` (same size as the input image).
-    pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
-        warp::warp(&self.source, &self.mesh, &pose.vertices, out);
-        mouth::paint(&self.face, &self.mesh, &pose.points, &pose.vertices, out);
-    }
-
-    /// Renders `faps` as a new frame.
-    pub fn render(&self, rig: &RigParams, faps: &FapVector) -> (RgbaImage, Limited) {
-        let pose = self.pose(rig, faps);
-        let mut out = RgbaImage::new(self.image().width(), self.image().height());
-        self.render_pose(&pose, &mut out);
-        (out, pose.limited)
-    }
-}
+pub use subject::{Pose, Subject, load_face_files, load_image, load_image_within};

@@ -8,10 +8,10 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
+use mien::encode::write::{Output, StillFormat, write_atomic, write_image};
 use mien::error::Place;
-use mien::fap::{Fap, FapVector};
-use mien::output::{Output, StillFormat, write_atomic, write_image};
-use mien::profile::Profiles;
+use mien::motion::fap::{Fap, FapVector};
+use mien::motion::profile::Profiles;
 use mien::{Subject, face, inspect, sample, sheet};
 
 /// Prints a line on stdout; a closed pipe (`mien profiles | head`) is not an
@@ -384,7 +384,7 @@ impl mien::render::Progress for Bar {
 fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     use std::io::IsTerminal;
     let profiles = load_profiles(&a.profiles, &limits)?;
-    let overrides = mien::timeline::Overrides {
+    let overrides = mien::motion::timeline::Overrides {
         output: a.output.clone(),
         fps: a.fps,
         size: a.size,
@@ -392,7 +392,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
         audio: a.audio.clone(),
         limits,
     };
-    let tl = mien::timeline::load(&a.timeline, &profiles, &overrides)?;
+    let tl = mien::motion::timeline::load(&a.timeline, &profiles, &overrides)?;
     if a.check {
         // Loading the face validates the image and its points too.
         let subject = mien::render::load_subject(&tl)?;

@@ -9,14 +9,16 @@ use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 use rayon::prelude::*;
 
-use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif::GifSink, gif::clip_palette, png_seq::PngSequenceSink};
+use crate::clip::Format;
+use crate::encode::write as output;
+use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif, gif::GifSink, png_seq::PngSequenceSink};
 use crate::error::{Error, Result};
 use crate::face::Face;
-use crate::fap::FapVector;
-use crate::profile::Profiles;
-use crate::sequence::Sequence;
-use crate::timeline::{Format, Timeline};
-use crate::{Subject, load_face_files, output};
+use crate::motion::fap::FapVector;
+use crate::motion::profile::Profiles;
+use crate::motion::sequence::Sequence;
+use crate::motion::timeline::Timeline;
+use crate::{Subject, load_face_files};
 
 /// Told how far the render has come; returning false stops it (the output
 /// is then not written).
@@ -126,12 +128,12 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     };
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
-            // One palette for the clip, from frames spread over it.
-            let picks: Vec<usize> = (0..8).map(|k| k * (faps.len() - 1) / 7).collect();
-            let samples: Vec<RgbaImage> = picks.par_iter().map(|&i| draw(&faps[i]).0).collect();
-            let refs: Vec<&RgbaImage> = samples.iter().collect();
-            let has_alpha = subject.image().pixels().any(|p| p.0[3] < 128);
-            Box::new(GifSink::create(&tl.output, &clip, clip_palette(&refs), has_alpha)?)
+            // The GIF encoder chooses which frames its palette is built from.
+            let samples: Vec<RgbaImage> = gif::palette_frames(faps.len())
+                .par_iter()
+                .map(|&i| draw(&faps[i]).0)
+                .collect();
+            Box::new(GifSink::for_clip(&tl.output, &clip, &samples, subject.image())?)
         }
         Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),

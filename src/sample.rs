@@ -8,8 +8,8 @@
 use glam::Vec2;
 use image::RgbaImage;
 
-use crate::draw::{ellipse, fill_polygon, smooth_closed, smooth_open, stroke};
 use crate::face::{Landmarks, N_POINTS};
+use crate::picture::draw::{ellipse, fill_polygon, smooth_closed, smooth_open, stroke};
 
 pub const SIZE: u32 = 512;
 
@@ -185,7 +185,7 @@ pub fn draw() -> RgbaImage {
         for (dst, (src, m)) in img.pixels_mut().zip(iris_img.pixels().zip(mask.pixels())) {
             let mut c = src.0;
             c[3] = (c[3] as u32 * m.0[3] as u32 / 255) as u8;
-            crate::draw::blend(&mut dst.0, c, 1.0);
+            crate::picture::draw::blend(&mut dst.0, c, 1.0);
         }
         let upper: Vec<u8> = ids[..4].to_vec();
         let lower: Vec<u8> = vec![ids[3], ids[4], ids[5], ids[0]];

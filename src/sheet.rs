@@ -7,8 +7,8 @@ use image::imageops::{FilterType, resize};
 use rayon::prelude::*;
 
 use crate::Subject;
-use crate::draw::{blend, text, text_width};
-use crate::profile::Profiles;
+use crate::motion::profile::Profiles;
+use crate::picture::draw::{blend, text, text_width};
 
 const BACKGROUND: [u8; 4] = [236, 236, 232, 255];
 const LABEL: [u8; 4] = [30, 30, 30, 255];
@@ -26,7 +26,7 @@ pub fn contact_sheet(
     amount: f32,
     tile: u32,
 ) -> crate::Result<(RgbaImage, Vec<String>)> {
-    let entries: Vec<(String, &crate::fap::FapVector)> = profiles
+    let entries: Vec<(String, &crate::motion::fap::FapVector)> = profiles
         .expressions
         .iter()
         .map(|p| (p.name.clone(), &p.faps))
@@ -78,7 +78,7 @@ pub fn contact_sheet(
 fn render_tiles(
     subject: &Subject,
     profiles: &Profiles,
-    entries: &[(String, &crate::fap::FapVector)],
+    entries: &[(String, &crate::motion::fap::FapVector)],
     amount: f32,
     tile: u32,
     (fx, fy, side): (u32, u32, u32),

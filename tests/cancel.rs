@@ -23,18 +23,18 @@ fn after_a_signal_only_the_stop_is_reported_as_one() {
     // Unrelated errors keep their cause.
     let e = mien::Subject::load(Path::new("/nonexistent/face.png"), Path::new("x.json")).unwrap_err();
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
-    let profiles = mien::profile::Profiles::builtin().unwrap();
-    let e = mien::timeline::parse("face = 1", Path::new("t.toml"), &profiles, &Default::default()).unwrap_err();
+    let profiles = mien::motion::profile::Profiles::builtin().unwrap();
+    let e = mien::motion::timeline::parse("face = 1", Path::new("t.toml"), &profiles, &Default::default()).unwrap_err();
     assert!(matches!(e, Error::BadInput { .. }), "{e:?}");
     // Work that would write stops, and writes nothing.
     let dir = tempfile::tempdir().unwrap();
     let target = dir.path().join("kept.png");
     std::fs::write(&target, b"old").unwrap();
-    let e = mien::output::write_atomic(&target, b"new").unwrap_err();
+    let e = mien::encode::write::write_atomic(&target, b"new").unwrap_err();
     assert!(matches!(e, Error::Cancelled { signal: 15 }), "{e:?}");
     assert!(e.to_string().contains("SIGTERM"), "{e}");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let tl = mien::timeline::parse(
+    let tl = mien::motion::timeline::parse(
         &format!(
             "face = {:?}\nlandmarks = {:?}\nsize = 64\noutput = \"x.gif\"\n[[keys]]\nat = 0\nexpression = \"smile\"\n",
             root.join("faces/sample.png"),

@@ -62,9 +62,9 @@ fn still_sheet_inspect_and_profiles_write_what_they_say() {
 
     let o = mien(&["profiles"]);
     let out = String::from_utf8_lossy(&o.stdout);
-    for name in mien::profile::EXPRESSIONS
+    for name in mien::motion::profile::EXPRESSIONS
         .iter()
-        .chain(&mien::profile::VISEMES)
+        .chain(&mien::motion::profile::VISEMES)
         .chain(&["open_jaw", "raise_r_cornerlip_o"])
     {
         assert!(out.contains(name), "`mien profiles` lists {name}");

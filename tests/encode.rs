@@ -8,8 +8,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
+use mien::motion::timeline::{self, Overrides, Timeline};
 use mien::render::{Silent, frame_faps, load_subject, render};
-use mien::timeline::{self, Overrides, Timeline};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -10,7 +10,7 @@ use glam::Vec2;
 use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 use mien::Subject;
-use mien::fap::{FAPS, FapVector};
+use mien::motion::fap::{FAPS, FapVector};
 
 /// Checks one pose on `s`: finite points, an unfolded mesh, every pixel
 /// painted (but on collapsed lines, see warp::coverage), finite output.
@@ -20,7 +20,7 @@ fn check(s: &Subject, v: &FapVector, what: &str) {
     assert!(pose.points.iter().all(|p| p.is_finite()), "{what}: non-finite point");
     assert_eq!(s.mesh.folds(&pose.vertices), 0, "{what}: folds");
     let (w, h) = s.image().dimensions();
-    let cov = mien::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
+    let cov = mien::picture::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
     let unpainted = cov.iter().filter(|&&c| c == 0).count();
     // Only pixel centres on a collapsed line may go unclaimed.
     assert!(

@@ -532,7 +532,7 @@ fn the_widest_gif_is_written_and_one_more_is_a_limit_error() {
         height: 1,
         frames: 1,
         fps: 25.0,
-        repeat: mien::timeline::Repeat::Forever,
+        repeat: mien::motion::timeline::Repeat::Forever,
     };
     let out = dir.path().join("wide.gif");
     let mut sink = Box::new(GifSink::create(&out, &clip(65_535), vec![[0, 0, 0], [255, 255, 255]], false).unwrap());

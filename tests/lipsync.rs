@@ -7,9 +7,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use mien::lipsync::{self, Kind, ShapeSet};
-use mien::sequence::Sequence;
-use mien::timeline::{self, Overrides, Timeline};
+use mien::motion::lipsync::{self, Kind, ShapeSet};
+use mien::motion::sequence::Sequence;
+use mien::motion::timeline::{self, Overrides, Timeline};
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -127,8 +127,8 @@ fn driven(file: &Path, offset: f64) -> Timeline {
 fn opening(tl: &Timeline, t: f64) -> f32 {
     let face = common::sample_face();
     let v = Sequence::new(tl).at(t);
-    let points = mien::rig::pose(&face, &common::profiles().rig, &v);
-    mien::mouth::opening(&face, &points)
+    let points = mien::motion::rig::pose(&face, &common::profiles().rig, &v);
+    mien::picture::mouth::opening(&face, &points)
 }
 
 #[test]
@@ -265,7 +265,7 @@ fn loudness_opens_the_jaw() {
         w.write_sample((s * 32767.0) as i16).unwrap();
     }
     w.finalize().unwrap();
-    let flap = mien::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
+    let flap = mien::motion::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
     assert!(flap.at(0.25) < 0.05, "silence keeps the mouth shut: {}", flap.at(0.25));
     assert!(flap.at(0.75) > 0.9, "speech opens it: {}", flap.at(0.75));
     assert!(flap.at(1.3) < 0.05, "and it closes again: {}", flap.at(1.3));
@@ -291,7 +291,7 @@ fn loudness_opens_the_jaw() {
     // Not a WAV: a clear error.
     let fake = dir.path().join("fake.wav");
     std::fs::write(&fake, "RIFF but not really").unwrap();
-    let err = mien::audio::load_wav(&fake, 0.0, &Default::default())
+    let err = mien::motion::audio::load_wav(&fake, 0.0, &Default::default())
         .unwrap_err()
         .to_string();
     assert!(err.contains("fake.wav") && err.contains("WAV"), "{err}");
@@ -312,12 +312,12 @@ fn tone_wav(path: &std::path::Path, rate: u32, seconds: f64, on: f64) {
 #[test]
 fn loudness_stays_in_step_at_every_common_sample_rate() {
     let dir = tempfile::tempdir().unwrap();
-    let hop = mien::audio::HOP;
+    let hop = mien::motion::audio::HOP;
     let mut onsets = Vec::new();
     for rate in [22_050, 44_100, 48_000] {
         let wav = dir.path().join(format!("r{rate}.wav"));
         tone_wav(&wav, rate, 60.0, 59.0);
-        let flap = mien::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
+        let flap = mien::motion::audio::load_wav(&wav, 0.0, &Default::default()).unwrap();
         // The recording's length, to the hop.
         assert!((flap.end() - 60.0).abs() <= hop, "{rate} Hz ends at {}", flap.end());
         // When the mouth is half open, stepping through time by a tenth of a hop.
@@ -346,7 +346,7 @@ fn sample_rates_outside_speech_recordings_are_refused() {
     for rate in [1, 7_999, 384_001] {
         let wav = dir.path().join(format!("r{rate}.wav"));
         tone_wav(&wav, rate, 0.01f64.max(2.0 / rate as f64), 0.0);
-        let err = mien::audio::load_wav(&wav, 0.0, &Default::default())
+        let err = mien::motion::audio::load_wav(&wav, 0.0, &Default::default())
             .unwrap_err()
             .to_string();
         assert!(
@@ -358,7 +358,7 @@ fn sample_rates_outside_speech_recordings_are_refused() {
         let wav = dir.path().join(format!("ok{rate}.wav"));
         tone_wav(&wav, rate, 0.2, 0.0);
         assert!(
-            mien::audio::load_wav(&wav, 0.0, &Default::default()).is_ok(),
+            mien::motion::audio::load_wav(&wav, 0.0, &Default::default()).is_ok(),
             "{rate} Hz"
         );
     }

@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec2;
 use image::RgbaImage;
-use mien::fap::FapVector;
-use mien::profile::Profile;
+use mien::motion::fap::FapVector;
+use mien::motion::profile::Profile;
 
 fn all_profiles() -> Vec<Profile> {
     let p = common::profiles();
@@ -68,10 +68,10 @@ fn fold_guard_holds_a_folding_pose_back() {
     let rig = common::profiles().rig;
     // Brows pulled down through the eyes: folds without the guard.
     let mut v = FapVector::neutral();
-    for f in mien::fap::Fap::all().filter(|f| (31..=36).contains(&f.number())) {
+    for f in mien::motion::fap::Fap::all().filter(|f| (31..=36).contains(&f.number())) {
         v.set(f, -4.0);
     }
-    let raw = mien::rig::pose(&s.face, &rig, &v);
+    let raw = mien::motion::rig::pose(&s.face, &rig, &v);
     assert!(s.mesh.folds(&s.mesh.posed_vertices(&raw)) > 0, "test pose should fold");
     let pose = s.pose(&rig, &v);
     assert!(pose.limited.scale < 1.0 && pose.limited.scale > 0.0);
@@ -86,7 +86,7 @@ fn every_pixel_is_painted_exactly_once() {
     for p in all_profiles() {
         for amount in [1.0, 1.5] {
             let pose = s.pose(&rig, &p.faps.scaled(amount));
-            let cov = mien::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
+            let cov = mien::picture::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
             // Collapsed triangles (see warp::coverage) are the one allowed
             // exception: only pixel centres within 0.01 px of one.
             let collapsed: Vec<[Vec2; 3]> = s
@@ -94,7 +94,9 @@ fn every_pixel_is_painted_exactly_once() {
                 .triangles
                 .iter()
                 .map(|t| t.map(|i| pose.vertices[i as usize]))
-                .filter(|[a, b, c]| mien::mesh::signed_area(*a, *b, *c).abs() < mien::mesh::FOLD_TOLERANCE)
+                .filter(|[a, b, c]| {
+                    mien::picture::mesh::signed_area(*a, *b, *c).abs() < mien::picture::mesh::FOLD_TOLERANCE
+                })
                 .collect();
             for (i, &c) in cov.iter().enumerate() {
                 if c == 1 {
@@ -103,7 +105,7 @@ fn every_pixel_is_painted_exactly_once() {
                 let centre = Vec2::new((i % w as usize) as f32 + 0.5, (i / w as usize) as f32 + 0.5);
                 let on_collapsed = collapsed
                     .iter()
-                    .any(|t| (0..3).any(|k| mien::draw::segment_distance(centre, t[k], t[(k + 1) % 3]) < 0.01));
+                    .any(|t| (0..3).any(|k| common::segment_distance(centre, t[k], t[(k + 1) % 3]) < 0.01));
                 assert!(on_collapsed, "{} × {amount}: pixel {centre} covered {c} times", p.name);
             }
         }
@@ -204,7 +206,7 @@ fn shut_eyes_close_without_smearing_the_eye() {
     for y in 210..275 {
         for x in 150..236 {
             let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            if !mien::draw::inside(c, &eye) && y < 262 {
+            if !common::inside(c, &eye) && y < 262 {
                 continue;
             }
             let p = out.get_pixel(x, y).0;

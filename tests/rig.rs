@@ -8,8 +8,8 @@ mod common;
 
 use glam::Vec2;
 use mien::face::{Face, LOWER_LIP, N_POINTS, UPPER_LIP};
-use mien::fap::{FAPS, Fap, FapVector};
-use mien::rig::{RigParams, pose};
+use mien::motion::fap::{FAPS, Fap, FapVector};
+use mien::motion::rig::{RigParams, pose};
 
 /// Expected displacement of every point for `fap` stepped by `step`.
 fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2) -> [Vec2; N_POINTS] {

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use mien::timeline::{self, Overrides};
+use mien::motion::timeline::{self, Overrides};
 
 use common::root;
 
@@ -56,7 +56,7 @@ fn cut_timelines_landmarks_and_lipsync_files_never_panic() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();
         for cut in cuts(&text) {
-            let _ = mien::lipsync::read(&path, &text[..cut], 24.0);
+            let _ = mien::motion::lipsync::read(&path, &text[..cut], 24.0);
             n += 1;
         }
     }
@@ -84,7 +84,7 @@ fn cut_profile_files_give_errors_not_panics() {
         let text = std::fs::read_to_string(src.join(rel)).unwrap();
         for cut in cuts(&text).into_iter().step_by(6) {
             std::fs::write(copy.join(rel), &text[..cut]).unwrap();
-            let r = std::panic::catch_unwind(|| mien::profile::Profiles::load_dir(&copy));
+            let r = std::panic::catch_unwind(|| mien::motion::profile::Profiles::load_dir(&copy));
             assert!(r.is_ok(), "{} cut at {cut} panicked", rel.display());
         }
         std::fs::write(copy.join(rel), &text).unwrap();
@@ -187,8 +187,8 @@ fn fuzz_findings_stay_fixed() {
         let text = String::from_utf8_lossy(&bytes);
         for name in ["f.tsv", "f.json", "f.xml", "f.dat", "f.txt"] {
             let p = Path::new(name);
-            if let Ok((kind, cues)) = mien::lipsync::read(p, &text, 24.0) {
-                let _ = mien::lipsync::resolve(p, kind, &cues, &profiles, 0.0);
+            if let Ok((kind, cues)) = mien::motion::lipsync::read(p, &text, 24.0) {
+                let _ = mien::motion::lipsync::resolve(p, kind, &cues, &profiles, 0.0);
             }
         }
         let _ = timeline::parse(
@@ -243,8 +243,8 @@ fn cut_files_read_from_disk_give_errors_or_results() {
         match name {
             "t.toml" | "t.json" => timeline::load(path, &profiles, &ov).map(drop),
             "l.json" | "l.pts" => mien::face::load_landmarks(path, limits).map(drop),
-            "c.tsv" => mien::lipsync::load(path, &profiles, 0.0, 24.0, limits).map(drop),
-            "a.wav" => mien::audio::load_wav(path, 0.0, limits).map(drop),
+            "c.tsv" => mien::motion::lipsync::load(path, &profiles, 0.0, 24.0, limits).map(drop),
+            "a.wav" => mien::motion::audio::load_wav(path, 0.0, limits).map(drop),
             _ => mien::load_image_within(path, limits).map(drop),
         }
     };

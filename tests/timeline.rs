@@ -6,11 +6,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use mien::ease::Ease;
 use mien::encode::gif_delays;
-use mien::fap::Fap;
-use mien::sequence::{Sequence, blink_closure, blink_times};
-use mien::timeline::{self, Overrides, Timeline};
+use mien::motion::ease::Ease;
+use mien::motion::fap::Fap;
+use mien::motion::sequence::{Sequence, blink_closure, blink_times};
+use mien::motion::timeline::{self, Overrides, Timeline};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -102,7 +102,7 @@ fn at_a_key_the_faps_are_that_keys_exactly() {
 
 #[test]
 fn easings_start_at_0_end_at_1_and_climb() {
-    let mut names: Vec<String> = mien::ease::names()
+    let mut names: Vec<String> = mien::motion::ease::names()
         .into_iter()
         .filter(|n| !n.starts_with("bezier"))
         .collect();
@@ -146,14 +146,14 @@ fn consecutive_visemes_blend_without_jumps() {
             let t = tl.frame_time(i);
             let mut v = seq.expression_at(t);
             if let Some(c) = tl.visemes.iter().rev().find(|c| c.at <= t && t <= c.end) {
-                for f in Fap::all().filter(|f| mien::sequence::viseme_owns(*f)) {
+                for f in Fap::all().filter(|f| mien::motion::sequence::viseme_owns(*f)) {
                     v.set(f, c.faps.get(f));
                 }
             }
             v
         })
         .collect();
-    let worst_jump = |frames: &[mien::fap::FapVector]| {
+    let worst_jump = |frames: &[mien::motion::fap::FapVector]| {
         let mut worst = 0.0f32;
         for w in frames.windows(2) {
             for f in [
@@ -352,8 +352,8 @@ fn every_example_timeline_parses_and_renders() {
 /// over all of them does.
 #[test]
 fn only_cues_with_weight_are_blended_and_the_result_is_exact() {
-    use mien::fap::FAPS;
-    use mien::sequence::{cue_weight, viseme_owns};
+    use mien::motion::fap::FAPS;
+    use mien::motion::sequence::{cue_weight, viseme_owns};
     let mut text = String::from(HEAD);
     let names = ["ah", "oh", "eh", "mm"];
     for i in 0..400 {
@@ -370,7 +370,7 @@ fn only_cues_with_weight_are_blended_and_the_result_is_exact() {
     for k in 0..2200 {
         let t = k as f64 * 0.01 - 0.5;
         let mut want = seq.expression_at(t);
-        let active: Vec<(f64, &mien::timeline::VisemeCue)> = tl
+        let active: Vec<(f64, &mien::motion::timeline::VisemeCue)> = tl
             .visemes
             .iter()
             .map(|c| (cue_weight(c, t), c))

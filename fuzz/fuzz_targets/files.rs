@@ -14,9 +14,9 @@ fuzz_target!(|data: &[u8]| {
         image_pixels: 1 << 20,
         ..Default::default()
     };
-    static PROFILES: std::sync::OnceLock<mien::profile::Profiles> = std::sync::OnceLock::new();
-    let profiles = PROFILES.get_or_init(|| mien::profile::Profiles::builtin().expect("built-in profiles"));
-    let ov = mien::timeline::Overrides {
+    static PROFILES: std::sync::OnceLock<mien::motion::profile::Profiles> = std::sync::OnceLock::new();
+    let profiles = PROFILES.get_or_init(|| mien::motion::profile::Profiles::builtin().expect("built-in profiles"));
+    let ov = mien::motion::timeline::Overrides {
         limits,
         ..Default::default()
     };
@@ -26,10 +26,10 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
         let _ = match name {
-            "t.toml" | "t.json" => mien::timeline::load(&path, profiles, &ov).map(drop),
+            "t.toml" | "t.json" => mien::motion::timeline::load(&path, profiles, &ov).map(drop),
             "l.json" | "l.pts" => mien::face::load_landmarks(&path, &limits).map(drop),
-            "c.tsv" | "c.xml" | "c.dat" => mien::lipsync::load(&path, profiles, 0.0, 24.0, &limits).map(drop),
-            "a.wav" => mien::audio::load_wav(&path, 0.0, &limits).map(drop),
+            "c.tsv" | "c.xml" | "c.dat" => mien::motion::lipsync::load(&path, profiles, 0.0, 24.0, &limits).map(drop),
+            "a.wav" => mien::motion::audio::load_wav(&path, 0.0, &limits).map(drop),
             _ => mien::load_image_within(&path, &limits).map(drop),
         };
     }

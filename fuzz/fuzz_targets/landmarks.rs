@@ -11,13 +11,13 @@ fuzz_target!(|data: &[u8]| {
         if let Ok(points) = parse_pts(text, Path::new("fuzz.pts")) {
             let l = from_ibug(&points);
             if let Ok(face) = Face::new(l, 1024, 1024, Path::new("fuzz.pts")) {
-                let _ = mien::mesh::Mesh::build(&face);
+                let _ = mien::picture::mesh::Mesh::build(&face);
             }
         }
         if let Ok((l, _)) = parse_fdp_json(text, Path::new("fuzz.json"))
             && let Ok(face) = Face::new(l, 1024, 1024, Path::new("fuzz.json"))
         {
-            let _ = mien::mesh::Mesh::build(&face);
+            let _ = mien::picture::mesh::Mesh::build(&face);
         }
     }
 });

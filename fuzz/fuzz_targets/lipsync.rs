@@ -5,7 +5,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use mien::profile::Profiles;
+use mien::motion::profile::Profiles;
 
 fuzz_target!(|data: &[u8]| {
     static PROFILES: OnceLock<Profiles> = OnceLock::new();
@@ -13,8 +13,8 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         for name in ["f.tsv", "f.json", "f.xml", "f.dat", "f.txt"] {
             let path = Path::new(name);
-            if let Ok((kind, cues)) = mien::lipsync::read(path, text, 24.0) {
-                let _ = mien::lipsync::resolve(path, kind, &cues, profiles, 0.0);
+            if let Ok((kind, cues)) = mien::motion::lipsync::read(path, text, 24.0) {
+                let _ = mien::motion::lipsync::resolve(path, kind, &cues, profiles, 0.0);
             }
         }
     }

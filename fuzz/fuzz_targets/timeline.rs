@@ -5,8 +5,8 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use mien::profile::Profiles;
-use mien::timeline::{Overrides, parse};
+use mien::motion::profile::Profiles;
+use mien::motion::timeline::{Overrides, parse};
 
 fuzz_target!(|data: &[u8]| {
     static PROFILES: OnceLock<Profiles> = OnceLock::new();
@@ -16,7 +16,7 @@ fuzz_target!(|data: &[u8]| {
         for name in ["fuzz.toml", "fuzz.json"] {
             if let Ok(tl) = parse(text, &dir.join(name), profiles, &Overrides::default()) {
                 // Sampling the resolved timeline must not panic either.
-                let seq = mien::sequence::Sequence::new(&tl);
+                let seq = mien::motion::sequence::Sequence::new(&tl);
                 for i in 0..tl.frame_count().min(200) {
                     let _ = seq.at(tl.frame_time(i));
                 }

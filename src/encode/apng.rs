@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use image::RgbaImage;
 
 use super::{ClipInfo, Finished, FrameSink};
+use crate::clip::Repeat;
+use crate::encode::write as output;
 use crate::error::{Error, Result};
-use crate::output;
-use crate::timeline::Repeat;
 
 pub struct ApngSink {
     target: PathBuf,

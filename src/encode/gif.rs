@@ -27,9 +27,9 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 
 use super::{ClipInfo, Finished, FrameSink, gif_delays};
+use crate::clip::Repeat;
+use crate::encode::write as output;
 use crate::error::{Error, Result};
-use crate::output;
-use crate::timeline::Repeat;
 
 /// Floyd–Steinberg error diffusion. Full diffusion costs a photo 0.3 dB and
 /// a flat cartoon 8 dB PSNR (noise where the palette has the colour almost
@@ -196,6 +196,14 @@ pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
     palette
 }
 
+/// Frames of the clip the palette is built from: eight spread evenly over
+/// it, first and last included (a clip of fewer frames repeats some, which
+/// weights them in the palette as often).
+pub fn palette_frames(frames: usize) -> Vec<usize> {
+    let last = frames.saturating_sub(1);
+    (0..8).map(|k| k * last / 7).collect()
+}
+
 /// An encoded frame, or a note that it repeats the one before.
 enum Encoded {
     Same,
@@ -227,6 +235,15 @@ pub struct GifSink {
 }
 
 impl GifSink {
+    /// A sink for a clip whose palette comes from `samples` (the frames
+    /// [`palette_frames`] names) and whose transparency from `source`, the
+    /// picture every frame is warped from.
+    pub fn for_clip(target: &Path, clip: &ClipInfo, samples: &[RgbaImage], source: &RgbaImage) -> Result<GifSink> {
+        let refs: Vec<&RgbaImage> = samples.iter().collect();
+        let has_alpha = source.pixels().any(|p| p.0[3] < ALPHA_CUT);
+        Self::create(target, clip, clip_palette(&refs), has_alpha)
+    }
+
     /// `palette` from [`clip_palette`]; `has_alpha` whether the clip has
     /// transparent pixels.
     pub fn create(target: &Path, clip: &ClipInfo, palette: Vec<[u8; 3]>, has_alpha: bool) -> Result<GifSink> {

@@ -1,17 +1,18 @@
 //! Encoders behind one [`FrameSink`] trait: animated GIF, APNG and a folder of
 //! PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
-//! temporary beside the target ([`crate::output::Output`]) and moves it into
+//! temporary beside the target ([`crate::encode::write::Output`]) and moves it into
 //! place only when the whole clip is written, so a failed or stopped run
 //! leaves what was there.
 
 pub mod apng;
 pub mod gif;
 pub mod png_seq;
+pub mod write;
 
 use image::RgbaImage;
 
+use crate::clip::Repeat;
 use crate::error::Result;
-use crate::timeline::Repeat;
 
 /// Receives the frames of a clip in order, a window at a time.
 pub trait FrameSink: Send {

@@ -15,8 +15,8 @@ use image::RgbaImage;
 use rayon::prelude::*;
 
 use super::{Finished, FrameSink};
+use crate::encode::write as output;
 use crate::error::{Error, Place, Result};
-use crate::output;
 
 pub struct PngSequenceSink {
     target: PathBuf,

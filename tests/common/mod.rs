@@ -8,7 +8,7 @@ use std::process::{Command, Output};
 use glam::Vec2;
 use mien::Subject;
 use mien::face::{Face, Landmarks};
-use mien::profile::Profiles;
+use mien::motion::profile::Profiles;
 
 pub fn profiles() -> Profiles {
     Profiles::builtin().expect("built-in profiles load")
@@ -199,4 +199,30 @@ pub fn write_wav(path: &Path, rate: u32, seconds: f64, f: impl Fn(f64) -> f64) {
         w.write_sample((x * 32000.0) as i16).unwrap();
     }
     w.finalize().unwrap();
+}
+
+/// Distance from `p` to the segment a–b (the tests' own geometry, not the
+/// renderer's).
+pub fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let len2 = a.distance_squared(b);
+    if len2 == 0.0 {
+        return p.distance(a);
+    }
+    let t = ((p - a).dot(b - a) / len2).clamp(0.0, 1.0);
+    p.distance(a.lerp(b, t))
+}
+
+/// Whether `p` is inside the closed polygon `poly` (winding number).
+pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
+    let mut winding = 0i32;
+    for (k, &a) in poly.iter().enumerate() {
+        let b = poly[(k + 1) % poly.len()];
+        let side = (b - a).perp_dot(p - a);
+        if a.y <= p.y && b.y > p.y && side > 0.0 {
+            winding += 1;
+        } else if a.y > p.y && b.y <= p.y && side < 0.0 {
+            winding -= 1;
+        }
+    }
+    winding != 0
 }

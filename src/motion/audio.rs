@@ -8,8 +8,8 @@
 
 use std::path::Path;
 
+use crate::clip::Seconds;
 use crate::error::{Error, Place, Result};
-use crate::timeline::Seconds;
 
 /// Window and hop of the loudness measure (s).
 pub const WINDOW: Seconds = 0.020;

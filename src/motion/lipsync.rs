@@ -17,10 +17,11 @@
 
 use std::path::Path;
 
+use crate::clip::Seconds;
 use crate::error::{Error, Place, Result, unknown_name_hint};
-use crate::fap::FapVector;
-use crate::profile::Profiles;
-use crate::timeline::{Seconds, VisemeCue};
+use crate::motion::cue::{LAST_VISEME, VisemeCue};
+use crate::motion::fap::FapVector;
+use crate::motion::profile::Profiles;
 
 /// Default frame rate of Moho `.dat` files (Papagayo's and Rhubarb's default).
 pub const DAT_FPS: f64 = 24.0;
@@ -120,7 +121,7 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
 
 /// `time shape` lines (Rhubarb TSV and hand-written scripts): each shape
 /// holds until the next line; the last line ends the previous cue (Rhubarb
-/// writes a closing X there) and lasts [`crate::timeline::LAST_VISEME`].
+/// writes a closing X there) and lasts [`LAST_VISEME`].
 fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
     let mut marks: Vec<(Seconds, String, usize)> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
@@ -147,7 +148,7 @@ fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
         })?;
         marks.push((at, shape.to_string(), i + 1));
     }
-    Ok(marks_to_cues(marks, crate::timeline::LAST_VISEME))
+    Ok(marks_to_cues(marks, LAST_VISEME))
 }
 
 /// Switch marks (time, shape, line) → cues that hold to the next mark; the
@@ -233,7 +234,7 @@ fn check_span(file: &Path, place: &str, at: f64, end: f64) -> Result<()> {
 }
 
 fn read_json(file: &Path, text: &str) -> Result<Vec<RawCue>> {
-    let raw: RhubarbJson = crate::error::parse_json(text, file)?;
+    let raw: RhubarbJson = crate::input::parse_json(text, file)?;
     let mut cues = Vec::new();
     for (k, c) in raw.mouth_cues.into_iter().enumerate() {
         let place = format!("mouthCues[{k}]");

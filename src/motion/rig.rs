@@ -10,7 +10,7 @@ use glam::Vec2;
 use serde::Deserialize;
 
 use crate::face::{Face, LOWER_LIP, N_POINTS, UPPER_LIP};
-use crate::fap::{Fap, FapVector};
+use crate::motion::fap::{Fap, FapVector};
 
 /// The rig's constants. Defaults are docs/faps.md's; `profiles/rig.toml` records the
 /// tuned values and why they differ.

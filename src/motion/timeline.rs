@@ -9,18 +9,14 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::ease::{self, Ease};
-use crate::error::{Error, Place, Result, parse_json, parse_toml, unknown_name_hint};
-use crate::fap::FapVector;
-use crate::profile::Profiles;
+pub use crate::clip::{Format, GIF_MAX_FPS, Repeat, Seconds};
+use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::input::{parse_json, parse_toml};
+pub use crate::motion::cue::{LAST_VISEME, VisemeCue};
+use crate::motion::ease::{self, Ease};
+use crate::motion::fap::FapVector;
+use crate::motion::profile::Profiles;
 
-/// Time in seconds.
-pub type Seconds = f64;
-
-/// Highest frame rate a GIF can show (delays are whole 1/100 s; 2 cs = 50 fps).
-pub const GIF_MAX_FPS: f64 = 50.0;
-/// Default length of the last viseme when it gives no `duration` (s).
-pub const LAST_VISEME: Seconds = 0.25;
 /// Time added after the last event when `duration` is not given (s).
 pub const TAIL: Seconds = 0.5;
 
@@ -96,37 +92,6 @@ struct RawViseme {
     duration: Option<f64>,
 }
 
-/// How often the animation plays.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Repeat {
-    Forever,
-    /// Plays once, then this many more times.
-    Times(u16),
-    Once,
-}
-
-/// What the output is, by its name (docs/timeline.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Format {
-    Gif,
-    Apng,
-    /// A folder of `frame_0001.png` …
-    PngSequence,
-}
-
-impl Format {
-    pub fn of(path: &Path, written: &str) -> Option<Format> {
-        if written.ends_with('/') || written.ends_with(std::path::MAIN_SEPARATOR) {
-            return Some(Format::PngSequence);
-        }
-        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
-            "gif" => Some(Format::Gif),
-            "png" | "apng" => Some(Format::Apng),
-            _ => None,
-        }
-    }
-}
-
 /// One expression key, resolved.
 #[derive(Debug, Clone)]
 pub struct Key {
@@ -137,14 +102,6 @@ pub struct Key {
     pub ease: Ease,
     /// The key sets a lid FAP itself: automatic blinks keep off it.
     pub sets_lids: bool,
-}
-
-/// One viseme event, resolved: the mouth shape holds from `at` to `end`.
-#[derive(Debug, Clone)]
-pub struct VisemeCue {
-    pub at: Seconds,
-    pub end: Seconds,
-    pub faps: FapVector,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,7 +129,7 @@ pub struct Timeline {
     /// Typed visemes and lip-sync cues, in time order.
     pub visemes: Vec<VisemeCue>,
     /// Loudness lip-flap from a recording.
-    pub flap: Option<crate::audio::Flap>,
+    pub flap: Option<crate::motion::audio::Flap>,
     /// The mouth that full loudness opens to: the "ah" viseme.
     pub flap_mouth: FapVector,
     pub limits: crate::limits::Limits,
@@ -432,7 +389,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "",
         ));
     }
-    let dat_fps = lip.and_then(|l| l.fps).unwrap_or(crate::lipsync::DAT_FPS);
+    let dat_fps = lip.and_then(|l| l.fps).unwrap_or(crate::motion::lipsync::DAT_FPS);
     if !(dat_fps.is_finite() && dat_fps > 0.0) {
         return Err(bad(
             file,
@@ -446,7 +403,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .clone()
         .or_else(|| lip.and_then(|l| l.file.as_ref()).map(|f| dir.join(f)));
     if let Some(path) = &lip_file {
-        let cues = crate::lipsync::load(path, profiles, offset, dat_fps, &ov.limits)?;
+        let cues = crate::motion::lipsync::load(path, profiles, offset, dat_fps, &ov.limits)?;
         ov.limits.check_events(path, "", visemes.len() + cues.len())?;
         visemes.extend(cues);
         visemes.sort_by(|a, b| a.at.total_cmp(&b.at));
@@ -456,7 +413,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .clone()
         .or_else(|| lip.and_then(|l| l.audio.as_ref()).map(|f| dir.join(f)));
     let flap = match &audio_file {
-        Some(path) => Some(crate::audio::load_wav(path, offset, &ov.limits)?),
+        Some(path) => Some(crate::motion::audio::load_wav(path, offset, &ov.limits)?),
         None => None,
     };
     if keys.is_empty() && visemes.is_empty() && flap.is_none() {

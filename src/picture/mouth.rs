@@ -10,9 +10,9 @@
 use glam::Vec2;
 use image::RgbaImage;
 
-use crate::draw::{bbox, blend};
 use crate::face::{Face, N_POINTS};
-use crate::mesh::Mesh;
+use crate::picture::draw::{bbox, blend};
+use crate::picture::mesh::Mesh;
 
 /// Cavity colour: a dark, warm red-brown, as cartoon mouths are drawn.
 const CAVITY_COLOUR: [u8; 4] = [62, 18, 24, 255];

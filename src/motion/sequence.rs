@@ -7,8 +7,10 @@
 
 use keyframe::Keyframe;
 
-use crate::fap::{FAPS, Fap, FapVector, N_FAPS};
-use crate::timeline::{Seconds, Timeline, VisemeCue};
+use crate::clip::Seconds;
+use crate::motion::cue::VisemeCue;
+use crate::motion::fap::{FAPS, Fap, FapVector, N_FAPS};
+use crate::motion::timeline::Timeline;
 
 /// Viseme ramps (docs/timeline.md defaults): full at the cue's start after ramping in
 /// over `ATTACK` before it; fading over `RELEASE` after its end.
@@ -46,7 +48,7 @@ pub struct Sequence {
     /// Blink start times.
     blinks: Vec<Seconds>,
     /// Loudness lip-flap, and the open mouth it blends toward.
-    flap: Option<(crate::audio::Flap, VisemeCue)>,
+    flap: Option<(crate::motion::audio::Flap, VisemeCue)>,
 }
 
 /// SplitMix64: a few lines of well-known, seedable randomness for blink
@@ -117,7 +119,10 @@ impl Sequence {
             .iter()
             .enumerate()
             .map(|(i, k)| {
-                let ease = tl.keys.get(i + 1).map_or(crate::ease::Ease::Linear, |next| next.ease);
+                let ease = tl
+                    .keys
+                    .get(i + 1)
+                    .map_or(crate::motion::ease::Ease::Linear, |next| next.ease);
                 Keyframe::new_dynamic(k.faps.0, k.at, ease.function())
             })
             .collect();

@@ -8,7 +8,7 @@
 use glam::Vec2;
 use image::RgbaImage;
 
-use crate::mesh::catmull_rom;
+use crate::picture::mesh::catmull_rom;
 
 /// Straight-alpha "over": paints `colour` onto `px` with `coverage` (0..1).
 pub fn blend(px: &mut [u8], colour: [u8; 4], coverage: f32) {

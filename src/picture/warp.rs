@@ -14,7 +14,7 @@ use glam::Vec2;
 use image::RgbaImage;
 use rayon::prelude::*;
 
-use crate::mesh::Mesh;
+use crate::picture::mesh::Mesh;
 
 /// Rows per parallel work item.
 const BAND: usize = 16;
@@ -145,7 +145,7 @@ fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
     let det = e1.perp_dot(e2);
     // A collapsed triangle (a shut eye's interior) has no inside; painting
     // the float noise of its area would claim pixels on the line it became.
-    if det.abs() < crate::mesh::FOLD_TOLERANCE {
+    if det.abs() < crate::picture::mesh::FOLD_TOLERANCE {
         return None;
     }
     // Columns of S · D⁻¹, D = [e1 e2], S = [s1 − s0, s2 − s0].

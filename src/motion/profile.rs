@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{Error, Place, Result, parse_toml, unknown_name_hint};
-use crate::fap::{Fap, FapVector, is_mouth};
-use crate::rig::RigParams;
+use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::input::parse_toml;
+use crate::motion::fap::{Fap, FapVector, is_mouth};
+use crate::motion::rig::RigParams;
 
 /// The expressions in the seed's order (docs/expressions.md); `sheet` and `profiles` list them so.
 pub const EXPRESSIONS: [&str; 14] = [
@@ -36,7 +37,7 @@ pub const VISEMES: [&str; 4] = ["mm", "eh", "ah", "oh"];
 
 macro_rules! builtin {
     ($($path:literal),* $(,)?) => {
-        &[$(($path, include_str!(concat!("../profiles/", $path)))),*]
+        &[$(($path, include_str!(concat!("../../profiles/", $path)))),*]
     };
 }
 

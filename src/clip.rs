@@ -1,0 +1,45 @@
+//! What a clip is, before any stage makes it: its unit of time, how often it
+//! plays, and what kind of file it becomes. Timelines decide these and
+//! encoders obey them; both import them from here, so neither imports the
+//! other.
+
+use std::path::Path;
+
+/// Time in seconds.
+pub type Seconds = f64;
+
+/// How often the animation plays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Repeat {
+    Forever,
+    /// Plays once, then this many more times.
+    Times(u16),
+    Once,
+}
+
+/// What the output is, by its name (docs/timeline.md, "Output formats").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Gif,
+    Apng,
+    /// A folder of `frame_0001.png` …
+    PngSequence,
+}
+
+impl Format {
+    /// The format `path` names; `written` is the name as the user wrote it
+    /// (a trailing `/` means a folder).
+    pub fn of(path: &Path, written: &str) -> Option<Format> {
+        if written.ends_with('/') || written.ends_with(std::path::MAIN_SEPARATOR) {
+            return Some(Format::PngSequence);
+        }
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "gif" => Some(Format::Gif),
+            "png" | "apng" => Some(Format::Apng),
+            _ => None,
+        }
+    }
+}
+
+/// Highest frame rate a GIF can show (delays are whole 1/100 s; 2 cs = 50 fps).
+pub const GIF_MAX_FPS: f64 = 50.0;

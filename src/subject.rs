@@ -1,0 +1,189 @@
+//! A face ready to animate ([`Subject`]: the picture, its validated face and
+//! the mesh on it) and the loaders that make one from files: the picture
+//! (bounded, checked from its header, turned upright by EXIF) and its
+//! landmark file.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+use image::RgbaImage;
+
+use crate::error::{self, Error, Result};
+use crate::face::{Face, Landmarks, N_POINTS};
+use crate::input;
+use crate::limits;
+use crate::motion::fap::FapVector;
+use crate::motion::rig::{self, RigParams};
+use crate::picture::mesh::{self, Limited, Mesh};
+use crate::picture::{mouth, warp};
+
+/// A face ready to animate: the input picture, its validated neutral face and
+/// the mesh built on it.
+#[derive(Debug, Clone)]
+pub struct Subject {
+    /// The input picture, as loaded and as the warp samples it.
+    pub source: warp::Source,
+    pub face: Face,
+    pub mesh: Mesh,
+    pub image_file: PathBuf,
+    pub landmarks_file: PathBuf,
+}
+
+/// A posed face: where the points went, and whether the fold guard had to
+/// hold the pose back.
+#[derive(Debug, Clone)]
+pub struct Pose {
+    pub points: [Vec2; N_POINTS],
+    pub vertices: Vec<Vec2>,
+    pub limited: Limited,
+}
+
+/// Reads an image (PNG or JPEG) as RGBA, within the default [`limits::Limits`].
+pub fn load_image(path: &Path) -> Result<RgbaImage> {
+    load_image_within(path, &limits::Limits::default())
+}
+
+/// Reads an image (PNG or JPEG) as RGBA, turned upright by its EXIF
+/// orientation (so pixels and points agree). Its size is read from the
+/// header and checked against `limits` before anything is decoded.
+pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaImage> {
+    use image::ImageDecoder;
+    let file = input::open_media(path, "the face image", limits)?;
+    let reader = image::ImageReader::new(file)
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, "cannot read the face image", e))?;
+    if !matches!(
+        reader.format(),
+        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)
+    ) {
+        return Err(Error::Unsupported {
+            place: error::Place::new(path, ""),
+            what: "not a PNG or JPEG image".into(),
+            hint: "give the face as a .png or .jpg file".into(),
+        });
+    }
+    let undecodable = |e: image::ImageError| match e {
+        image::ImageError::Limits(_) => Error::limit(
+            error::Place::new(path, ""),
+            "the picture",
+            format!("{} pixels", limits.image_pixels),
+            "--max-image-pixels",
+        ),
+        e => Error::Image {
+            file: path.to_path_buf(),
+            action: "cannot decode the face image (is it cut short?)",
+            source: e,
+        },
+    };
+    let mut decoder = reader.into_decoder().map_err(undecodable)?;
+    let (w, h) = decoder.dimensions();
+    limits.check_image(path, w, h)?;
+    let orientation = decoder
+        .orientation()
+        .unwrap_or(image::metadata::Orientation::NoTransforms);
+    let mut caps = image::Limits::default();
+    // The decoded picture (up to 8 bytes a pixel for 16-bit PNGs) and a
+    // little for the decoder's own buffers.
+    caps.max_alloc = Some(limits.image_pixels.saturating_mul(8).saturating_add(64 << 20));
+    decoder.set_limits(caps).map_err(undecodable)?;
+    let mut img = image::DynamicImage::from_decoder(decoder).map_err(undecodable)?;
+    img.apply_orientation(orientation);
+    Ok(img.into_rgba8())
+}
+
+/// Reads a face picture and its landmark file, checking that the points were
+/// placed on a picture of this size (when the file says).
+pub fn load_face_files(
+    image_file: &Path,
+    landmarks_file: &Path,
+    limits: &limits::Limits,
+) -> Result<(RgbaImage, Landmarks)> {
+    let image = load_image_within(image_file, limits)?;
+    let (landmarks, size) = crate::face::load_landmarks(landmarks_file, limits)?;
+    if let Some((w, h)) = size
+        && (w, h) != image.dimensions()
+    {
+        return Err(Error::bad(
+            error::Place::new(landmarks_file, "key `image`"),
+            format!(
+                "the points were placed on a {w}×{h} image, but {} is {}×{}",
+                image_file.display(),
+                image.width(),
+                image.height()
+            ),
+            "use the landmarks made for this image, or scale them",
+        ));
+    }
+    Ok((image, landmarks))
+}
+
+impl Subject {
+    /// Loads a face image and its landmark file and builds the mesh.
+    pub fn load(image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
+        Self::load_within(image_file, landmarks_file, &limits::Limits::default())
+    }
+
+    /// [`Subject::load`] within `limits`.
+    pub fn load_within(image_file: &Path, landmarks_file: &Path, limits: &limits::Limits) -> Result<Subject> {
+        let (image, landmarks) = load_face_files(image_file, landmarks_file, limits)?;
+        Self::new(image, landmarks, image_file, landmarks_file)
+    }
+
+    /// Builds a subject from an image in memory.
+    /// The picture may be at most [`limits::MAX_IMAGE_SIDE`] a side (the
+    /// warp's fixed-point sampler addresses no more).
+    pub fn new(image: RgbaImage, landmarks: Landmarks, image_file: &Path, landmarks_file: &Path) -> Result<Subject> {
+        let (w, h) = image.dimensions();
+        if w.max(h) > limits::MAX_IMAGE_SIDE {
+            return Err(Error::limit(
+                error::Place::new(image_file, ""),
+                format!("a {w}×{h} picture"),
+                format!(
+                    "{} pixels a side (the warp's fixed-point range)",
+                    limits::MAX_IMAGE_SIDE
+                ),
+                "",
+            ));
+        }
+        let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
+        let mesh = Mesh::build(&face);
+        Ok(Subject {
+            source: warp::Source::new(image, &mesh),
+            face,
+            mesh,
+            image_file: image_file.into(),
+            landmarks_file: landmarks_file.into(),
+        })
+    }
+
+    /// The input picture.
+    pub fn image(&self) -> &RgbaImage {
+        &self.source.image
+    }
+
+    /// Poses the face for `faps`, held back by the fold guard if needed.
+    pub fn pose(&self, rig: &RigParams, faps: &FapVector) -> Pose {
+        let mut points = rig::pose(&self.face, rig, faps);
+        let limited = mesh::limit_folds(&self.mesh, self.face.landmarks.positions(), &mut points);
+        let vertices = self.mesh.posed_vertices(&points);
+        Pose {
+            points,
+            vertices,
+            limited,
+        }
+    }
+
+    /// Draws `pose` into `out` (same size as the input image).
+    pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
+        warp::warp(&self.source, &self.mesh, &pose.vertices, out);
+        mouth::paint(&self.face, &self.mesh, &pose.points, &pose.vertices, out);
+    }
+
+    /// Renders `faps` as a new frame.
+    pub fn render(&self, rig: &RigParams, faps: &FapVector) -> (RgbaImage, Limited) {
+        let pose = self.pose(rig, faps);
+        let mut out = RgbaImage::new(self.image().width(), self.image().height());
+        self.render_pose(&pose, &mut out);
+        (out, pose.limited)
+    }
+}
