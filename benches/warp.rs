@@ -56,7 +56,7 @@ fn warp_only_1_thread(bencher: divan::Bencher) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
     bencher.bench_local(|| {
-        pool.install(|| mien::picture::warp::warp(&subject.source, &subject.mesh, &pose.vertices, &mut out))
+        pool.install(|| mien::picture::warp::warp(subject.source(), subject.mesh(), pose.vertices(), &mut out))
     });
 }
 
@@ -66,7 +66,7 @@ fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let mut out = subject.image().clone();
     bencher.bench_local(|| {
-        mien::picture::mouth::paint(&subject.face, &subject.mesh, &pose.points, &pose.vertices, &mut out)
+        mien::picture::mouth::paint(subject.face(), subject.mesh(), pose.points(), pose.vertices(), &mut out)
     });
 }
 

@@ -19,7 +19,7 @@ const ID: [u8; 4] = [0, 0, 0, 255];
 /// The overlay: the face framed and scaled to 1024 pixels, so IDs stay
 /// legible on small faces.
 pub fn overlay(subject: &Subject) -> RgbaImage {
-    let (fx, fy, side) = subject.face.frame(0.3);
+    let (fx, fy, side) = subject.face().frame(0.3);
     let s = 1024.0 / side as f32;
     let origin = Vec2::new(fx as f32, fy as f32);
     let (ow, oh) = (1024u32, 1024u32);
@@ -31,7 +31,7 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
         // Fade the picture so the drawing stands out.
         blend(&mut d.0, [255, 255, 255, 255], 0.35);
     }
-    let m = &subject.mesh;
+    let m = &subject.mesh();
     for t in &m.triangles {
         for k in 0..3 {
             let (a, b) = (
@@ -48,7 +48,7 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
             VertexKind::Feature(_) => {}
         }
     }
-    let l = &subject.face.landmarks;
+    let l = &subject.face().landmarks;
     for id in 1..=crate::face::N_POINTS as u8 {
         let p = (l.get(id) - origin) * s;
         let colour = if l.is_derived(id) { DERIVED } else { POINT };

@@ -314,11 +314,11 @@ fn run(cli: Cli) -> Result<()> {
             let subject = load_subject(&a.face, &limits)?;
             let out = Output::create(&a.output)?;
             say!("FAPU of {} (pixels):", a.face.landmarks.display());
-            for (name, value, points) in subject.face.fapu.table() {
+            for (name, value, points) in subject.face().fapu().table() {
                 say!("  {name:<12} {value:8.2}   {points}");
             }
             let derived: Vec<String> = (1..=face::N_POINTS as u8)
-                .filter(|&id| subject.face.landmarks.is_derived(id))
+                .filter(|&id| subject.face().landmarks().is_derived(id))
                 .map(|id| id.to_string())
                 .collect();
             say!(
@@ -331,8 +331,8 @@ fn run(cli: Cli) -> Result<()> {
             );
             say!(
                 "mesh: {} vertices, {} triangles",
-                subject.mesh.vertices.len(),
-                subject.mesh.triangles.len()
+                subject.mesh().vertices().len(),
+                subject.mesh().triangles().len()
             );
             let overlay = inspect::overlay(&subject);
             mien::cancel::check()?;
@@ -402,11 +402,11 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
                 "{}: ok — {} frames at {} fps ({:.2} s), {w}×{h}, {} keys, {} visemes → {}",
                 a.timeline.display(),
                 tl.frame_count(),
-                tl.fps,
-                tl.duration,
-                tl.keys.len(),
-                tl.visemes.len(),
-                tl.output.display()
+                tl.fps(),
+                tl.duration(),
+                tl.keys().len(),
+                tl.visemes().len(),
+                tl.output().display()
             );
         }
         return Ok(());
@@ -443,11 +443,11 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
         say!(
             "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
              (frames {:.0}/s, encoding {:.0}/s){}",
-            tl.output.display(),
+            tl.output().display(),
             summary.frames,
             summary.width,
             summary.height,
-            tl.duration,
+            tl.duration(),
             summary.bytes as f64 / 1024.0,
             summary.total_seconds,
             summary.frames as f64 / summary.render_seconds.max(1e-9),

@@ -21,21 +21,37 @@ use crate::picture::{mouth, warp};
 /// the mesh built on it.
 #[derive(Debug, Clone)]
 pub struct Subject {
-    /// The input picture, as loaded and as the warp samples it.
-    pub source: warp::Source,
-    pub face: Face,
-    pub mesh: Mesh,
-    pub image_file: PathBuf,
-    pub landmarks_file: PathBuf,
+    /// The input picture, as loaded and as the warp samples it (its table
+    /// is built from `mesh`, so the two are never replaced apart).
+    source: warp::Source,
+    face: Face,
+    mesh: Mesh,
+    image_file: PathBuf,
+    landmarks_file: PathBuf,
 }
 
 /// A posed face: where the points went, and whether the fold guard had to
 /// hold the pose back.
 #[derive(Debug, Clone)]
 pub struct Pose {
-    pub points: [Vec2; N_POINTS],
-    pub vertices: Vec<Vec2>,
-    pub limited: Limited,
+    points: [Vec2; N_POINTS],
+    vertices: Vec<Vec2>,
+    limited: Limited,
+}
+
+impl Pose {
+    /// Where the 66 feature points went.
+    pub fn points(&self) -> &[Vec2; N_POINTS] {
+        &self.points
+    }
+    /// Where every mesh vertex went.
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.vertices
+    }
+    /// Whether (and how far) the fold guard held the pose back.
+    pub fn limited(&self) -> Limited {
+        self.limited
+    }
 }
 
 /// Reads an image (PNG or JPEG) as RGBA, within the default [`limits::Limits`].
@@ -159,6 +175,26 @@ impl Subject {
     /// The input picture.
     pub fn image(&self) -> &RgbaImage {
         &self.source.image
+    }
+
+    /// The picture as the warp samples it (for benchmarking the warp alone).
+    pub fn source(&self) -> &warp::Source {
+        &self.source
+    }
+
+    /// The validated neutral face.
+    pub fn face(&self) -> &Face {
+        &self.face
+    }
+
+    /// The mesh over it.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// The files it was loaded from (or the names it was given).
+    pub fn files(&self) -> (&Path, &Path) {
+        (&self.image_file, &self.landmarks_file)
     }
 
     /// Poses the face for `faps`, held back by the fold guard if needed.

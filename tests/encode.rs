@@ -123,7 +123,7 @@ fn gif_decodes_back_to_the_rendered_frames() {
     assert_eq!(repeat, gif::Repeat::Finite(2));
     // Identical frames are merged into one with their delays added: expand
     // the decoded frames back to one per rendered frame by time.
-    let expected_delays = mien::encode::gif_delays(want.len(), tl.fps);
+    let expected_delays = mien::encode::gif_delays(want.len(), tl.fps());
     assert_eq!(
         delays.iter().map(|&d| d as u32).sum::<u32>(),
         expected_delays.iter().map(|&d| d as u32).sum::<u32>()

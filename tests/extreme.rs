@@ -17,10 +17,10 @@ use mien::motion::fap::{FAPS, FapVector};
 fn check(s: &Subject, v: &FapVector, what: &str) {
     let rig = common::profiles().rig;
     let pose = s.pose(&rig, v);
-    assert!(pose.points.iter().all(|p| p.is_finite()), "{what}: non-finite point");
-    assert_eq!(s.mesh.folds(&pose.vertices), 0, "{what}: folds");
+    assert!(pose.points().iter().all(|p| p.is_finite()), "{what}: non-finite point");
+    assert_eq!(s.mesh().folds(pose.vertices()), 0, "{what}: folds");
     let (w, h) = s.image().dimensions();
-    let cov = mien::picture::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
+    let cov = mien::picture::warp::coverage(s.mesh(), pose.vertices(), w as usize, h as usize);
     let unpainted = cov.iter().filter(|&&c| c == 0).count();
     // Only pixel centres on a collapsed line may go unclaimed.
     assert!(

@@ -207,7 +207,8 @@ fn validation_rejects_bad_geometry_with_the_point_named() {
 
 #[test]
 fn fapu_of_the_sample_face_matches_its_drawing() {
-    let f = common::sample_face().fapu;
+    let face = common::sample_face();
+    let f = face.fapu();
     // From the coordinates in src/sample.rs.
     assert!((f.mw - 92.0).abs() < 1e-4, "MW {}", f.mw);
     assert!((f.mh - 31.0).abs() < 1e-4, "MH {}", f.mh);

@@ -159,8 +159,8 @@ fn the_mouth_opens_in_open_cues_and_closes_in_closed_ones() {
 fn offsets_and_the_clip_length_follow_the_cues() {
     let tl = driven(&data("rhubarb.json"), 0.25);
     // The D cue starts at 0.05 + 0.25 exactly.
-    assert!(tl.visemes.iter().any(|v| v.at == 0.05 + 0.25 && v.end == 0.27 + 0.25));
-    assert!(tl.duration >= 0.43 + 0.25, "the clip lasts to the last cue");
+    assert!(tl.visemes().iter().any(|v| v.at == 0.05 + 0.25 && v.end == 0.27 + 0.25));
+    assert!(tl.duration() >= 0.43 + 0.25, "the clip lasts to the last cue");
     // A shorter `duration` does not cut a lip-sync track short.
     let text = format!(
         "face = \"../faces/sample.png\"\nlandmarks = \"../faces/sample.json\"\nduration = 0.1\nlipsync = {{ file = {:?} }}\n",
@@ -173,7 +173,7 @@ fn offsets_and_the_clip_length_follow_the_cues() {
         &Overrides::default(),
     )
     .unwrap();
-    assert!(tl.duration >= 1.2);
+    assert!(tl.duration() >= 1.2);
 }
 
 #[test]
@@ -282,9 +282,9 @@ fn loudness_opens_the_jaw() {
     )
     .unwrap();
     assert!(
-        tl.duration >= 1.5,
+        tl.duration() >= 1.5,
         "the clip lasts at least as long as the recording: {}",
-        tl.duration
+        tl.duration()
     );
     assert!(opening(&tl, 0.75) > 20.0);
     assert!(opening(&tl, 0.25) < 1.0);

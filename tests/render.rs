@@ -48,12 +48,17 @@ fn no_profile_folds_the_mesh_at_amount_1_or_1_5() {
     let mut held = Vec::new();
     for p in all_profiles() {
         let pose = s.pose(&rig, &p.faps);
-        assert_eq!(pose.limited.scale, 1.0, "{} at amount 1 needed the fold guard", p.name);
-        assert_eq!(s.mesh.folds(&pose.vertices), 0, "{}", p.name);
+        assert_eq!(
+            pose.limited().scale,
+            1.0,
+            "{} at amount 1 needed the fold guard",
+            p.name
+        );
+        assert_eq!(s.mesh().folds(pose.vertices()), 0, "{}", p.name);
         let pose = s.pose(&rig, &p.faps.scaled(1.5));
-        assert_eq!(s.mesh.folds(&pose.vertices), 0, "{} at 1.5 folds", p.name);
-        if pose.limited.scale < 1.0 {
-            held.push((p.name.clone(), pose.limited.scale));
+        assert_eq!(s.mesh().folds(pose.vertices()), 0, "{} at 1.5 folds", p.name);
+        if pose.limited().scale < 1.0 {
+            held.push((p.name.clone(), pose.limited().scale));
         }
     }
     // The guard may hold exaggerated poses back, but not to nothing.
@@ -71,11 +76,14 @@ fn fold_guard_holds_a_folding_pose_back() {
     for f in mien::motion::fap::Fap::all().filter(|f| (31..=36).contains(&f.number())) {
         v.set(f, -4.0);
     }
-    let raw = mien::motion::rig::pose(&s.face, &rig, &v);
-    assert!(s.mesh.folds(&s.mesh.posed_vertices(&raw)) > 0, "test pose should fold");
+    let raw = mien::motion::rig::pose(s.face(), &rig, &v);
+    assert!(
+        s.mesh().folds(&s.mesh().posed_vertices(&raw)) > 0,
+        "test pose should fold"
+    );
     let pose = s.pose(&rig, &v);
-    assert!(pose.limited.scale < 1.0 && pose.limited.scale > 0.0);
-    assert_eq!(s.mesh.folds(&pose.vertices), 0);
+    assert!(pose.limited().scale < 1.0 && pose.limited().scale > 0.0);
+    assert_eq!(s.mesh().folds(pose.vertices()), 0);
 }
 
 #[test]
@@ -86,14 +94,14 @@ fn every_pixel_is_painted_exactly_once() {
     for p in all_profiles() {
         for amount in [1.0, 1.5] {
             let pose = s.pose(&rig, &p.faps.scaled(amount));
-            let cov = mien::picture::warp::coverage(&s.mesh, &pose.vertices, w as usize, h as usize);
+            let cov = mien::picture::warp::coverage(s.mesh(), pose.vertices(), w as usize, h as usize);
             // Collapsed triangles (see warp::coverage) are the one allowed
             // exception: only pixel centres within 0.01 px of one.
             let collapsed: Vec<[Vec2; 3]> = s
-                .mesh
-                .triangles
+                .mesh()
+                .triangles()
                 .iter()
-                .map(|t| t.map(|i| pose.vertices[i as usize]))
+                .map(|t| t.map(|i| pose.vertices()[i as usize]))
                 .filter(|[a, b, c]| {
                     mien::picture::mesh::signed_area(*a, *b, *c).abs() < mien::picture::mesh::FOLD_TOLERANCE
                 })
@@ -173,11 +181,11 @@ fn an_open_mouth_shows_a_dark_interior_not_lip_pixels() {
     let mut out = RgbaImage::new(512, 512);
     s.render_pose(&pose, &mut out);
     // Middle of the opening, between the posed inner lips.
-    let c = (pose.points[56] + pose.points[64]) * 0.5;
+    let c = (pose.points()[56] + pose.points()[64]) * 0.5;
     let px = out.get_pixel(c.x as u32, c.y as u32).0;
     assert!(luma(px) < 90.0, "cavity centre {px:?} is not dark");
     // Halfway between the centre and a corner, also inside.
-    let q = c.lerp(pose.points[50], 0.5);
+    let q = c.lerp(pose.points()[50], 0.5);
     assert!(luma(out.get_pixel(q.x as u32, q.y as u32).0) < 140.0);
     // The edge is antialiased: along the column through the centre some
     // pixels are partway between the cavity and the lip colours.
@@ -201,7 +209,7 @@ fn shut_eyes_close_without_smearing_the_eye() {
     let (out, _) = s.render(&profiles.rig, &blink);
     // The right eye (image left, points 27..32): no white of the eye and no
     // iris blue left inside its neutral outline, nor just below it.
-    let eye: Vec<Vec2> = (27..=32).map(|id| s.face.landmarks.get(id)).collect();
+    let eye: Vec<Vec2> = (27..=32).map(|id| s.face().landmarks().get(id)).collect();
     let mut white_or_blue = 0;
     for y in 210..275 {
         for x in 150..236 {

@@ -13,8 +13,8 @@ use mien::motion::rig::{RigParams, pose};
 
 /// Expected displacement of every point for `fap` stepped by `step`.
 fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2) -> [Vec2; N_POINTS] {
-    let l = &face.landmarks;
-    let u = &face.fapu;
+    let l = &face.landmarks();
+    let u = &face.fapu();
     let p = |id: u8| l.get(id);
     let mut d = [Vec2::ZERO; N_POINTS];
     let mut add = |id: u8, v: Vec2| d[id as usize - 1] += v;
@@ -190,7 +190,7 @@ fn check_all(face: &Face, rig: &RigParams, up: Vec2, h: Vec2, label: &str) {
         let want = expected(face, rig, info.fap, step, up, h);
         let mut moved = 0;
         for id in 1..=N_POINTS as u8 {
-            let got = posed[id as usize - 1] - face.landmarks.get(id);
+            let got = posed[id as usize - 1] - face.landmarks().get(id);
             let exp = want[id as usize - 1];
             assert!(
                 got.distance(exp) < 1e-3,
@@ -230,11 +230,11 @@ fn every_fap_moves_its_points_by_spec_on_a_tilted_face() {
     for deg in [25.0, -40.0] {
         let (face, up, h) = common::tilted_face(deg);
         assert!(
-            face.axes.up.distance(up) < 1e-4,
+            face.axes().up.distance(up) < 1e-4,
             "face up axis {} vs {up}",
-            face.axes.up
+            face.axes().up
         );
-        assert!(face.axes.horizontal.distance(h) < 1e-4);
+        assert!(face.axes().horizontal.distance(h) < 1e-4);
         for (rig, label) in [
             (RigParams::default(), "SPEC defaults"),
             (common::profiles().rig, "profiles/rig.toml"),
@@ -252,7 +252,7 @@ fn directions_read_as_named() {
     let moved = |fap: Fap, value: f32, id: u8| {
         let mut v = FapVector::neutral();
         v.set(fap, value);
-        pose(&face, &rig, &v)[id as usize - 1] - face.landmarks.get(id)
+        pose(&face, &rig, &v)[id as usize - 1] - face.landmarks().get(id)
     };
     assert!(moved(Fap::OpenJaw, 0.5, 9).y > 10.0, "jaw opens downward");
     assert!(moved(Fap::RaiseLIEyebrow, 1.0, 24).y < -10.0, "brow raises upward");
@@ -272,7 +272,7 @@ fn directions_read_as_named() {
 fn displacement_is_linear_in_the_value() {
     let face = common::sample_face();
     let rig = common::profiles().rig;
-    let neutral = face.landmarks.positions();
+    let neutral = face.landmarks().positions();
     for info in FAPS.iter() {
         let step = step_for(info.fap);
         let at = |k: f32| {
@@ -297,7 +297,7 @@ fn displacement_is_linear_in_the_value() {
 fn neutral_moves_nothing() {
     let face = common::sample_face();
     let posed = pose(&face, &common::profiles().rig, &FapVector::neutral());
-    assert_eq!(&posed, face.landmarks.positions());
+    assert_eq!(&posed, face.landmarks().positions());
 }
 
 #[test]
@@ -308,7 +308,7 @@ fn shut_lids_meet_on_the_corner_line() {
         v.set(f, 0.0);
     }
     let posed = pose(&face, &common::profiles().rig, &v);
-    let (a, b) = (face.landmarks.get(27), face.landmarks.get(30));
+    let (a, b) = (face.landmarks().get(27), face.landmarks().get(30));
     let normal = (b - a).normalize().perp();
     for id in [28, 29, 31, 32] {
         let off = (posed[id as usize - 1] - a).dot(normal);

@@ -64,13 +64,13 @@ fn default_duration_and_output() {
     ))
     .unwrap();
     assert!(
-        (tl.duration - 2.0).abs() < 1e-9,
+        (tl.duration() - 2.0).abs() < 1e-9,
         "last event 1.5 s + 0.5 s, got {}",
-        tl.duration
+        tl.duration()
     );
-    assert_eq!(tl.output, Path::new("out/test.gif"));
-    assert_eq!(tl.fps, 25.0);
-    assert_eq!(tl.face, root().join("timelines/../faces/sample.png"));
+    assert_eq!(tl.output(), Path::new("out/test.gif"));
+    assert_eq!(tl.fps(), 25.0);
+    assert_eq!(tl.face(), root().join("timelines/../faces/sample.png"));
 }
 
 #[test]
@@ -82,15 +82,15 @@ fn at_a_key_the_faps_are_that_keys_exactly() {
     ))
     .unwrap();
     let seq = Sequence::new(&tl);
-    for k in &tl.keys {
+    for k in tl.keys() {
         assert_eq!(seq.at(k.at), k.faps, "key at {}", k.at);
     }
     // Before the first key and after the last, the nearest key holds.
-    assert_eq!(seq.at(0.0), tl.keys[0].faps);
-    assert_eq!(seq.at(5.0), tl.keys[3].faps);
+    assert_eq!(seq.at(0.0), tl.keys()[0].faps);
+    assert_eq!(seq.at(5.0), tl.keys()[3].faps);
     // Step holds the previous key until the arriving key's time.
-    assert_eq!(seq.at(1.99), tl.keys[2].faps);
-    assert_eq!(tl.keys[2].faps.get(Fap::OpenJaw), 0.9);
+    assert_eq!(seq.at(1.99), tl.keys()[2].faps);
+    assert_eq!(tl.keys()[2].faps.get(Fap::OpenJaw), 0.9);
     // Halfway along a linear segment is halfway between the keys.
     let tl2 = parse(&format!(
         "{HEAD}[[keys]]\nat = 0\nexpression = \"neutral\"\n[[keys]]\nat = 1\nexpression = \"smile\"\n"
@@ -145,7 +145,7 @@ fn consecutive_visemes_blend_without_jumps() {
         .map(|i| {
             let t = tl.frame_time(i);
             let mut v = seq.expression_at(t);
-            if let Some(c) = tl.visemes.iter().rev().find(|c| c.at <= t && t <= c.end) {
+            if let Some(c) = tl.visemes().iter().rev().find(|c| c.at <= t && t <= c.end) {
                 for f in Fap::all().filter(|f| mien::motion::sequence::viseme_owns(*f)) {
                     v.set(f, c.faps.get(f));
                 }
@@ -174,9 +174,9 @@ fn consecutive_visemes_blend_without_jumps() {
     assert!(cuts >= 1.5, "the clip has hard changes to smooth ({cuts})");
     assert!(ours <= 0.75 * cuts, "largest jump {ours} vs {cuts} with hard cuts");
     // And the mouth really opens in the middle of an open cue and closes in mm.
-    let oh = &tl.visemes[1];
+    let oh = &tl.visemes()[1];
     assert!(seq.at((oh.at + oh.end) / 2.0).get(Fap::OpenJaw) > 0.55);
-    let mm = &tl.visemes[5];
+    let mm = &tl.visemes()[5];
     assert!(
         seq.at((mm.at + mm.end) / 2.0).get(Fap::OpenJaw) < 0.35,
         "mm is closing the jaw"
@@ -309,8 +309,8 @@ fn toml_and_json_share_one_schema() {
     )
     .unwrap();
     assert_eq!(a.frame_count(), b.frame_count());
-    assert_eq!(a.keys[0].faps, b.keys[0].faps);
-    assert_eq!(a.visemes[0].faps, b.visemes[0].faps);
+    assert_eq!(a.keys()[0].faps, b.keys()[0].faps);
+    assert_eq!(a.visemes()[0].faps, b.visemes()[0].faps);
 }
 
 #[test]
@@ -371,7 +371,7 @@ fn only_cues_with_weight_are_blended_and_the_result_is_exact() {
         let t = k as f64 * 0.01 - 0.5;
         let mut want = seq.expression_at(t);
         let active: Vec<(f64, &mien::motion::timeline::VisemeCue)> = tl
-            .visemes
+            .visemes()
             .iter()
             .map(|c| (cue_weight(c, t), c))
             .filter(|(w, _)| *w > 0.0)

@@ -200,15 +200,35 @@ impl Fapu {
     }
 }
 
-/// A validated neutral face: points, axes and units.
+/// A validated neutral face: points, axes and units. Made only by
+/// [`Face::new`], so its units are positive and its points in order.
 #[derive(Debug, Clone)]
 pub struct Face {
-    pub landmarks: Landmarks,
-    pub axes: Axes,
-    pub fapu: Fapu,
+    pub(crate) landmarks: Landmarks,
+    pub(crate) axes: Axes,
+    pub(crate) fapu: Fapu,
     /// Image size in pixels the points refer to.
-    pub width: u32,
-    pub height: u32,
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+}
+
+impl Face {
+    /// The validated points.
+    pub fn landmarks(&self) -> &Landmarks {
+        &self.landmarks
+    }
+    /// The face's own axes.
+    pub fn axes(&self) -> &Axes {
+        &self.axes
+    }
+    /// The units measured on it.
+    pub fn fapu(&self) -> &Fapu {
+        &self.fapu
+    }
+    /// The size of the picture the points refer to.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
 }
 
 /// Smallest FAPU accepted (pixels).

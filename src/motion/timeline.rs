@@ -110,29 +110,83 @@ pub struct Blink {
     pub seed: u64,
 }
 
-/// A validated timeline; rendering it fails only on I/O.
+/// A validated timeline; rendering it fails only on I/O. Made only by
+/// [`load`] and [`parse`], so its keys and cues are in time order, its
+/// names resolved and its numbers in range.
 #[derive(Debug, Clone)]
 pub struct Timeline {
-    pub file: PathBuf,
-    pub face: PathBuf,
-    pub landmarks: PathBuf,
+    pub(crate) file: PathBuf,
+    pub(crate) face: PathBuf,
+    pub(crate) landmarks: PathBuf,
     /// The picture is a mirror image (see `face::Face::new`).
-    pub mirrored: bool,
-    pub fps: f64,
-    pub duration: Seconds,
-    pub size: Option<u32>,
-    pub repeat: Repeat,
-    pub output: PathBuf,
-    pub format: Format,
-    pub blink: Option<Blink>,
-    pub keys: Vec<Key>,
+    pub(crate) mirrored: bool,
+    pub(crate) fps: f64,
+    pub(crate) duration: Seconds,
+    pub(crate) size: Option<u32>,
+    pub(crate) repeat: Repeat,
+    pub(crate) output: PathBuf,
+    pub(crate) format: Format,
+    pub(crate) blink: Option<Blink>,
+    pub(crate) keys: Vec<Key>,
     /// Typed visemes and lip-sync cues, in time order.
-    pub visemes: Vec<VisemeCue>,
+    pub(crate) visemes: Vec<VisemeCue>,
     /// Loudness lip-flap from a recording.
-    pub flap: Option<crate::motion::audio::Flap>,
+    pub(crate) flap: Option<crate::motion::audio::Flap>,
     /// The mouth that full loudness opens to: the "ah" viseme.
-    pub flap_mouth: FapVector,
-    pub limits: crate::limits::Limits,
+    pub(crate) flap_mouth: FapVector,
+    pub(crate) limits: crate::limits::Limits,
+}
+
+/// Read-only views of a validated timeline.
+impl Timeline {
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+    pub fn face(&self) -> &Path {
+        &self.face
+    }
+    pub fn landmarks(&self) -> &Path {
+        &self.landmarks
+    }
+    pub fn mirrored(&self) -> bool {
+        self.mirrored
+    }
+    pub fn fps(&self) -> f64 {
+        self.fps
+    }
+    pub fn duration(&self) -> Seconds {
+        self.duration
+    }
+    pub fn size(&self) -> Option<u32> {
+        self.size
+    }
+    pub fn repeat(&self) -> Repeat {
+        self.repeat
+    }
+    pub fn output(&self) -> &Path {
+        &self.output
+    }
+    pub fn format(&self) -> Format {
+        self.format
+    }
+    pub fn blink(&self) -> Option<Blink> {
+        self.blink
+    }
+    pub fn keys(&self) -> &[Key] {
+        &self.keys
+    }
+    pub fn visemes(&self) -> &[VisemeCue] {
+        &self.visemes
+    }
+    pub fn flap(&self) -> Option<&crate::motion::audio::Flap> {
+        self.flap.as_ref()
+    }
+    pub fn flap_mouth(&self) -> FapVector {
+        self.flap_mouth
+    }
+    pub fn limits(&self) -> crate::limits::Limits {
+        self.limits
+    }
 }
 
 /// Command-line values that win over the file's.

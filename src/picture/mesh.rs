@@ -49,17 +49,38 @@ pub enum VertexKind {
 #[derive(Debug, Clone)]
 pub struct Mesh {
     /// Neutral vertex positions (with the seam nudges).
-    pub vertices: Vec<Vec2>,
-    pub kinds: Vec<VertexKind>,
+    pub(crate) vertices: Vec<Vec2>,
+    pub(crate) kinds: Vec<VertexKind>,
     /// The neutral feature points the displacements are measured from.
     neutral: [Vec2; N_POINTS],
     /// Vertex chains of the inner lip lines, corner to corner: upper from 51
     /// to 55, lower from 59 to 63. The mouth cavity lies between them.
-    pub upper_inner: Vec<u32>,
-    pub lower_inner: Vec<u32>,
+    pub(crate) upper_inner: Vec<u32>,
+    pub(crate) lower_inner: Vec<u32>,
     /// Triangles as vertex indices, ordered so that [`signed_area`] is
     /// positive on the neutral mesh.
-    pub triangles: Vec<[u32; 3]>,
+    pub(crate) triangles: Vec<[u32; 3]>,
+}
+
+/// Read-only views: a mesh comes only from [`Mesh::build`], so its
+/// triangles, kinds and inner-lip chains always agree with its vertices.
+impl Mesh {
+    /// Neutral vertex positions, one per mesh vertex.
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.vertices
+    }
+    /// What each vertex is (a feature point, a curve point, an anchor).
+    pub fn kinds(&self) -> &[VertexKind] {
+        &self.kinds
+    }
+    /// Triangles as vertex indices, counter-clockwise on the neutral mesh.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+    /// Vertex chains of the inner lip lines (upper 51→55, lower 59→63).
+    pub fn inner_lips(&self) -> (&[u32], &[u32]) {
+        (&self.upper_inner, &self.lower_inner)
+    }
 }
 
 /// A vertex for spade that carries its index into `Mesh::vertices` (spade's own

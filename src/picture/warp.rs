@@ -37,7 +37,7 @@ struct Job {
 /// the sampler reads; made once per face.
 #[derive(Debug, Clone)]
 pub struct Source {
-    pub image: RgbaImage,
+    pub(crate) image: RgbaImage,
     packed: Vec<u32>,
     /// Per mesh triangle: whether all pixels its source triangle can sample
     /// (its bounding box, one pixel wider) share one alpha, so the sampler
