@@ -140,6 +140,14 @@ impl Error {
         }
     }
 
+    /// An unknown name at `place`: "unknown {what} "name"", with the closest
+    /// known name as the hint ("did you mean"), or the list of known ones.
+    /// The one place such errors are made.
+    pub fn unknown<'a>(place: Place, what: &str, name: &str, known: impl IntoIterator<Item = &'a str>) -> Self {
+        let known: Vec<&str> = known.into_iter().collect();
+        Error::bad(place, format!("unknown {what} {}", quote(name)), suggest(name, &known))
+    }
+
     /// A limit error: `what` exceeds `limit`; raise it with `flag`.
     pub fn limit(place: Place, what: impl Into<String>, limit: impl Into<String>, flag: &str) -> Self {
         Error::Limit {
@@ -219,8 +227,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// A hint that names the closest known name, or lists them all.
-pub fn unknown_name_hint(name: &str, known: &[&str]) -> String {
+/// A hint that names the closest known name ("did you mean"), or lists them
+/// all; used by [`Error::unknown`].
+pub fn suggest(name: &str, known: &[&str]) -> String {
     if name.chars().count() > MAX_QUOTE {
         return format!("known: {}", known.join(", "));
     }

@@ -4,7 +4,7 @@
 //!
 //! Pure data; what a value *does* to the points is `rig.rs`'s business.
 
-use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::error::{Error, Place, Result};
 
 /// One of the 31 FAPs. The discriminant is the index into [`FAPS`] and
 /// [`FapVector`]; [`Fap::number`] is the MPEG-4 number.
@@ -61,6 +61,45 @@ pub struct FapInfo {
     pub range: Option<(f32, f32)>,
     /// The 2D-FDP control points (seed Table 6.2).
     pub points: &'static [u8],
+    /// The component action it belongs to.
+    pub group: Group,
+    /// The subject's side it acts on (`None`: the midline).
+    pub side: Option<crate::face::Side>,
+}
+
+/// The FAP groups (docs/faps.md, docs/expressions.md): the one table the
+/// rig, the profiles, the sequencer and validation read them from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Group {
+    Jaw,
+    UpperInnerLip,
+    LowerInnerLip,
+    Wide,
+    Smile,
+    Sneer,
+    UpperLid,
+    LowerLid,
+    BrowRaise,
+    BrowSqueeze,
+}
+
+impl Group {
+    /// The mouth-and-jaw group a viseme defines: jaw, inner lips, wide,
+    /// smile and sneer.
+    pub fn is_mouth(self) -> bool {
+        matches!(
+            self,
+            Group::Jaw | Group::UpperInnerLip | Group::LowerInnerLip | Group::Wide | Group::Smile | Group::Sneer
+        )
+    }
+    /// What an active viseme takes over from the expression: the mouth
+    /// group but the smile (docs/timeline.md).
+    pub fn viseme_owns(self) -> bool {
+        self.is_mouth() && self != Group::Smile
+    }
+    pub fn is_lid(self) -> bool {
+        matches!(self, Group::UpperLid | Group::LowerLid)
+    }
 }
 
 const BROW: Option<(f32, f32)> = Some((-1.0, 1.0));
@@ -71,7 +110,7 @@ const SMILE: Option<(f32, f32)> = Some((0.7, 1.3));
 const SNEER: Option<(f32, f32)> = Some((0.5, 1.5));
 
 macro_rules! fap {
-    ($fap:ident, $num:expr, $name:expr, $neutral:expr, $range:expr, $points:expr) => {
+    ($fap:ident, $num:expr, $name:expr, $neutral:expr, $range:expr, $points:expr, $group:ident, $side:ident) => {
         FapInfo {
             fap: Fap::$fap,
             number: $num,
@@ -79,43 +118,165 @@ macro_rules! fap {
             neutral: $neutral,
             range: $range,
             points: &$points,
+            group: Group::$group,
+            side: side!($side),
         }
+    };
+}
+
+macro_rules! side {
+    (L) => {
+        Some(crate::face::Side::Left)
+    };
+    (R) => {
+        Some(crate::face::Side::Right)
+    };
+    (M) => {
+        None
     };
 }
 
 /// The table, in [`Fap`] order.
 pub const FAPS: [FapInfo; N_FAPS] = [
-    fap!(OpenJaw, 3, "open_jaw", 0.0, Some((0.0, 1.0)), [8, 9, 10]),
-    fap!(LowerTMidlip, 4, "lower_t_midlip", 1.0, None, [57]),
-    fap!(RaiseBMidlip, 5, "raise_b_midlip", 1.0, None, [65]),
-    fap!(StretchLCornerlip, 6, "stretch_l_cornerlip", 1.0, WIDE, [55, 63]),
-    fap!(StretchRCornerlip, 7, "stretch_r_cornerlip", 1.0, WIDE, [51, 59]),
-    fap!(LowerTLipLm, 8, "lower_t_lip_lm", 1.0, None, [56]),
-    fap!(LowerTLipRm, 9, "lower_t_lip_rm", 1.0, None, [58]),
-    fap!(RaiseBLipLm, 10, "raise_b_lip_lm", 1.0, None, [64]),
-    fap!(RaiseBLipRm, 11, "raise_b_lip_rm", 1.0, None, [66]),
-    fap!(RaiseLCornerlip, 12, "raise_l_cornerlip", 1.0, SMILE, [55, 63]),
-    fap!(RaiseRCornerlip, 13, "raise_r_cornerlip", 1.0, SMILE, [51, 59]),
-    fap!(CloseTLEyelid, 19, "close_t_l_eyelid", 1.0, LIDS, [34, 35]),
-    fap!(CloseTREyelid, 20, "close_t_r_eyelid", 1.0, LIDS, [28, 29]),
-    fap!(CloseBLEyelid, 21, "close_b_l_eyelid", 1.0, LIDS, [37, 38]),
-    fap!(CloseBREyelid, 22, "close_b_r_eyelid", 1.0, LIDS, [31, 32]),
-    fap!(RaiseLIEyebrow, 31, "raise_l_i_eyebrow", 0.0, BROW, [24, 25]),
-    fap!(RaiseRIEyebrow, 32, "raise_r_i_eyebrow", 0.0, BROW, [19, 20]),
-    fap!(RaiseLMEyebrow, 33, "raise_l_m_eyebrow", 0.0, BROW, [23, 26]),
-    fap!(RaiseRMEyebrow, 34, "raise_r_m_eyebrow", 0.0, BROW, [18, 21]),
-    fap!(RaiseLOEyebrow, 35, "raise_l_o_eyebrow", 0.0, BROW, [22]),
-    fap!(RaiseROEyebrow, 36, "raise_r_o_eyebrow", 0.0, BROW, [17]),
-    fap!(SqueezeLEyebrow, 37, "squeeze_l_eyebrow", 1.0, SQUEEZE, [24, 25]),
-    fap!(SqueezeREyebrow, 38, "squeeze_r_eyebrow", 1.0, SQUEEZE, [19, 20]),
-    fap!(StretchLCornerlipO, 53, "stretch_l_cornerlip_o", 1.0, WIDE, [55, 63]),
-    fap!(StretchRCornerlipO, 54, "stretch_r_cornerlip_o", 1.0, WIDE, [51, 59]),
-    fap!(LowerTLipLmO, 55, "lower_t_lip_lm_o", 0.5, SNEER, [54]),
-    fap!(LowerTLipRmO, 56, "lower_t_lip_rm_o", 0.5, SNEER, [52]),
-    fap!(RaiseBLipLmO, 57, "raise_b_lip_lm_o", 0.5, SNEER, [62]),
-    fap!(RaiseBLipRmO, 58, "raise_b_lip_rm_o", 0.5, SNEER, [60]),
-    fap!(RaiseLCornerlipO, 59, "raise_l_cornerlip_o", 1.0, SMILE, [55, 63]),
-    fap!(RaiseRCornerlipO, 60, "raise_r_cornerlip_o", 1.0, SMILE, [51, 59]),
+    fap!(OpenJaw, 3, "open_jaw", 0.0, Some((0.0, 1.0)), [8, 9, 10], Jaw, M),
+    fap!(LowerTMidlip, 4, "lower_t_midlip", 1.0, None, [57], UpperInnerLip, M),
+    fap!(RaiseBMidlip, 5, "raise_b_midlip", 1.0, None, [65], LowerInnerLip, M),
+    fap!(
+        StretchLCornerlip,
+        6,
+        "stretch_l_cornerlip",
+        1.0,
+        WIDE,
+        [55, 63],
+        Wide,
+        L
+    ),
+    fap!(
+        StretchRCornerlip,
+        7,
+        "stretch_r_cornerlip",
+        1.0,
+        WIDE,
+        [51, 59],
+        Wide,
+        R
+    ),
+    fap!(LowerTLipLm, 8, "lower_t_lip_lm", 1.0, None, [56], UpperInnerLip, L),
+    fap!(LowerTLipRm, 9, "lower_t_lip_rm", 1.0, None, [58], UpperInnerLip, R),
+    fap!(RaiseBLipLm, 10, "raise_b_lip_lm", 1.0, None, [64], LowerInnerLip, L),
+    fap!(RaiseBLipRm, 11, "raise_b_lip_rm", 1.0, None, [66], LowerInnerLip, R),
+    fap!(RaiseLCornerlip, 12, "raise_l_cornerlip", 1.0, SMILE, [55, 63], Smile, L),
+    fap!(RaiseRCornerlip, 13, "raise_r_cornerlip", 1.0, SMILE, [51, 59], Smile, R),
+    fap!(CloseTLEyelid, 19, "close_t_l_eyelid", 1.0, LIDS, [34, 35], UpperLid, L),
+    fap!(CloseTREyelid, 20, "close_t_r_eyelid", 1.0, LIDS, [28, 29], UpperLid, R),
+    fap!(CloseBLEyelid, 21, "close_b_l_eyelid", 1.0, LIDS, [37, 38], LowerLid, L),
+    fap!(CloseBREyelid, 22, "close_b_r_eyelid", 1.0, LIDS, [31, 32], LowerLid, R),
+    fap!(
+        RaiseLIEyebrow,
+        31,
+        "raise_l_i_eyebrow",
+        0.0,
+        BROW,
+        [24, 25],
+        BrowRaise,
+        L
+    ),
+    fap!(
+        RaiseRIEyebrow,
+        32,
+        "raise_r_i_eyebrow",
+        0.0,
+        BROW,
+        [19, 20],
+        BrowRaise,
+        R
+    ),
+    fap!(
+        RaiseLMEyebrow,
+        33,
+        "raise_l_m_eyebrow",
+        0.0,
+        BROW,
+        [23, 26],
+        BrowRaise,
+        L
+    ),
+    fap!(
+        RaiseRMEyebrow,
+        34,
+        "raise_r_m_eyebrow",
+        0.0,
+        BROW,
+        [18, 21],
+        BrowRaise,
+        R
+    ),
+    fap!(RaiseLOEyebrow, 35, "raise_l_o_eyebrow", 0.0, BROW, [22], BrowRaise, L),
+    fap!(RaiseROEyebrow, 36, "raise_r_o_eyebrow", 0.0, BROW, [17], BrowRaise, R),
+    fap!(
+        SqueezeLEyebrow,
+        37,
+        "squeeze_l_eyebrow",
+        1.0,
+        SQUEEZE,
+        [24, 25],
+        BrowSqueeze,
+        L
+    ),
+    fap!(
+        SqueezeREyebrow,
+        38,
+        "squeeze_r_eyebrow",
+        1.0,
+        SQUEEZE,
+        [19, 20],
+        BrowSqueeze,
+        R
+    ),
+    fap!(
+        StretchLCornerlipO,
+        53,
+        "stretch_l_cornerlip_o",
+        1.0,
+        WIDE,
+        [55, 63],
+        Wide,
+        L
+    ),
+    fap!(
+        StretchRCornerlipO,
+        54,
+        "stretch_r_cornerlip_o",
+        1.0,
+        WIDE,
+        [51, 59],
+        Wide,
+        R
+    ),
+    fap!(LowerTLipLmO, 55, "lower_t_lip_lm_o", 0.5, SNEER, [54], Sneer, L),
+    fap!(LowerTLipRmO, 56, "lower_t_lip_rm_o", 0.5, SNEER, [52], Sneer, R),
+    fap!(RaiseBLipLmO, 57, "raise_b_lip_lm_o", 0.5, SNEER, [62], Sneer, L),
+    fap!(RaiseBLipRmO, 58, "raise_b_lip_rm_o", 0.5, SNEER, [60], Sneer, R),
+    fap!(
+        RaiseLCornerlipO,
+        59,
+        "raise_l_cornerlip_o",
+        1.0,
+        SMILE,
+        [55, 63],
+        Smile,
+        L
+    ),
+    fap!(
+        RaiseRCornerlipO,
+        60,
+        "raise_r_cornerlip_o",
+        1.0,
+        SMILE,
+        [51, 59],
+        Smile,
+        R
+    ),
 ];
 
 impl Fap {
@@ -144,6 +305,15 @@ impl Fap {
         let digits = n.strip_prefix(['F', 'f']).unwrap_or(n);
         let number: u8 = digits.parse().ok()?;
         FAPS.iter().find(|i| i.number == number).map(|i| i.fap)
+    }
+    pub fn group(self) -> Group {
+        self.info().group
+    }
+    /// The FAPs of `group` on `side` (any side for `None`), in table order.
+    pub fn in_group(group: Group, side: Option<crate::face::Side>) -> impl Iterator<Item = Fap> {
+        FAPS.iter()
+            .filter(move |i| i.group == group && (side.is_none() || i.side == side))
+            .map(|i| i.fap)
     }
     /// All seed names, for hints.
     pub fn names() -> Vec<&'static str> {
@@ -207,13 +377,7 @@ impl FapVector {
     /// name (with the closest known one) or a non-finite value is an error at
     /// `place`.
     pub fn set_named(&mut self, name: &str, value: f64, place: Place) -> Result<Fap> {
-        let fap = Fap::from_name(name).ok_or_else(|| {
-            Error::bad(
-                place.clone(),
-                format!("unknown FAP name {}", crate::error::quote(name)),
-                unknown_name_hint(name, &Fap::names()),
-            )
-        })?;
+        let fap = Fap::from_name(name).ok_or_else(|| Error::unknown(place.clone(), "FAP name", name, Fap::names()))?;
         let value = crate::error::finite_f32(value, place, "")?;
         self.set(fap, value);
         Ok(fap)
@@ -225,10 +389,9 @@ impl FapVector {
     }
 }
 
-/// The mouth-and-jaw group that a viseme defines (docs/expressions.md): jaw, inner lips,
-/// WIDE, SMILE and SNEER.
+/// The mouth-and-jaw group that a viseme defines ([`Group::is_mouth`]).
 pub fn is_mouth(fap: Fap) -> bool {
-    matches!(fap.number(), 3..=13 | 53..=60)
+    fap.group().is_mouth()
 }
 
 #[cfg(test)]
@@ -245,6 +408,42 @@ mod tests {
         assert_eq!(numbers.len(), 31);
         let expected: Vec<u8> = (3..=13).chain(19..=22).chain(31..=38).chain(53..=60).collect();
         assert_eq!(numbers, expected);
+    }
+
+    #[test]
+    fn groups_and_sides_match_the_numbers() {
+        use crate::face::Side;
+        for i in &FAPS {
+            let expected = match i.number {
+                3 => Group::Jaw,
+                4 | 8 | 9 => Group::UpperInnerLip,
+                5 | 10 | 11 => Group::LowerInnerLip,
+                6 | 7 | 53 | 54 => Group::Wide,
+                12 | 13 | 59 | 60 => Group::Smile,
+                19 | 20 => Group::UpperLid,
+                21 | 22 => Group::LowerLid,
+                31..=36 => Group::BrowRaise,
+                37 | 38 => Group::BrowSqueeze,
+                55..=58 => Group::Sneer,
+                n => panic!("F{n} is not one of mien's"),
+            };
+            assert_eq!(i.group, expected, "{}", i.name);
+            // The seed's names say the side: _l_ / _lm the subject's left.
+            let side = if i.name.contains("_l_") || i.name.contains("_lm") {
+                Some(Side::Left)
+            } else if i.name.contains("_r_") || i.name.contains("_rm") {
+                Some(Side::Right)
+            } else {
+                None
+            };
+            assert_eq!(i.side, side, "{}", i.name);
+        }
+        // The rig reads every lid's and brow's side.
+        assert!(
+            FAPS.iter()
+                .filter(|i| i.group.is_lid() || i.group == Group::BrowRaise)
+                .all(|i| i.side.is_some())
+        );
     }
 
     #[test]

@@ -18,7 +18,7 @@
 use std::path::Path;
 
 use crate::clip::Seconds;
-use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::error::{Error, Place, Result};
 use crate::motion::cue::{LAST_VISEME, VisemeCue};
 use crate::motion::fap::FapVector;
 use crate::motion::profile::Profiles;
@@ -392,16 +392,16 @@ pub fn resolve(
                 match table.get(&c.shape) {
                     Some(shape) => *shape,
                     None => {
-                        let known: Vec<&str> = table.keys().map(String::as_str).collect();
                         let what = if set == ShapeSet::Rhubarb {
-                            "Rhubarb"
+                            "Rhubarb mouth shape"
                         } else {
-                            "Preston Blair"
+                            "Preston Blair mouth shape"
                         };
-                        return Err(Error::bad(
+                        return Err(Error::unknown(
                             Place::new(file, c.place.clone()),
-                            format!("unknown {what} mouth shape {}", crate::error::quote(&c.shape)),
-                            unknown_name_hint(&c.shape, &known),
+                            what,
+                            &c.shape,
+                            table.keys().map(String::as_str),
                         ));
                     }
                 }

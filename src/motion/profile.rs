@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::error::{Error, Place, Result};
+use crate::face::Side;
 use crate::input::parse_toml;
-use crate::motion::fap::{Fap, FapVector, is_mouth};
+use crate::motion::fap::{Fap, FapVector, Group, is_mouth};
 use crate::motion::rig::RigParams;
 
 /// The expressions in the seed's order (docs/expressions.md); `sheet` and `profiles` list them so.
@@ -130,17 +131,12 @@ fn resolve_shape(name: &str, shape: &RawShape, file: &Path, visemes: &[Profile])
                 }
                 let x = finite(*x, file, &format!("{name}.{key}"))?;
                 match key.as_str() {
-                    "wide" => set_all(&mut v, &WIDE, x),
-                    "jaw" => v.set(OpenJaw, x),
+                    "wide" => set_all(&mut v, &faps(&[Group::Wide], None), x),
+                    "jaw" => v.set(Fap::OpenJaw, x),
                     other => {
                         let f = Fap::from_name(other).ok_or_else(|| {
-                            let mut known: Vec<&str> = visemes.iter().map(|p| p.name.as_str()).collect();
-                            known.extend(["wide", "jaw"]);
-                            Error::bad(
-                                place(),
-                                format!("unknown part {}", crate::error::quote(other)),
-                                unknown_name_hint(other, &known),
-                            )
+                            let known = visemes.iter().map(|p| p.name.as_str()).chain(["wide", "jaw"]);
+                            Error::unknown(place(), "part", other, known)
                         })?;
                         v.set(f, x);
                     }
@@ -210,21 +206,16 @@ struct States {
     raw: RawStates,
 }
 
-use Fap::*;
+/// The FAPs of `groups` on `side` (every side for `None`), from the FAP
+/// table (docs/faps.md).
+fn faps(groups: &[Group], side: Option<Side>) -> Vec<Fap> {
+    Fap::all()
+        .filter(|f| groups.contains(&f.group()) && (side.is_none() || f.info().side == side))
+        .collect()
+}
 
-const BROW_RAISE_L: [Fap; 3] = [RaiseLIEyebrow, RaiseLMEyebrow, RaiseLOEyebrow];
-const BROW_RAISE_R: [Fap; 3] = [RaiseRIEyebrow, RaiseRMEyebrow, RaiseROEyebrow];
-const LIDS_L: [Fap; 2] = [CloseTLEyelid, CloseBLEyelid];
-const LIDS_R: [Fap; 2] = [CloseTREyelid, CloseBREyelid];
-const WIDE: [Fap; 4] = [
-    StretchLCornerlip,
-    StretchRCornerlip,
-    StretchLCornerlipO,
-    StretchRCornerlipO,
-];
-const SMILE_L: [Fap; 2] = [RaiseLCornerlip, RaiseLCornerlipO];
-const SMILE_R: [Fap; 2] = [RaiseRCornerlip, RaiseRCornerlipO];
-const SNEER: [Fap; 4] = [LowerTLipLmO, LowerTLipRmO, RaiseBLipLmO, RaiseBLipRmO];
+const LEFT: Option<Side> = Some(Side::Left);
+const RIGHT: Option<Side> = Some(Side::Right);
 
 impl States {
     fn value(&self, group: &str, v: &StateOr, file: &Path, key: &str) -> Result<f32> {
@@ -237,22 +228,22 @@ impl States {
         match v {
             StateOr::Value(x) => finite(*x, file, key),
             StateOr::Name(n) => table.get(n).copied().ok_or_else(|| {
-                let known: Vec<&str> = table.keys().map(String::as_str).collect();
-                Error::bad(
+                Error::unknown(
                     Place::new(file, format!("key `{key}`")),
-                    format!("unknown {group} state {}", crate::error::quote(n)),
-                    unknown_name_hint(n, &known),
+                    &format!("{group} state"),
+                    n,
+                    table.keys().map(String::as_str),
                 )
             }),
         }
     }
     fn brow(&self, n: &str, file: &Path, key: &str) -> Result<&BrowState> {
         self.raw.brow.get(n).ok_or_else(|| {
-            let known: Vec<&str> = self.raw.brow.keys().map(String::as_str).collect();
-            Error::bad(
+            Error::unknown(
                 Place::new(file, format!("key `{key}`")),
-                format!("unknown brow state {}", crate::error::quote(n)),
-                unknown_name_hint(n, &known),
+                "brow state",
+                n,
+                self.raw.brow.keys().map(String::as_str),
             )
         })
     }
@@ -280,94 +271,64 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
     let mut v = FapVector::neutral();
     if let Some(m) = &raw.mouth {
         let vis = visemes.iter().find(|p| &p.name == m).ok_or_else(|| {
-            let known: Vec<&str> = visemes.iter().map(|p| p.name.as_str()).collect();
-            Error::bad(
+            Error::unknown(
                 Place::new(file, "key `mouth`"),
-                format!("unknown viseme {}", crate::error::quote(m)),
-                unknown_name_hint(m, &known),
+                "viseme",
+                m,
+                visemes.iter().map(|p| p.name.as_str()),
             )
         })?;
         for f in Fap::all().filter(|f| is_mouth(*f)) {
             v.set(f, vis.faps.get(f));
         }
     }
-    for (key, state, raises, squeeze) in [
-        (
-            "brow",
-            &raw.brow,
-            &[BROW_RAISE_L, BROW_RAISE_R][..],
-            &[SqueezeLEyebrow, SqueezeREyebrow][..],
-        ),
-        ("brow_left", &raw.brow_left, &[BROW_RAISE_L][..], &[SqueezeLEyebrow][..]),
-        (
-            "brow_right",
-            &raw.brow_right,
-            &[BROW_RAISE_R][..],
-            &[SqueezeREyebrow][..],
-        ),
+    use Group::*;
+    for (key, state, side) in [
+        ("brow", &raw.brow, None),
+        ("brow_left", &raw.brow_left, LEFT),
+        ("brow_right", &raw.brow_right, RIGHT),
     ] {
         if let Some(n) = state {
             let s = states.brow(n, file, key)?;
-            for r in raises {
-                set_all(&mut v, r, s.raise);
-            }
-            set_all(&mut v, squeeze, s.squeeze);
+            set_all(&mut v, &faps(&[BrowRaise], side), s.raise);
+            set_all(&mut v, &faps(&[BrowSqueeze], side), s.squeeze);
         }
     }
     if let Some(x) = raw.brow_raise {
-        let x = finite(x, file, "brow_raise")?;
-        set_all(&mut v, &BROW_RAISE_L, x);
-        set_all(&mut v, &BROW_RAISE_R, x);
+        set_all(&mut v, &faps(&[BrowRaise], None), finite(x, file, "brow_raise")?);
     }
     if let Some(x) = raw.brow_squeeze {
-        set_all(
-            &mut v,
-            &[SqueezeLEyebrow, SqueezeREyebrow],
-            finite(x, file, "brow_squeeze")?,
-        );
+        set_all(&mut v, &faps(&[BrowSqueeze], None), finite(x, file, "brow_squeeze")?);
     }
-    let groups: [(&str, &str, &Option<StateOr>, &[Fap]); 9] = [
+    let groups: [(&str, &str, &Option<StateOr>, Vec<Fap>); 9] = [
+        ("lids", "lids", &raw.lids, faps(&[UpperLid, LowerLid], None)),
+        ("lids", "lids_left", &raw.lids_left, faps(&[UpperLid, LowerLid], LEFT)),
         (
             "lids",
-            "lids",
-            &raw.lids,
-            &[CloseTLEyelid, CloseBLEyelid, CloseTREyelid, CloseBREyelid],
+            "lids_right",
+            &raw.lids_right,
+            faps(&[UpperLid, LowerLid], RIGHT),
         ),
-        ("lids", "lids_left", &raw.lids_left, &LIDS_L),
-        ("lids", "lids_right", &raw.lids_right, &LIDS_R),
-        ("lids", "lids_upper", &raw.lids_upper, &[CloseTLEyelid, CloseTREyelid]),
-        ("wide", "wide", &raw.wide, &WIDE),
-        (
-            "smile",
-            "smile",
-            &raw.smile,
-            &[RaiseLCornerlip, RaiseLCornerlipO, RaiseRCornerlip, RaiseRCornerlipO],
-        ),
-        ("smile", "smile_left", &raw.smile_left, &SMILE_L),
-        ("smile", "smile_right", &raw.smile_right, &SMILE_R),
-        ("sneer", "sneer", &raw.sneer, &SNEER),
+        ("lids", "lids_upper", &raw.lids_upper, faps(&[UpperLid], None)),
+        ("wide", "wide", &raw.wide, faps(&[Wide], None)),
+        ("smile", "smile", &raw.smile, faps(&[Smile], None)),
+        ("smile", "smile_left", &raw.smile_left, faps(&[Smile], LEFT)),
+        ("smile", "smile_right", &raw.smile_right, faps(&[Smile], RIGHT)),
+        ("sneer", "sneer", &raw.sneer, faps(&[Sneer], None)),
     ];
     for (group, key, state, faps) in groups {
         if let Some(s) = state {
-            set_all(&mut v, faps, states.value(group, s, file, key)?);
+            set_all(&mut v, &faps, states.value(group, s, file, key)?);
         }
     }
-    let numbers: [(&str, Option<f32>, &[Fap]); 3] = [
-        ("jaw", raw.jaw, &[OpenJaw]),
-        (
-            "upper_inner_lip",
-            raw.upper_inner_lip,
-            &[LowerTMidlip, LowerTLipLm, LowerTLipRm],
-        ),
-        (
-            "lower_inner_lip",
-            raw.lower_inner_lip,
-            &[RaiseBMidlip, RaiseBLipLm, RaiseBLipRm],
-        ),
+    let numbers: [(&str, Option<f32>, Vec<Fap>); 3] = [
+        ("jaw", raw.jaw, faps(&[Jaw], None)),
+        ("upper_inner_lip", raw.upper_inner_lip, faps(&[UpperInnerLip], None)),
+        ("lower_inner_lip", raw.lower_inner_lip, faps(&[LowerInnerLip], None)),
     ];
     for (key, x, faps) in numbers {
         if let Some(x) = x {
-            set_all(&mut v, faps, finite(x, file, key)?);
+            set_all(&mut v, &faps, finite(x, file, key)?);
         }
     }
     for (name, x) in &raw.set {
@@ -507,12 +468,7 @@ impl Profiles {
 }
 
 fn find<'a>(list: &'a [Profile], name: &str, place: Place, what: &str) -> Result<&'a Profile> {
-    list.iter().find(|p| p.name == name).ok_or_else(|| {
-        let known: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
-        Error::bad(
-            place,
-            format!("unknown {what} {}", crate::error::quote(name)),
-            unknown_name_hint(name, &known),
-        )
-    })
+    list.iter()
+        .find(|p| p.name == name)
+        .ok_or_else(|| Error::unknown(place, what, name, list.iter().map(|p| p.name.as_str())))
 }

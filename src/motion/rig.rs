@@ -9,8 +9,8 @@
 use glam::Vec2;
 use serde::Deserialize;
 
-use crate::face::{Face, LOWER_LIP, N_POINTS, UPPER_LIP};
-use crate::motion::fap::{Fap, FapVector};
+use crate::face::{Face, LOWER_LIP, N_POINTS, Side, UPPER_LIP, side_index};
+use crate::motion::fap::{Fap, FapVector, Group};
 
 /// The rig's constants. Defaults are docs/faps.md's; `profiles/rig.toml` records the
 /// tuned values and why they differ.
@@ -116,7 +116,31 @@ impl Moves {
     }
 }
 
-/// The posed positions of the 66 points for FAP values `v`.
+/// The corner points (inner, outer) of the subject's `side` eye: its lids
+/// close onto the line between them.
+fn eye_corners(side: Side) -> (u8, u8) {
+    match side {
+        Side::Left => (33, 36),
+        Side::Right => (27, 30),
+    }
+}
+
+/// What every rule group reads: the neutral face, the constants, the FAP
+/// values, and the face's points, units and axes.
+#[derive(Clone, Copy)]
+struct Rig<'a> {
+    face: &'a Face,
+    params: &'a RigParams,
+    v: &'a FapVector,
+    l: &'a crate::face::Landmarks,
+    u: &'a crate::face::Fapu,
+    up: Vec2,
+    horizontal: Vec2,
+}
+
+/// The posed positions of the 66 points for FAP values `v`: each rule group
+/// of docs/faps.md adds its displacements, in this order (the jaw's are kept
+/// apart, so the lower lip rides on the jaw on top of its own motion).
 pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] {
     let l = &face.landmarks;
     let u = &face.fapu;
@@ -125,21 +149,49 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
     let mut own = Moves([Vec2::ZERO; N_POINTS]);
     let mut jaw = Moves([Vec2::ZERO; N_POINTS]);
 
-    // Brow raise: up by v × k_brow × BRH of that brow.
-    let raises: [(Fap, &[u8], usize); 6] = [
-        (Fap::RaiseLIEyebrow, &[24, 25], 0),
-        (Fap::RaiseRIEyebrow, &[19, 20], 1),
-        (Fap::RaiseLMEyebrow, &[23, 26], 0),
-        (Fap::RaiseRMEyebrow, &[18, 21], 1),
-        (Fap::RaiseLOEyebrow, &[22], 0),
-        (Fap::RaiseROEyebrow, &[17], 1),
-    ];
-    for (fap, ids, side) in raises {
+    let r = Rig {
+        face,
+        params,
+        v,
+        l,
+        u,
+        up,
+        horizontal,
+    };
+    brow_raise(&r, &mut own);
+    brow_squeeze(&r, &mut own);
+    lids(&r, &mut own);
+    irises(&r, &mut own);
+    mouth_corners(&r, &mut own);
+    sneer(&r, &mut own);
+    inner_lips(&r, &mut own);
+    unnamed_lip_points(&r, &mut own);
+    open_jaw(&r, &mut jaw);
+    let mut out = *l.positions();
+    for (i, p) in out.iter_mut().enumerate() {
+        *p += own.0[i] + jaw.0[i];
+    }
+    out
+}
+
+fn brow_raise(r: &Rig, own: &mut Moves) {
+    let Rig { params, v, u, up, .. } = *r;
+    // Brow raise: its points (from the FAP table) up by v × k_brow × BRH of
+    // that brow.
+    for fap in Fap::in_group(Group::BrowRaise, None) {
+        let info = fap.info();
+        let side = side_index(info.side.expect("a brow FAP has a side"));
         let d = up * (v.delta(fap) * params.k_brow * u.brh[side]);
-        for &id in ids {
+        for &id in info.points {
             own.add(id, d);
         }
     }
+}
+
+fn brow_squeeze(r: &Rig, own: &mut Moves) {
+    let Rig {
+        face, v, l, horizontal, ..
+    } = *r;
     // Brow squeeze: the inner tip's distance to the midline becomes v × neutral;
     // the lower inner point moves with it.
     for (fap, tip, lower) in [(Fap::SqueezeLEyebrow, 24, 25), (Fap::SqueezeREyebrow, 19, 20)] {
@@ -147,24 +199,34 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         own.add(tip, d);
         own.add(lower, d);
     }
+}
+
+fn lids(r: &Rig, own: &mut Moves) {
+    let Rig { v, l, horizontal, .. } = *r;
     // Lids: p' = f + v (p − f), f = p projected on the eye's corner line. A lid
     // cannot close past shut, so v is clamped at 0.
-    let lids: [(Fap, [u8; 2], (u8, u8)); 4] = [
-        (Fap::CloseTLEyelid, [34, 35], (33, 36)),
-        (Fap::CloseTREyelid, [28, 29], (27, 30)),
-        (Fap::CloseBLEyelid, [37, 38], (33, 36)),
-        (Fap::CloseBREyelid, [31, 32], (27, 30)),
-    ];
-    for (fap, ids, (a, b)) in lids {
+    for fap in Fap::all().filter(|f| f.group().is_lid()) {
+        let info = fap.info();
+        let (a, b) = eye_corners(info.side.expect("a lid FAP has a side"));
         let delta = v.get(fap).max(0.0) - fap.neutral();
         let (a, b) = (l.get(a), l.get(b));
         let dir = (b - a).normalize_or(horizontal);
-        for id in ids {
+        for &id in info.points {
             let p = l.get(id);
             let f = a + dir * (p - a).dot(dir);
             own.add(id, (p - f) * delta);
         }
     }
+}
+
+fn irises(r: &Rig, own: &mut Moves) {
+    let Rig {
+        params,
+        v,
+        l,
+        horizontal,
+        ..
+    } = *r;
     // Irises follow the closing lids (rig.toml `iris_follow_lids`): a shut eye
     // brings both lids onto the corner line, and an iris point left above it
     // would turn its triangles over.
@@ -181,11 +243,23 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
             own.add(iris, (p - f) * (v_min - 1.0));
         }
     }
+}
+
+fn mouth_corners(r: &Rig, own: &mut Moves) {
+    let Rig {
+        face,
+        params,
+        v,
+        l,
+        u,
+        up,
+        horizontal,
+    } = *r;
     // Mouth: corners' horizontal offset from the mouth centre scales (WIDE) and
     // the corners lift (SMILE); mid points on that side follow by a share.
     let centre = face.axes.across((l.get(57) + l.get(65)) * 0.5);
-    type Side = (Fap, Fap, Fap, Fap, [u8; 2], [u8; 4], u8);
-    let sides: [Side; 2] = [
+    type MouthSide = (Fap, Fap, Fap, Fap, [u8; 2], [u8; 4], u8);
+    let sides: [MouthSide; 2] = [
         (
             Fap::StretchLCornerlip,
             Fap::StretchLCornerlipO,
@@ -221,6 +295,12 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         }
         own.add(cheek, lift * params.cheek_follow);
     }
+}
+
+fn sneer(r: &Rig, own: &mut Moves) {
+    let Rig {
+        params, v, l, u, up, ..
+    } = *r;
     // Sneer: away from its lip's centroid by (v − 0.5) × k_sneer × SNS of that point.
     let upper_c = l.mean(UPPER_LIP);
     let lower_c = l.mean(LOWER_LIP);
@@ -234,6 +314,10 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         let dir = (l.get(id) - c).normalize_or(up);
         own.add(id, dir * (v.delta(fap) * params.k_sneer * u.sns[k]));
     }
+}
+
+fn inner_lips(r: &Rig, own: &mut Moves) {
+    let Rig { params, v, u, up, .. } = *r;
     // Inner lips: the upper moves down, the lower up, by (v − 1) × k_lip × LIPS.
     // The outer mid point beside a side point (52 by 58, 54 by 56, 60 by 66,
     // 62 by 64) follows by `inner_follow`, so the lip keeps its thickness.
@@ -252,12 +336,20 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
             own.add(o, m * params.inner_follow);
         }
     }
+}
+
+fn unnamed_lip_points(r: &Rig, own: &mut Moves) {
+    let Rig { up, .. } = *r;
     // Outer mid points 53 and 61 follow their lip neighbours and the inner mid
     // point next to them (docs/faps.md, unnamed points).
     for (id, a, b, inner) in [(53, 52, 54, 57), (61, 60, 62, 65)] {
         let d = (own.get(a) + own.get(b)) * 0.5 + up * own.get(inner).dot(up);
         own.add(id, d);
     }
+}
+
+fn open_jaw(r: &Rig, jaw: &mut Moves) {
+    let Rig { params, v, u, up, .. } = *r;
     // Jaw: the chin drops by v × MNS; the contour and the lower lip ride on it.
     let drop = -up * (v.delta(Fap::OpenJaw) * u.mns);
     let weights: [(&[u8], f32); 6] = [
@@ -273,9 +365,4 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
             jaw.add(id, drop * w);
         }
     }
-    let mut out = *l.positions();
-    for (i, p) in out.iter_mut().enumerate() {
-        *p += own.0[i] + jaw.0[i];
-    }
-    out
 }

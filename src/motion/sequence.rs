@@ -25,15 +25,8 @@ pub const BLINK_OPEN: Seconds = 0.15;
 /// FAPs a viseme owns while active: jaw, inner lips, WIDE and SNEER. The
 /// smile stays with the expression.
 pub fn viseme_owns(f: Fap) -> bool {
-    matches!(f.number(), 3..=11 | 53..=58)
+    f.group().viseme_owns()
 }
-
-const LIDS: [Fap; 4] = [
-    Fap::CloseTLEyelid,
-    Fap::CloseTREyelid,
-    Fap::CloseBLEyelid,
-    Fap::CloseBREyelid,
-];
 
 /// A timeline ready to be sampled.
 pub struct Sequence {
@@ -221,7 +214,7 @@ impl Sequence {
             let i = self.blinks.partition_point(|&s| s <= t);
             let closure = i.checked_sub(1).map_or(0.0, |k| blink_closure(self.blinks[k], t));
             if closure > 0.0 {
-                for f in LIDS {
+                for f in Fap::all().filter(|f| f.group().is_lid()) {
                     v.set(f, v.get(f) * (1.0 - closure as f32));
                 }
             }

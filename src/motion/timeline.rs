@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 pub use crate::clip::{Format, GIF_MAX_FPS, Repeat, Seconds};
-use crate::error::{Error, Place, Result, unknown_name_hint};
+use crate::error::{Error, Place, Result};
 use crate::input::{parse_json, parse_toml};
 pub use crate::motion::cue::{LAST_VISEME, VisemeCue};
 use crate::motion::ease::{self, Ease};
@@ -378,12 +378,11 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             None => Ease::Linear,
             Some(name) => Ease::parse(name).ok_or_else(|| {
                 let known = ease::names();
-                let known: Vec<&str> = known.iter().map(String::as_str).collect();
-                bad(
-                    file,
-                    format!("{place}.ease"),
-                    format!("unknown easing {}", crate::error::quote(name)),
-                    unknown_name_hint(name, &known),
+                Error::unknown(
+                    Place::new(file, format!("{place}.ease")),
+                    "easing",
+                    name,
+                    known.iter().map(String::as_str),
                 )
             })?,
         };
@@ -391,7 +390,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         let mut sets_lids = false;
         for (name, value) in &k.set {
             let fap = faps.set_named(name, *value, Place::new(file, format!("{place}.set.{name}")))?;
-            sets_lids |= (19..=22).contains(&fap.number());
+            sets_lids |= fap.group().is_lid();
         }
         keys.push(Key {
             at,
