@@ -94,8 +94,10 @@
 //! folder.
 #![forbid(unsafe_code)]
 
+pub mod bench;
 pub mod cancel;
 pub mod clip;
+pub mod commands;
 pub mod encode;
 pub mod error;
 pub mod face;

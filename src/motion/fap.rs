@@ -383,6 +383,22 @@ impl FapVector {
         Ok(fap)
     }
 
+    /// Applies a `NAME=VALUE` setting (as `--set` takes it); `place` names
+    /// where it was written.
+    pub fn apply_setting(&mut self, setting: &str, place: Place) -> Result<Fap> {
+        let Some((name, value)) = setting.split_once('=') else {
+            return Err(Error::bad(place, "expected NAME=VALUE", "e.g. --set open_jaw=0.5"));
+        };
+        let v: f64 = value.trim().parse().map_err(|_| {
+            Error::bad(
+                place.clone(),
+                format!("{} is not a finite number", crate::error::quote(value)),
+                "e.g. --set open_jaw=0.5",
+            )
+        })?;
+        self.set_named(name, v, place)
+    }
+
     /// The FAPs that differ from neutral, with their values.
     pub fn non_neutral(&self) -> impl Iterator<Item = (Fap, f32)> + '_ {
         Fap::all().filter(|f| self.delta(*f) != 0.0).map(|f| (f, self.get(f)))

@@ -1,0 +1,221 @@
+//! The command line: clap's definitions of every command, flag and help
+//! text, and nothing else (the commands are `mien::commands`).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "mien",
+    version,
+    about = "Make one face picture talk and emote (MPEG-4 FAPs + mesh warp).",
+    after_help = "Examples:\n  \
+      mien render  timelines/hello.toml                      # → out/hello.gif\n  \
+      mien sheet   --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
+      mien still   --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
+      mien still   --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
+      mien inspect --face me.jpg --landmarks me.pts -o out/me-points.png\n  \
+      mien profiles\n  \
+      mien bench\n\n\
+    Exit status: 0 done, 1 an error in the input or while writing (the message \
+    says where and what to do), 2 a command-line usage error, 128+N stopped by \
+    signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP) with nothing written."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// Resource limits (defaults far beyond any sticker; `mien::limits`).
+#[derive(Args)]
+pub struct LimitArgs {
+    /// Largest input picture, in pixels.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.image_pixels)]
+    pub max_image_pixels: u64,
+    /// Widest or tallest input picture, in pixels (at most 32767).
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.image_side)]
+    pub max_image_side: u32,
+    /// Most frames a clip may have.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.frames)]
+    pub max_frames: u64,
+    /// Widest rendered clip, in pixels.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.output_side)]
+    pub max_size: u32,
+    /// Largest text input (timeline, landmarks, lip-sync, profile), in bytes.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.text_bytes)]
+    pub max_input_bytes: u64,
+    /// Largest picture or WAV file, in bytes.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.media_bytes)]
+    pub max_media_bytes: u64,
+    /// Most keys, visemes and lip-sync cues in one timeline.
+    #[arg(long, global = true, value_name = "N", default_value_t = DEFAULT_LIMITS.events)]
+    pub max_events: u64,
+}
+
+pub const DEFAULT_LIMITS: mien::limits::Limits = mien::limits::Limits::DEFAULT;
+
+impl LimitArgs {
+    pub fn limits(&self) -> mien::limits::Limits {
+        mien::limits::Limits {
+            image_pixels: self.max_image_pixels,
+            image_side: self.max_image_side,
+            frames: self.max_frames,
+            output_side: self.max_size,
+            text_bytes: self.max_input_bytes,
+            media_bytes: self.max_media_bytes,
+            events: self.max_events,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a timeline (expression keys, visemes, blinks) to a GIF, APNG or PNG frames.
+    #[command(after_help = "Examples:\n  \
+      mien render timelines/hello.toml\n  \
+      mien render timelines/emoticons.toml -o out/tour.png --size 256\n  \
+      mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
+      mien render timelines/hello.toml --check\n  \
+      mien render timelines/talk.toml --lipsync speech.tsv    # Rhubarb Lip Sync output\n  \
+      mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
+    Render(RenderArgs),
+    /// Render one expression profile or viseme as a PNG still.
+    Still(StillArgs),
+    /// Render every profile and viseme on one labelled grid.
+    Sheet(SheetArgs),
+    /// Draw the points, their IDs and the mesh over the face; print the FAPU.
+    Inspect(InspectArgs),
+    /// List the profiles, visemes and FAP names.
+    Profiles(ProfilesArg),
+    /// Measure warp speed (frames per second) on the built-in sample face.
+    Bench(BenchArgs),
+    /// Draw the sample cartoon face and its landmarks (faces/sample.*).
+    SampleFace {
+        /// Folder to write sample.png and sample.json into.
+        #[arg(long, default_value = "faces")]
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// The timeline (.toml or .json); paths in it are relative to it.
+    pub timeline: PathBuf,
+    /// Output: .gif, .png (APNG) or a folder ending in / (PNG frames).
+    /// Default: the timeline's `output`, else out/<timeline name>.gif.
+    #[arg(short, long)]
+    pub output: Option<String>,
+    /// Square output of N×N pixels, framed on the face.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub size: Option<u32>,
+    /// Frames per second (GIF: at most 50).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub fps: Option<f64>,
+    /// Drive the mouth from a lip-sync file: Rhubarb (.tsv/.json/.xml),
+    /// Papagayo/Moho (.dat) or a `time viseme` script; replaces the
+    /// timeline's `lipsync.file`.
+    #[arg(long, value_name = "FILE")]
+    pub lipsync: Option<PathBuf>,
+    /// Open the jaw by the loudness of a WAV recording (lip-flap).
+    #[arg(long, value_name = "WAV")]
+    pub audio: Option<PathBuf>,
+    /// Check the timeline and its face, render nothing.
+    #[arg(long)]
+    pub check: bool,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct FaceArgs {
+    /// The face picture (PNG or JPEG; alpha is kept).
+    #[arg(long)]
+    pub face: PathBuf,
+    /// Its feature points: iBUG 68-point .pts, or mien FDP .json.
+    #[arg(long)]
+    pub landmarks: PathBuf,
+    /// The picture is a mirror image (the subject's right eye on the image's
+    /// right); without it, such points are refused as left/right swapped.
+    #[arg(long)]
+    pub mirrored: bool,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct ProfilesArg {
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct StillArgs {
+    #[command(flatten)]
+    pub face: FaceArgs,
+    /// Expression profile (see `mien profiles`).
+    #[arg(long, conflicts_with = "viseme")]
+    pub profile: Option<String>,
+    /// 0 = neutral, 1 = the profile, above 1 exaggerates, below 0 inverts.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub amount: f32,
+    /// Viseme: mm, eh, ah or oh.
+    #[arg(long)]
+    pub viseme: Option<String>,
+    /// Set a FAP by its seed name or number, e.g. open_jaw=0.5 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Output picture: .png (keeps transparency) or .jpg.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct SheetArgs {
+    #[command(flatten)]
+    pub face: FaceArgs,
+    /// Output picture: .png or .jpg.
+    #[arg(short, long, default_value = "out/sheet.png")]
+    pub output: PathBuf,
+    /// Tile width in pixels (16 to 1024).
+    #[arg(long, default_value_t = 256)]
+    pub tile: u32,
+    /// Amount every profile is rendered at.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub amount: f32,
+}
+
+#[derive(Args)]
+pub struct InspectArgs {
+    #[command(flatten)]
+    pub face: FaceArgs,
+    /// Output picture: .png or .jpg.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Frames to time per run.
+    #[arg(long, default_value_t = 200)]
+    pub frames: usize,
+}
+
+impl FaceArgs {
+    /// The face files as the library takes them.
+    pub fn files(&self) -> mien::commands::FaceFiles {
+        mien::commands::FaceFiles {
+            face: self.face.clone(),
+            landmarks: self.landmarks.clone(),
+            mirrored: self.mirrored,
+        }
+    }
+}

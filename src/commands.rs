@@ -1,0 +1,210 @@
+//! The commands of the `mien` binary as library calls: each takes plain
+//! options (what the command line parsed) and returns what there is to
+//! write or print, so `main.rs` only parses arguments, shows progress and
+//! prints. A front end other than the command line (the studio) calls the
+//! same functions.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+
+use crate::Subject;
+use crate::error::{Error, Place, Result};
+use crate::face::{FdpFile, N_POINTS};
+use crate::limits::{Limits, MAX_TILE};
+use crate::motion::fap::{Fap, FapVector};
+use crate::motion::profile::Profiles;
+use crate::motion::timeline::Timeline;
+use crate::picture::mesh::Limited;
+use crate::render::Summary;
+
+/// A face picture and its landmark file, as a command names them.
+#[derive(Debug, Clone)]
+pub struct FaceFiles {
+    pub face: PathBuf,
+    pub landmarks: PathBuf,
+    /// The picture is a mirror image (docs/points.md).
+    pub mirrored: bool,
+}
+
+impl FaceFiles {
+    /// Loads and validates them into a [`Subject`]; stops here if a signal
+    /// came while they were read.
+    pub fn load(&self, limits: &Limits) -> Result<Subject> {
+        let (image, mut landmarks) = crate::load_face_files(&self.face, &self.landmarks, limits)?;
+        if self.mirrored {
+            landmarks.set_mirrored(true);
+        }
+        let subject = Subject::new(image, landmarks, &self.face, &self.landmarks)?;
+        crate::cancel::check()?;
+        Ok(subject)
+    }
+}
+
+/// The profiles in `dir`, or the built-in ones.
+pub fn load_profiles(dir: Option<&Path>, limits: &Limits) -> Result<Profiles> {
+    match dir {
+        Some(d) => Profiles::load_dir_within(d, limits),
+        None => Profiles::builtin(),
+    }
+}
+
+/// What a still shows: a profile or a viseme at an amount, then `NAME=VALUE`
+/// settings.
+#[derive(Debug, Clone, Default)]
+pub struct Pose {
+    pub profile: Option<String>,
+    pub viseme: Option<String>,
+    pub amount: f32,
+    pub set: Vec<String>,
+}
+
+fn finite_amount(flag: &str, amount: f32) -> Result<()> {
+    if amount.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::bad(
+            Place::new(flag, ""),
+            format!("{amount} is not a finite number"),
+            "0 = neutral, 1 = the profile, above 1 exaggerates",
+        ))
+    }
+}
+
+impl Pose {
+    /// The FAP vector it names.
+    pub fn faps(&self, profiles: &Profiles) -> Result<FapVector> {
+        finite_amount("--amount", self.amount)?;
+        let mut faps = match (&self.profile, &self.viseme) {
+            (Some(p), _) => profiles
+                .expression(p, Place::new("--profile", ""))?
+                .faps
+                .scaled(self.amount),
+            (None, Some(v)) => profiles.viseme(v, Place::new("--viseme", ""))?.faps.scaled(self.amount),
+            (None, None) if !self.set.is_empty() => FapVector::neutral(),
+            (None, None) => {
+                return Err(Error::bad(
+                    Place::new("mien still", ""),
+                    "no pose given",
+                    "give --profile NAME, --viseme V or --set NAME=VALUE (see `mien profiles`)",
+                ));
+            }
+        };
+        for s in &self.set {
+            faps.apply_setting(s, Place::new("--set", s.clone()))?;
+        }
+        Ok(faps)
+    }
+}
+
+/// `mien still`: the posed frame, and whether the fold guard held it back.
+pub fn still(subject: &Subject, profiles: &Profiles, pose: &Pose) -> Result<(RgbaImage, Limited)> {
+    let faps = pose.faps(profiles)?;
+    let (img, limited) = subject.render(&profiles.rig, &faps);
+    crate::cancel::check()?;
+    Ok((img, limited))
+}
+
+/// Checks `mien sheet`'s options before any work.
+pub fn check_sheet_options(tile: u32, amount: f32) -> Result<()> {
+    if !(16..=MAX_TILE).contains(&tile) {
+        return Err(Error::bad(
+            Place::new(format!("--tile {tile}"), ""),
+            format!("tiles are 16 to {MAX_TILE} pixels wide (the sheet is six tiles a row)"),
+            "e.g. --tile 256",
+        ));
+    }
+    finite_amount("--amount", amount)
+}
+
+/// `mien inspect`'s report: the FAPU, the derived points and the mesh size.
+pub fn inspect_report(subject: &Subject) -> String {
+    let mut r = String::new();
+    let _ = writeln!(r, "FAPU of {} (pixels):", subject.files().1.display());
+    for (name, value, points) in subject.face().fapu().table() {
+        let _ = writeln!(r, "  {name:<12} {value:8.2}   {points}");
+    }
+    let derived: Vec<String> = (1..=N_POINTS as u8)
+        .filter(|&id| subject.face().landmarks().is_derived(id))
+        .map(|id| id.to_string())
+        .collect();
+    let derived = if derived.is_empty() {
+        "none".into()
+    } else {
+        derived.join(", ")
+    };
+    let _ = writeln!(r, "derived points: {derived}");
+    let _ = write!(
+        r,
+        "mesh: {} vertices, {} triangles",
+        subject.mesh().vertices().len(),
+        subject.mesh().triangles().len()
+    );
+    r
+}
+
+/// `mien profiles`: the expressions, visemes and FAPs.
+pub fn profiles_listing(p: &Profiles) -> String {
+    let mut r = String::from("Expressions:\n");
+    for e in &p.expressions {
+        let _ = writeln!(r, "  {:<15} {}", e.name, e.description);
+    }
+    r += "Visemes:\n";
+    for v in &p.visemes {
+        let _ = writeln!(r, "  {:<15} {}", v.name, v.description);
+    }
+    r += "FAPs (name, number, neutral, range):";
+    for f in Fap::all() {
+        let i = f.info();
+        let range = i.range.map_or("-".to_string(), |(a, b)| format!("[{a}, {b}]"));
+        let _ = write!(r, "\n  {:<22} F{:<3} {:<5} {range}", i.name, i.number, i.neutral);
+    }
+    r
+}
+
+/// `mien render --check`: loads the face too (validating the picture and its
+/// points) and says what the render would make.
+pub fn check_report(tl: &Timeline) -> Result<String> {
+    let subject = crate::render::load_subject(tl)?;
+    let (w, h) = subject.image().dimensions();
+    Ok(format!(
+        "{}: ok — {} frames at {} fps ({:.2} s), {w}×{h}, {} keys, {} visemes → {}",
+        tl.file().display(),
+        tl.frame_count(),
+        tl.fps(),
+        tl.duration(),
+        tl.keys().len(),
+        tl.visemes().len(),
+        tl.output().display()
+    ))
+}
+
+/// The line that ends a render.
+pub fn summary_line(tl: &Timeline, s: &Summary) -> String {
+    format!(
+        "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
+         (frames {:.0}/s, encoding {:.0}/s){}",
+        tl.output().display(),
+        s.frames,
+        s.width,
+        s.height,
+        tl.duration(),
+        s.bytes as f64 / 1024.0,
+        s.total_seconds,
+        s.frames as f64 / s.render_seconds.max(1e-9),
+        s.frames as f64 / s.encode_seconds.max(1e-9),
+        s.note.as_ref().map(|n| format!("; {n}")).unwrap_or_default(),
+    )
+}
+
+/// `mien sample-face`: draws the sample face and writes `sample.png` and
+/// `sample.json` into `dir`.
+pub fn write_sample_face(dir: &Path) -> Result<()> {
+    use crate::sample;
+    let l = sample::landmarks();
+    let json = serde_json::to_string_pretty(&FdpFile::from_landmarks(&l, sample::SIZE, sample::SIZE))
+        .expect("an FDP file serialises");
+    crate::encode::write::write_image(&dir.join("sample.png"), &sample::draw())?;
+    crate::encode::write::write_atomic(&dir.join("sample.json"), (json + "\n").as_bytes())
+}
