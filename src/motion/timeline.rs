@@ -255,6 +255,64 @@ fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
 
 fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -> Result<Timeline> {
     let dir = file.parent().unwrap_or(Path::new(""));
+    let (fps, fps_place) = resolve_fps(&raw, file, ov)?;
+    let size = resolve_size(&raw, file, ov)?;
+    let repeat = resolve_repeat(&raw, file)?;
+    let (output, format) = resolve_output(&raw, file, dir, ov)?;
+    if format == Format::Gif && fps > GIF_MAX_FPS {
+        return Err(bad(
+            file,
+            fps_place,
+            format!("{fps} fps is more than a GIF can show ({GIF_MAX_FPS} at most: its delays are whole 1/100 s)"),
+            "lower fps, or write an APNG (.png)",
+        ));
+    }
+    let blink = resolve_blink(&raw, file)?;
+    ov.limits
+        .check_events(file, "keys and visemes", raw.keys.len() + raw.visemes.len())?;
+    let keys = resolve_keys(&raw.keys, file, profiles)?;
+    let mut visemes = resolve_visemes(&raw.visemes, file, profiles)?;
+    let tracks = load_tracks(raw.lipsync.as_ref(), file, dir, profiles, ov, &mut visemes)?;
+    if keys.is_empty() && visemes.is_empty() && tracks.flap.is_none() {
+        return Err(bad(
+            file,
+            "",
+            "no [[keys]] and no [[visemes]]: nothing to animate",
+            "add at least one key, e.g. [[keys]] at = 0.0 expression = \"smile\"",
+        ));
+    }
+    let duration = resolve_duration(raw.duration, file, &keys, &visemes, &tracks)?;
+    if (duration * fps).round() < 1.0 {
+        return Err(bad(
+            file,
+            "key `duration`",
+            format!("{duration} s at {fps} fps is not one frame"),
+            "make the clip longer",
+        ));
+    }
+    ov.limits.check_frames(file, (duration * fps).round())?;
+    Ok(Timeline {
+        file: file.to_path_buf(),
+        face: dir.join(&raw.face),
+        landmarks: dir.join(&raw.landmarks),
+        mirrored: raw.mirrored,
+        fps,
+        duration,
+        size,
+        repeat,
+        output,
+        format,
+        blink,
+        keys,
+        visemes,
+        flap: tracks.flap,
+        flap_mouth: profiles.viseme("ah", Place::new(file, "lip-flap"))?.faps,
+        limits: ov.limits,
+    })
+}
+
+/// The frame rate (the command line's over the file's) and where it was set.
+fn resolve_fps(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<(f64, &'static str)> {
     let fps = ov.fps.or(raw.fps).unwrap_or(25.0);
     let fps_place = if ov.fps.is_some() { "--fps" } else { "key `fps`" };
     if !(fps.is_finite() && fps > 0.0) {
@@ -265,6 +323,10 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "e.g. fps = 25",
         ));
     }
+    Ok((fps, fps_place))
+}
+
+fn resolve_size(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<Option<u32>> {
     let size = ov.size.or(raw.size);
     if let Some(s) = size {
         let at = if ov.size.is_some() { "--size" } else { "key `size`" };
@@ -278,7 +340,11 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         }
         ov.limits.check_side(file, at, s)?;
     }
-    let repeat = match raw.looping {
+    Ok(size)
+}
+
+fn resolve_repeat(raw: &RawTimeline, file: &Path) -> Result<Repeat> {
+    Ok(match raw.looping {
         None | Some(RawLoop::Forever(true)) => Repeat::Forever,
         Some(RawLoop::Forever(false)) => Repeat::Once,
         Some(RawLoop::Count(n)) if (0..=u16::MAX as i64).contains(&n) => {
@@ -296,7 +362,12 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
                 "write true, false or 0..65535",
             ));
         }
-    };
+    })
+}
+
+/// The output path and its format: `-o` anywhere, a timeline's own
+/// `output` only inside its folder, else `out/<name>.gif`.
+fn resolve_output(raw: &RawTimeline, file: &Path, dir: &Path, ov: &Overrides) -> Result<(PathBuf, Format)> {
     let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("mien");
     let (output, written) = match (&ov.output, &raw.output) {
         (Some(o), _) => (PathBuf::from(o), o.clone()),
@@ -328,15 +399,11 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "end it in .gif, .png (APNG) or / (a folder of PNG frames)",
         )
     })?;
-    if format == Format::Gif && fps > GIF_MAX_FPS {
-        return Err(bad(
-            file,
-            fps_place,
-            format!("{fps} fps is more than a GIF can show ({GIF_MAX_FPS} at most: its delays are whole 1/100 s)"),
-            "lower fps, or write an APNG (.png)",
-        ));
-    }
-    let blink = match raw.blink {
+    Ok((output, format))
+}
+
+fn resolve_blink(raw: &RawTimeline, file: &Path) -> Result<Option<Blink>> {
+    Ok(match &raw.blink {
         Some(b) if b.every.is_finite() && b.every >= 0.5 => Some(Blink {
             every: b.every,
             seed: b.seed,
@@ -350,11 +417,13 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             ));
         }
         None => None,
-    };
-    ov.limits
-        .check_events(file, "keys and visemes", raw.keys.len() + raw.visemes.len())?;
-    let mut keys = Vec::with_capacity(raw.keys.len());
-    for (i, k) in raw.keys.iter().enumerate() {
+    })
+}
+
+/// Expression keys, in time order, resolved to FAP vectors.
+fn resolve_keys(raw: &[RawKey], file: &Path, profiles: &Profiles) -> Result<Vec<Key>> {
+    let mut keys = Vec::with_capacity(raw.len());
+    for (i, k) in raw.iter().enumerate() {
         let at_s = format!("keys[{i}]");
         let at = finite_time(k.at, file, &format!("{at_s}.at"))?;
         let place = format!("{at_s} (at {at} s)");
@@ -399,8 +468,13 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             sets_lids,
         });
     }
-    let mut visemes: Vec<VisemeCue> = Vec::with_capacity(raw.visemes.len());
-    for (i, v) in raw.visemes.iter().enumerate() {
+    Ok(keys)
+}
+
+/// Typed visemes, in time order; each lasts its `duration`, or to the next.
+fn resolve_visemes(raw: &[RawViseme], file: &Path, profiles: &Profiles) -> Result<Vec<VisemeCue>> {
+    let mut visemes: Vec<VisemeCue> = Vec::with_capacity(raw.len());
+    for (i, v) in raw.iter().enumerate() {
         let at = finite_time(v.at, file, &format!("visemes[{i}].at"))?;
         let place = format!("visemes[{i}] (at {at} s)");
         if let Some(prev) = visemes.last()
@@ -426,13 +500,32 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
                     "",
                 ));
             }
-            None => raw.visemes.get(i + 1).map_or(at + LAST_VISEME, |next| next.at.max(at)),
+            None => raw.get(i + 1).map_or(at + LAST_VISEME, |next| next.at.max(at)),
         };
         visemes.push(VisemeCue { at, end, faps });
     }
-    // Lip-sync: cue times kept exactly, shifted by `offset`; the clip lasts
-    // at least to the last cue (and to the end of a recording).
-    let lip = raw.lipsync.as_ref();
+    Ok(visemes)
+}
+
+/// What a lip-sync file and a recording added.
+struct Tracks {
+    /// A lip-sync file or a recording drives the mouth (then the clip is
+    /// never cut short of it).
+    any: bool,
+    flap: Option<crate::motion::audio::Flap>,
+}
+
+/// Reads the lip-sync file and the recording (the command line's over the
+/// file's): cue times kept exactly, shifted by `offset`; the cues join
+/// `visemes` in time order. The only file I/O of a timeline's resolution.
+fn load_tracks(
+    lip: Option<&RawLipsync>,
+    file: &Path,
+    dir: &Path,
+    profiles: &Profiles,
+    ov: &Overrides,
+    visemes: &mut Vec<VisemeCue>,
+) -> Result<Tracks> {
     let offset = lip.map_or(0.0, |l| l.offset);
     if !offset.is_finite() {
         return Err(bad(
@@ -469,23 +562,31 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         Some(path) => Some(crate::motion::audio::load_wav(path, offset, &ov.limits)?),
         None => None,
     };
-    if keys.is_empty() && visemes.is_empty() && flap.is_none() {
-        return Err(bad(
-            file,
-            "",
-            "no [[keys]] and no [[visemes]]: nothing to animate",
-            "add at least one key, e.g. [[keys]] at = 0.0 expression = \"smile\"",
-        ));
-    }
+    Ok(Tracks {
+        any: lip_file.is_some() || audio_file.is_some(),
+        flap,
+    })
+}
+
+/// The clip's length: `duration`, never shorter than a lip-sync track, or
+/// the last event's end + [`TAIL`].
+fn resolve_duration(
+    duration: Option<f64>,
+    file: &Path,
+    keys: &[Key],
+    visemes: &[VisemeCue],
+    tracks: &Tracks,
+) -> Result<Seconds> {
+    let flap = &tracks.flap;
     let last_event = keys
         .iter()
         .map(|k| k.at)
         .chain(visemes.iter().map(|v| v.end))
         .chain(flap.as_ref().map(|f| f.end()))
         .fold(0.0, f64::max);
-    let duration = match raw.duration {
+    Ok(match duration {
         // A lip-sync track is never cut short by a shorter `duration`.
-        Some(d) if d.is_finite() && d > 0.0 && (lip_file.is_some() || audio_file.is_some()) => d
+        Some(d) if d.is_finite() && d > 0.0 && tracks.any => d
             .max(visemes.last().map_or(0.0, |v| v.end))
             .max(flap.as_ref().map_or(0.0, |f| f.end())),
         Some(d) if d.is_finite() && d > 0.0 => d,
@@ -498,32 +599,5 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             ));
         }
         None => last_event + TAIL,
-    };
-    if (duration * fps).round() < 1.0 {
-        return Err(bad(
-            file,
-            "key `duration`",
-            format!("{duration} s at {fps} fps is not one frame"),
-            "make the clip longer",
-        ));
-    }
-    ov.limits.check_frames(file, (duration * fps).round())?;
-    Ok(Timeline {
-        file: file.to_path_buf(),
-        face: dir.join(&raw.face),
-        landmarks: dir.join(&raw.landmarks),
-        mirrored: raw.mirrored,
-        fps,
-        duration,
-        size,
-        repeat,
-        output,
-        format,
-        blink,
-        keys,
-        visemes,
-        flap,
-        flap_mouth: profiles.viseme("ah", Place::new(file, "lip-flap"))?.faps,
-        limits: ov.limits,
     })
 }
