@@ -241,128 +241,14 @@ impl Face {
     /// Validates `landmarks` against an image of `width` × `height`; `file` names
     /// the landmark file in errors.
     pub fn new(mut landmarks: Landmarks, width: u32, height: u32, file: &Path) -> Result<Face> {
-        let bad = |at: String, what: String, hint: &str| Err(Error::bad(Place::new(file, at), what, hint));
-        for id in 1..=N_POINTS as u8 {
-            let p = landmarks.get(id);
-            if !p.is_finite() {
-                return bad(format!("point {id}"), "coordinates are not finite numbers".into(), "");
-            }
-            if p.x < 0.0 || p.y < 0.0 || p.x > width as f32 || p.y > height as f32 {
-                return bad(
-                    format!("point {id}"),
-                    format!("({:.1}, {:.1}) lies outside the {width}×{height} image", p.x, p.y),
-                    "check that the landmarks belong to this image (and its size/scale)",
-                );
-            }
-        }
-        for a in 1..=N_POINTS as u8 {
-            for b in a + 1..=N_POINTS as u8 {
-                if MAY_COINCIDE.contains(&(a, b)) {
-                    continue;
-                }
-                if landmarks.get(a).distance(landmarks.get(b)) < 0.05 {
-                    return bad(
-                        format!("points {a} and {b}"),
-                        format!("both lie at ({:.1}, {:.1})", landmarks.get(a).x, landmarks.get(a).y),
-                        "each feature point needs its own position; only the lip corners (51/59, 55/63) and the inner lip lines may coincide",
-                    );
-                }
-            }
-        }
+        let bad = |at: String, what: String, hint: &str| Error::bad(Place::new(file, at), what, hint);
+        check_placed(&landmarks, width, height).map_err(|(at, what, hint)| bad(at, what, hint))?;
         let axes = Axes::from_landmarks(&landmarks);
-        // Landmark tools often draw a closed mouth's inner lines crossed by a
-        // pixel (the lower above the upper). Such a pair is the same closed
-        // seam: put both on their midpoint, so opening the mouth opens it.
-        for (a, b) in [(56, 64), (57, 65), (58, 66)] {
-            let (pa, pb) = (landmarks.get(a), landmarks.get(b));
-            if (pa - pb).dot(axes.up) < 0.0 {
-                landmarks.set(a, (pa + pb) * 0.5);
-                landmarks.set(b, (pa + pb) * 0.5);
-            }
-        }
+        close_crossed_seams(&mut landmarks, &axes);
         let fapu = Fapu::measure(&landmarks);
-        let l = &landmarks;
-        // Units must be positive (docs/fapu.md). A unit under a tenth of a pixel
-        // cannot drive a visible motion even on a 16-pixel sticker and means
-        // points were swapped or collapsed.
-        for (name, value, points) in fapu.table() {
-            if value.is_nan() || value < MIN_UNIT {
-                return bad(
-                    format!("points {points}"),
-                    format!("the unit {name} is {value:.2} px, too small to animate"),
-                    "the points that measure it coincide or are out of order; check the layout in docs/points.md",
-                );
-            }
-        }
-        // Order checks, along the face's own axes.
-        let up = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.up);
-        let across = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.horizontal);
-        let checks: [(bool, &str, &str); 8] = [
-            (
-                up(28, 32) > 0.0 && up(29, 31) > 0.0,
-                "points 28,29 / 31,32",
-                "the right upper lid is not above the lower lid",
-            ),
-            (
-                up(34, 38) > 0.0 && up(35, 37) > 0.0,
-                "points 34,35 / 37,38",
-                "the left upper lid is not above the lower lid",
-            ),
-            (
-                up(18, 28) > 0.0 && up(23, 35) > 0.0,
-                "points 18 / 28, 23 / 35",
-                "a brow is not above its eye",
-            ),
-            (
-                up(44, 57) > 0.0,
-                "points 44 / 57",
-                "the nose base is not above the mouth",
-            ),
-            (
-                up(53, 61) > 0.0,
-                "points 53 / 61",
-                "the upper lip is not above the lower lip",
-            ),
-            (up(61, 9) > 0.0, "points 61 / 9", "the chin is not below the mouth"),
-            (
-                across(55, 51) > 0.0,
-                "points 51 / 55",
-                "the mouth corners are swapped (51 is the subject's right corner, on the image's left)",
-            ),
-            (
-                across(24, 19) > 0.0 && across(36, 27) > 0.0,
-                "points 19 / 24, 27 / 36",
-                "left and right features are swapped",
-            ),
-        ];
-        for (ok, at, what) in checks {
-            if !ok {
-                return bad(at.into(), what.into(), "see the point layout in docs/points.md");
-            }
-        }
-        // Handedness: the checks above hold for a mirrored set of points too
-        // (the face's own axes mirror with it). Walking from the subject's
-        // right eye to its left eye, the chin lies clockwise in an upright
-        // or rotated picture (image y points down) and anticlockwise in a
-        // mirror image: a rotation never changes that sign, a mirror always
-        // does.
-        let to_chin = l.get(9) - axes.mid;
-        let clockwise = axes.horizontal.perp_dot(to_chin) > 0.0;
-        if clockwise == landmarks.mirrored {
-            return if landmarks.mirrored {
-                bad(
-                    "key `mirrored`".into(),
-                    "the points are declared mirrored, but the subject's right eye (27–32) is on the image's left as in an unmirrored picture".into(),
-                    "remove `mirrored` (or --mirrored)",
-                )
-            } else {
-                bad(
-                    "points 27–32 / 33–38".into(),
-                    "left and right are mirrored: the subject's right eye (27–32) must be on the image's left".into(),
-                    "swap left and right points (or, if the picture itself is a mirror image, say so with `\"mirrored\": true` in the FDP file, `mirrored = true` in the timeline or --mirrored)",
-                )
-            };
-        }
+        check_units(&fapu).map_err(|(at, what, hint)| bad(at, what, hint))?;
+        check_order(&landmarks, &axes).map_err(|(at, what, hint)| bad(at, what, hint))?;
+        check_handedness(&landmarks, &axes).map_err(|(at, what, hint)| bad(at, what, hint))?;
         Ok(Face {
             landmarks,
             axes,
@@ -370,6 +256,145 @@ impl Face {
             width,
             height,
         })
+    }
+}
+
+/// A problem with the points: where (point IDs), what, and what to do.
+type Problem = (String, String, &'static str);
+
+/// Every point finite, inside the picture, and on its own spot (but the
+/// pairs a closed mouth may share).
+fn check_placed(landmarks: &Landmarks, width: u32, height: u32) -> std::result::Result<(), Problem> {
+    for id in 1..=N_POINTS as u8 {
+        let p = landmarks.get(id);
+        if !p.is_finite() {
+            return Err((format!("point {id}"), "coordinates are not finite numbers".into(), ""));
+        }
+        if p.x < 0.0 || p.y < 0.0 || p.x > width as f32 || p.y > height as f32 {
+            return Err((
+                format!("point {id}"),
+                format!("({:.1}, {:.1}) lies outside the {width}×{height} image", p.x, p.y),
+                "check that the landmarks belong to this image (and its size/scale)",
+            ));
+        }
+    }
+    for a in 1..=N_POINTS as u8 {
+        for b in a + 1..=N_POINTS as u8 {
+            if MAY_COINCIDE.contains(&(a, b)) {
+                continue;
+            }
+            if landmarks.get(a).distance(landmarks.get(b)) < 0.05 {
+                return Err((
+                    format!("points {a} and {b}"),
+                    format!("both lie at ({:.1}, {:.1})", landmarks.get(a).x, landmarks.get(a).y),
+                    "each feature point needs its own position; only the lip corners (51/59, 55/63) and the inner lip lines may coincide",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Landmark tools often draw a closed mouth's inner lines crossed by a
+/// pixel (the lower above the upper). Such a pair is the same closed seam:
+/// both go on their midpoint, so opening the mouth opens it.
+fn close_crossed_seams(landmarks: &mut Landmarks, axes: &Axes) {
+    for (a, b) in [(56, 64), (57, 65), (58, 66)] {
+        let (pa, pb) = (landmarks.get(a), landmarks.get(b));
+        if (pa - pb).dot(axes.up) < 0.0 {
+            landmarks.set(a, (pa + pb) * 0.5);
+            landmarks.set(b, (pa + pb) * 0.5);
+        }
+    }
+}
+
+fn check_units(fapu: &Fapu) -> std::result::Result<(), Problem> {
+    // Units must be positive (docs/fapu.md). A unit under a tenth of a pixel
+    // cannot drive a visible motion even on a 16-pixel sticker and means
+    // points were swapped or collapsed.
+    for (name, value, points) in fapu.table() {
+        if value.is_nan() || value < MIN_UNIT {
+            return Err((
+                format!("points {points}"),
+                format!("the unit {name} is {value:.2} px, too small to animate"),
+                "the points that measure it coincide or are out of order; check the layout in docs/points.md",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The features in order along the face's own axes.
+fn check_order(l: &Landmarks, axes: &Axes) -> std::result::Result<(), Problem> {
+    // Order checks, along the face's own axes.
+    let up = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.up);
+    let across = |a: u8, b: u8| (l.get(a) - l.get(b)).dot(axes.horizontal);
+    let checks: [(bool, &str, &str); 8] = [
+        (
+            up(28, 32) > 0.0 && up(29, 31) > 0.0,
+            "points 28,29 / 31,32",
+            "the right upper lid is not above the lower lid",
+        ),
+        (
+            up(34, 38) > 0.0 && up(35, 37) > 0.0,
+            "points 34,35 / 37,38",
+            "the left upper lid is not above the lower lid",
+        ),
+        (
+            up(18, 28) > 0.0 && up(23, 35) > 0.0,
+            "points 18 / 28, 23 / 35",
+            "a brow is not above its eye",
+        ),
+        (
+            up(44, 57) > 0.0,
+            "points 44 / 57",
+            "the nose base is not above the mouth",
+        ),
+        (
+            up(53, 61) > 0.0,
+            "points 53 / 61",
+            "the upper lip is not above the lower lip",
+        ),
+        (up(61, 9) > 0.0, "points 61 / 9", "the chin is not below the mouth"),
+        (
+            across(55, 51) > 0.0,
+            "points 51 / 55",
+            "the mouth corners are swapped (51 is the subject's right corner, on the image's left)",
+        ),
+        (
+            across(24, 19) > 0.0 && across(36, 27) > 0.0,
+            "points 19 / 24, 27 / 36",
+            "left and right features are swapped",
+        ),
+    ];
+    for (ok, at, what) in checks {
+        if !ok {
+            return Err((at.into(), what.into(), "see the point layout in docs/points.md"));
+        }
+    }
+    Ok(())
+}
+
+/// Handedness: the checks above hold for a mirrored set of points too (the
+/// face's own axes mirror with it). Walking from the subject's right eye to
+/// its left eye, the chin lies clockwise in an upright or rotated picture
+/// (image y points down) and anticlockwise in a mirror image: a rotation
+/// never changes that sign, a mirror always does.
+fn check_handedness(l: &Landmarks, axes: &Axes) -> std::result::Result<(), Problem> {
+    let to_chin = l.get(9) - axes.mid;
+    let clockwise = axes.horizontal.perp_dot(to_chin) > 0.0;
+    match (clockwise, l.mirrored) {
+        (true, true) => Err((
+            "key `mirrored`".into(),
+            "the points are declared mirrored, but the subject's right eye (27–32) is on the image's left as in an unmirrored picture".into(),
+            "remove `mirrored` (or --mirrored)",
+        )),
+        (false, false) => Err((
+            "points 27–32 / 33–38".into(),
+            "left and right are mirrored: the subject's right eye (27–32) must be on the image's left".into(),
+            "swap left and right points (or, if the picture itself is a mirror image, say so with `\"mirrored\": true` in the FDP file, `mirrored = true` in the timeline or --mirrored)",
+        )),
+        _ => Ok(()),
     }
 }
 
