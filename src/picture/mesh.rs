@@ -148,104 +148,11 @@ const SEAM_PAIRS: [(u8, u8); 5] = [(51, 59), (55, 63), (56, 64), (57, 65), (58, 
 impl Mesh {
     /// Triangulates `face`'s neutral points with curve points and anchors.
     pub fn build(face: &Face) -> Mesh {
-        let l = &face.landmarks;
-        let neutral = *l.positions();
-        let (w, h) = (face.width as f32, face.height as f32);
-        // Feature points, with coinciding lip pairs nudged apart.
-        let mut placed = neutral;
-        let seam = seam(face);
-        for (a, b) in SEAM_PAIRS {
-            let (pa, pb) = (l.get(a), l.get(b));
-            let gap = (pa - pb).dot(face.axes.up);
-            if gap < seam {
-                let m = (pa + pb) * 0.5;
-                let off = face.axes.up * (seam * 0.5);
-                let along = (pa - pb) - face.axes.up * gap;
-                placed[a as usize - 1] = m + off + along * 0.5;
-                placed[b as usize - 1] = m - off - along * 0.5;
-            }
-        }
-        let mut vertices: Vec<Vec2> = placed.to_vec();
-        let mut kinds: Vec<VertexKind> = (1..=N_POINTS as u8).map(VertexKind::Feature).collect();
-        let mut chains: Vec<Vec<u32>> = Vec::new();
-        for (ids, subdiv) in CURVES {
-            let n = ids.len();
-            let mut chain = vec![ids[0] as u32 - 1];
-            for i in 0..n - 1 {
-                let closed = ids[0] == ids[n - 1];
-                let p0 = if i > 0 {
-                    ids[i - 1]
-                } else if closed {
-                    ids[n - 2]
-                } else {
-                    ids[0]
-                };
-                let p3 = if i + 2 < n {
-                    ids[i + 2]
-                } else if closed {
-                    ids[1]
-                } else {
-                    ids[n - 1]
-                };
-                let ctrl = [p0, ids[i], ids[i + 1], p3];
-                for k in 1..=subdiv {
-                    let t = k as f32 / (subdiv + 1) as f32;
-                    chain.push(vertices.len() as u32);
-                    vertices.push(curve_point(&placed, ctrl, t));
-                    kinds.push(VertexKind::Curve(ctrl, t));
-                }
-                chain.push(ids[i + 1] as u32 - 1);
-            }
-            chains.push(chain);
-        }
-        let mut anchors = ring_anchors(face);
-        anchors.extend(border_anchors(w, h));
-        // An anchor on top of a feature would pin it: skip those closer than
-        // 2 px (less on a small image).
-        let clearance = 2.0f32.min(0.02 * w.min(h));
-        for a in anchors {
-            if vertices.iter().all(|q| q.distance(a) > clearance) {
-                vertices.push(a);
-                kinds.push(VertexKind::Anchor);
-            }
-        }
-        let mut cdt: ConstrainedDelaunayTriangulation<V> = ConstrainedDelaunayTriangulation::new();
-        let mut handles = Vec::with_capacity(vertices.len());
-        for (i, p) in vertices.iter().enumerate() {
-            let v = V {
-                p: Point2::new(p.x as f64, p.y as f64),
-                index: i as u32,
-            };
-            handles.push(cdt.insert(v).ok());
-        }
-        let mut constrain = |a: u32, b: u32| {
-            if let (Some(ha), Some(hb)) = (handles[a as usize], handles[b as usize])
-                && ha != hb
-                && cdt.can_add_constraint(ha, hb)
-            {
-                cdt.add_constraint(ha, hb);
-            }
-        };
-        for chain in &chains {
-            for pair in chain.windows(2) {
-                constrain(pair[0], pair[1]);
-            }
-        }
-        for (ids, closed) in PLAIN_OUTLINES {
-            for k in 0..ids.len() - usize::from(!closed) {
-                constrain(ids[k] as u32 - 1, ids[(k + 1) % ids.len()] as u32 - 1);
-            }
-        }
-        let mut triangles = Vec::new();
-        for f in cdt.inner_faces() {
-            let [a, b, c] = f.vertices().map(|v| v.data().index);
-            let t = if signed_area(vertices[a as usize], vertices[b as usize], vertices[c as usize]) >= 0.0 {
-                [a, b, c]
-            } else {
-                [a, c, b]
-            };
-            triangles.push(t);
-        }
+        let neutral = *face.landmarks.positions();
+        let placed = nudged_seams(face);
+        let (mut vertices, mut kinds, chains) = with_curves(&placed);
+        add_anchors(face, &mut vertices, &mut kinds);
+        let triangles = triangulate(&vertices, &chains);
         Mesh {
             vertices,
             kinds,
@@ -291,6 +198,126 @@ impl Mesh {
             })
             .count()
     }
+}
+
+/// The feature points, with coinciding lip pairs nudged apart along the
+/// face's up axis (so the triangulation sees two lines).
+fn nudged_seams(face: &Face) -> [Vec2; N_POINTS] {
+    let l = &face.landmarks;
+    let neutral = *l.positions();
+    let mut placed = neutral;
+    let seam = seam(face);
+    for (a, b) in SEAM_PAIRS {
+        let (pa, pb) = (l.get(a), l.get(b));
+        let gap = (pa - pb).dot(face.axes.up);
+        if gap < seam {
+            let m = (pa + pb) * 0.5;
+            let off = face.axes.up * (seam * 0.5);
+            let along = (pa - pb) - face.axes.up * gap;
+            placed[a as usize - 1] = m + off + along * 0.5;
+            placed[b as usize - 1] = m - off - along * 0.5;
+        }
+    }
+    placed
+}
+
+/// The points, then extra vertices along the lid and inner-lip curves
+/// (`CURVES`), with their kinds and the vertex chain of each curve.
+fn with_curves(placed: &[Vec2; N_POINTS]) -> (Vec<Vec2>, Vec<VertexKind>, Vec<Vec<u32>>) {
+    let mut vertices: Vec<Vec2> = placed.to_vec();
+    let mut kinds: Vec<VertexKind> = (1..=N_POINTS as u8).map(VertexKind::Feature).collect();
+    let mut chains: Vec<Vec<u32>> = Vec::new();
+    for (ids, subdiv) in CURVES {
+        let n = ids.len();
+        let mut chain = vec![ids[0] as u32 - 1];
+        for i in 0..n - 1 {
+            let closed = ids[0] == ids[n - 1];
+            let p0 = if i > 0 {
+                ids[i - 1]
+            } else if closed {
+                ids[n - 2]
+            } else {
+                ids[0]
+            };
+            let p3 = if i + 2 < n {
+                ids[i + 2]
+            } else if closed {
+                ids[1]
+            } else {
+                ids[n - 1]
+            };
+            let ctrl = [p0, ids[i], ids[i + 1], p3];
+            for k in 1..=subdiv {
+                let t = k as f32 / (subdiv + 1) as f32;
+                chain.push(vertices.len() as u32);
+                vertices.push(curve_point(placed, ctrl, t));
+                kinds.push(VertexKind::Curve(ctrl, t));
+            }
+            chain.push(ids[i + 1] as u32 - 1);
+        }
+        chains.push(chain);
+    }
+    (vertices, kinds, chains)
+}
+
+/// The fixed anchors: a ring around the face and the picture's border.
+fn add_anchors(face: &Face, vertices: &mut Vec<Vec2>, kinds: &mut Vec<VertexKind>) {
+    let (w, h) = (face.width as f32, face.height as f32);
+    let mut anchors = ring_anchors(face);
+    anchors.extend(border_anchors(w, h));
+    // An anchor on top of a feature would pin it: skip those closer than
+    // 2 px (less on a small image).
+    let clearance = 2.0f32.min(0.02 * w.min(h));
+    for a in anchors {
+        if vertices.iter().all(|q| q.distance(a) > clearance) {
+            vertices.push(a);
+            kinds.push(VertexKind::Anchor);
+        }
+    }
+}
+
+/// The constrained Delaunay triangulation (spade) of `vertices`, with the
+/// curve chains and the plain outlines as constraints; every triangle
+/// counter-clockwise.
+fn triangulate(vertices: &[Vec2], chains: &[Vec<u32>]) -> Vec<[u32; 3]> {
+    let mut cdt: ConstrainedDelaunayTriangulation<V> = ConstrainedDelaunayTriangulation::new();
+    let mut handles = Vec::with_capacity(vertices.len());
+    for (i, p) in vertices.iter().enumerate() {
+        let v = V {
+            p: Point2::new(p.x as f64, p.y as f64),
+            index: i as u32,
+        };
+        handles.push(cdt.insert(v).ok());
+    }
+    let mut constrain = |a: u32, b: u32| {
+        if let (Some(ha), Some(hb)) = (handles[a as usize], handles[b as usize])
+            && ha != hb
+            && cdt.can_add_constraint(ha, hb)
+        {
+            cdt.add_constraint(ha, hb);
+        }
+    };
+    for chain in chains {
+        for pair in chain.windows(2) {
+            constrain(pair[0], pair[1]);
+        }
+    }
+    for (ids, closed) in PLAIN_OUTLINES {
+        for k in 0..ids.len() - usize::from(!closed) {
+            constrain(ids[k] as u32 - 1, ids[(k + 1) % ids.len()] as u32 - 1);
+        }
+    }
+    let mut triangles = Vec::new();
+    for f in cdt.inner_faces() {
+        let [a, b, c] = f.vertices().map(|v| v.data().index);
+        let t = if signed_area(vertices[a as usize], vertices[b as usize], vertices[c as usize]) >= 0.0 {
+            [a, b, c]
+        } else {
+            [a, c, b]
+        };
+        triangles.push(t);
+    }
+    triangles
 }
 
 /// Twice-area below which a posed triangle counts as turned over (px²).
