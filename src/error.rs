@@ -140,6 +140,17 @@ impl Error {
         }
     }
 
+    /// [`Error::bad`] at `at` in `file`: a key, a line, a point — or "" for
+    /// the whole file. The one shape of bad-input error the readers use.
+    pub fn bad_at(
+        file: impl AsRef<Path>,
+        at: impl Into<String>,
+        what: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> Self {
+        Error::bad(Place::new(file, at), what, hint)
+    }
+
     /// An unknown name at `place`: "unknown {what} "name"", with the closest
     /// known name as the hint ("did you mean"), or the list of known ones.
     /// The one place such errors are made.

@@ -19,7 +19,7 @@ const ID: [u8; 4] = [0, 0, 0, 255];
 /// The overlay: the face framed and scaled to 1024 pixels, so IDs stay
 /// legible on small faces.
 pub fn overlay(subject: &Subject) -> RgbaImage {
-    let (fx, fy, side) = subject.face().frame(0.3);
+    let (fx, fy, side) = subject.face().frame(crate::face::INSPECT_MARGIN);
     let s = 1024.0 / side as f32;
     let origin = Vec2::new(fx as f32, fy as f32);
     let (ow, oh) = (1024u32, 1024u32);

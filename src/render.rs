@@ -89,7 +89,7 @@ pub fn load_subject(tl: &Timeline) -> Result<Subject> {
         return Subject::new(image, landmarks, &tl.face, &tl.landmarks);
     };
     let probe = Face::new(landmarks.clone(), image.width(), image.height(), &tl.landmarks)?;
-    let (x, y, side) = probe.frame(0.35);
+    let (x, y, side) = probe.frame(crate::face::CLIP_MARGIN);
     let crop = image::imageops::crop_imm(&image, x, y, side, side).to_image();
     let scaled = resize(&crop, size, size, FilterType::CatmullRom);
     let k = size as f32 / side as f32;

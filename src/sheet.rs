@@ -34,7 +34,7 @@ pub fn contact_sheet(
         .collect();
     // Tiles show the face, not the whole picture (a portrait photo's face
     // may be a small part of it).
-    let (fx, fy, side) = subject.face().frame(0.25);
+    let (fx, fy, side) = subject.face().frame(crate::face::SHEET_MARGIN);
     // Whole frames in flight at once: all of them for a sticker-sized face,
     // one at a time for a big photo (memory does not grow with the cores).
     let frame_bytes = subject.image().as_raw().len().max(1);

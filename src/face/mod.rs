@@ -398,6 +398,17 @@ fn check_handedness(l: &Landmarks, axes: &Axes) -> std::result::Result<(), Probl
     }
 }
 
+/// How far [`Face::frame`] reaches past the points, as a share of their
+/// extent on each side, for each picture that frames a face. They differ
+/// on purpose:
+/// - a contact-sheet tile is small: the face and a little hair and chin;
+pub const SHEET_MARGIN: f32 = 0.25;
+/// - the inspection overlay also shows the ring of mesh anchors around the
+///   face;
+pub const INSPECT_MARGIN: f32 = 0.3;
+/// - a clip rendered at `size` is a sticker: hair, ears and some shoulder.
+pub const CLIP_MARGIN: f32 = 0.35;
+
 impl Face {
     /// A square around the face (its points grown by `margin` × their extent
     /// on each side), kept inside the image: `(x, y, side)` in pixels. Used to

@@ -54,13 +54,13 @@ pub enum ShapeSet {
     Mien,
 }
 
-fn bad(file: &Path, line: usize, what: impl Into<String>, hint: impl Into<String>) -> Error {
-    let at = if line == 0 {
+/// The place of line `line` (0: the whole file).
+fn at_line(line: usize) -> String {
+    if line == 0 {
         String::new()
     } else {
         format!("line {line}")
-    };
-    Error::bad(Place::new(file, at), what, hint)
+    }
 }
 
 /// `0.40`, `12`, or `mm:ss.cc` → seconds.
@@ -100,9 +100,9 @@ pub fn read(file: &Path, text: &str, dat_fps: f64) -> Result<(Kind, Vec<RawCue>)
         Kind::RhubarbXml => read_xml(file, text)?,
     };
     if cues.is_empty() {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
-            0,
+            at_line(0),
             "holds no mouth cues",
             "see the formats in docs/lipsync.md",
         ));
@@ -131,17 +131,17 @@ fn read_lines(file: &Path, text: &str) -> Result<Vec<RawCue>> {
         }
         let mut parts = line.split_whitespace();
         let (Some(t), Some(shape), None) = (parts.next(), parts.next(), parts.next()) else {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
-                i + 1,
+                at_line(i + 1),
                 format!("expected `time shape`, found {}", crate::error::quote(line)),
                 "e.g. `0.40 oh` or `0.40<TAB>D`",
             ));
         };
         let at = parse_time(t).ok_or_else(|| {
-            bad(
+            Error::bad_at(
                 file,
-                i + 1,
+                at_line(i + 1),
                 format!("{} is not a time", crate::error::quote(t)),
                 "write seconds (0.40) or minutes:seconds (01:02.50)",
             )
@@ -175,30 +175,30 @@ fn read_moho(file: &Path, text: &str, fps: f64) -> Result<Vec<RawCue>> {
     match lines.next() {
         Some((_, l)) if l.trim().trim_start_matches('\u{feff}') == "MohoSwitch1" => {}
         Some((i, l)) => {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
-                i + 1,
+                at_line(i + 1),
                 format!("expected `MohoSwitch1`, found {}", crate::error::quote(l.trim())),
                 "a Moho switch file starts with MohoSwitch1",
             ));
         }
-        None => return Err(bad(file, 0, "is empty", "")),
+        None => return Err(Error::bad_at(file, at_line(0), "is empty", "")),
     }
     let mut marks: Vec<(Seconds, String, usize)> = Vec::new();
     for (i, l) in lines {
         let mut parts = l.split_whitespace();
         let (Some(f), Some(shape), None) = (parts.next(), parts.next(), parts.next()) else {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
-                i + 1,
+                at_line(i + 1),
                 format!("expected `frame shape`, found {}", crate::error::quote(l.trim())),
                 "e.g. `12 AI`",
             ));
         };
         let frame: u64 = f.parse().ok().filter(|&f| f >= 1).ok_or_else(|| {
-            bad(
+            Error::bad_at(
                 file,
-                i + 1,
+                at_line(i + 1),
                 format!("{} is not a frame number (1, 2, 3 …)", crate::error::quote(f)),
                 "Moho frames count from 1",
             )
@@ -265,9 +265,9 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
     loop {
         let pos = reader.buffer_position();
         let ev = reader.read_event().map_err(|e| {
-            bad(
+            Error::bad_at(
                 file,
-                line_of(reader.error_position()),
+                at_line(line_of(reader.error_position())),
                 format!("not well-formed XML: {e}"),
                 "is the file cut short?",
             )
@@ -277,17 +277,17 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
                 let line = line_of(pos);
                 let attr = |name: &str| -> Result<f64> {
                     let a = e.try_get_attribute(name).ok().flatten().ok_or_else(|| {
-                        bad(
+                        Error::bad_at(
                             file,
-                            line,
+                            at_line(line),
                             format!("mouthCue without `{name}`"),
                             "write start=\"0.00\" end=\"0.05\"",
                         )
                     })?;
                     a.value.trim().parse::<f64>().map_err(|_| {
-                        bad(
+                        Error::bad_at(
                             file,
-                            line,
+                            at_line(line),
                             format!("{name}={} is not a number", crate::error::quote(&a.value)),
                             "",
                         )
@@ -310,9 +310,9 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
             }
             Event::End(e) if e.name().as_ref() == "mouthCue" => {
                 if let Some((_, _, line)) = open.take() {
-                    return Err(bad(
+                    return Err(Error::bad_at(
                         file,
-                        line,
+                        at_line(line),
                         "mouthCue without a shape",
                         "e.g. <mouthCue start=\"0.05\" end=\"0.27\">D</mouthCue>",
                     ));
@@ -323,9 +323,9 @@ fn read_xml(file: &Path, text: &str) -> Result<Vec<RawCue>> {
         }
     }
     if !text.contains("</rhubarbResult>") {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
-            text.lines().count(),
+            at_line(text.lines().count()),
             "the file ends before </rhubarbResult> (cut short?)",
             "",
         ));

@@ -236,15 +236,11 @@ pub fn parse(text: &str, file: &Path, profiles: &Profiles, overrides: &Overrides
     resolve(raw, file, profiles, overrides)
 }
 
-fn bad(file: &Path, at: impl Into<String>, what: impl Into<String>, hint: impl Into<String>) -> Error {
-    Error::bad(Place::new(file, at), what, hint)
-}
-
 fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
     if x.is_finite() && x >= 0.0 {
         Ok(x)
     } else {
-        Err(bad(
+        Err(Error::bad_at(
             file,
             at,
             format!("time {x} is not a finite, non-negative number of seconds"),
@@ -260,7 +256,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     let repeat = resolve_repeat(&raw, file)?;
     let (output, format) = resolve_output(&raw, file, dir, ov)?;
     if format == Format::Gif && fps > GIF_MAX_FPS {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             fps_place,
             format!("{fps} fps is more than a GIF can show ({GIF_MAX_FPS} at most: its delays are whole 1/100 s)"),
@@ -274,7 +270,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     let mut visemes = resolve_visemes(&raw.visemes, file, profiles)?;
     let tracks = load_tracks(raw.lipsync.as_ref(), file, dir, profiles, ov, &mut visemes)?;
     if keys.is_empty() && visemes.is_empty() && tracks.flap.is_none() {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             "",
             "no [[keys]] and no [[visemes]]: nothing to animate",
@@ -283,7 +279,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     }
     let duration = resolve_duration(raw.duration, file, &keys, &visemes, &tracks)?;
     if (duration * fps).round() < 1.0 {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             "key `duration`",
             format!("{duration} s at {fps} fps is not one frame"),
@@ -316,7 +312,7 @@ fn resolve_fps(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<(f64, &
     let fps = ov.fps.or(raw.fps).unwrap_or(25.0);
     let fps_place = if ov.fps.is_some() { "--fps" } else { "key `fps`" };
     if !(fps.is_finite() && fps > 0.0) {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             fps_place,
             format!("fps {fps} must be a positive number"),
@@ -331,7 +327,7 @@ fn resolve_size(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<Option
     if let Some(s) = size {
         let at = if ov.size.is_some() { "--size" } else { "key `size`" };
         if s < 16 {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 at,
                 format!("size {s} is below 16 pixels"),
@@ -355,7 +351,7 @@ fn resolve_repeat(raw: &RawTimeline, file: &Path) -> Result<Repeat> {
             }
         }
         Some(RawLoop::Count(n)) => {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 "key `loop`",
                 format!("loop {n} is not a repeat count"),
@@ -378,7 +374,7 @@ fn resolve_output(raw: &RawTimeline, file: &Path, dir: &Path, ov: &Overrides) ->
                 .components()
                 .any(|c| !matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir));
             if escapes || o.is_empty() {
-                return Err(bad(
+                return Err(Error::bad_at(
                     file,
                     "key `output`",
                     format!("{} leaves the timeline's folder", crate::error::quote(o)),
@@ -392,7 +388,7 @@ fn resolve_output(raw: &RawTimeline, file: &Path, dir: &Path, ov: &Overrides) ->
     };
     let format = Format::of(&output, &written).ok_or_else(|| {
         let at = if ov.output.is_some() { "-o" } else { "key `output`" };
-        bad(
+        Error::bad_at(
             file,
             at,
             format!("cannot tell the format of {}", crate::error::quote(&written)),
@@ -409,7 +405,7 @@ fn resolve_blink(raw: &RawTimeline, file: &Path) -> Result<Option<Blink>> {
             seed: b.seed,
         }),
         Some(b) => {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 "key `blink.every`",
                 format!("{} s between blinks is too short", b.every),
@@ -430,7 +426,7 @@ fn resolve_keys(raw: &[RawKey], file: &Path, profiles: &Profiles) -> Result<Vec<
         if let Some(prev) = keys.last().map(|k: &Key| k.at)
             && at < prev
         {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 &place,
                 format!("comes before the key above it (at {prev} s)"),
@@ -480,7 +476,7 @@ fn resolve_visemes(raw: &[RawViseme], file: &Path, profiles: &Profiles) -> Resul
         if let Some(prev) = visemes.last()
             && at < prev.at
         {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 &place,
                 format!("comes before the viseme above it (at {} s)", prev.at),
@@ -493,7 +489,7 @@ fn resolve_visemes(raw: &[RawViseme], file: &Path, profiles: &Profiles) -> Resul
         let end = match v.duration {
             Some(d) if d.is_finite() && d > 0.0 => at + d,
             Some(d) => {
-                return Err(bad(
+                return Err(Error::bad_at(
                     file,
                     format!("{place}.duration"),
                     format!("duration {d} must be a positive number of seconds"),
@@ -528,7 +524,7 @@ fn load_tracks(
 ) -> Result<Tracks> {
     let offset = lip.map_or(0.0, |l| l.offset);
     if !offset.is_finite() {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             "key `lipsync.offset`",
             format!("offset {offset} is not a finite number of seconds"),
@@ -537,7 +533,7 @@ fn load_tracks(
     }
     let dat_fps = lip.and_then(|l| l.fps).unwrap_or(crate::motion::lipsync::DAT_FPS);
     if !(dat_fps.is_finite() && dat_fps > 0.0) {
-        return Err(bad(
+        return Err(Error::bad_at(
             file,
             "key `lipsync.fps`",
             format!("fps {dat_fps} must be positive"),
@@ -591,7 +587,7 @@ fn resolve_duration(
             .max(flap.as_ref().map_or(0.0, |f| f.end())),
         Some(d) if d.is_finite() && d > 0.0 => d,
         Some(d) => {
-            return Err(bad(
+            return Err(Error::bad_at(
                 file,
                 "key `duration`",
                 format!("duration {d} must be a positive number of seconds"),
