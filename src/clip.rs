@@ -8,6 +8,38 @@ use std::path::Path;
 /// Time in seconds.
 pub type Seconds = f64;
 
+/// A frame rate: frames per second, finite and positive. Every conversion
+/// between seconds and frames goes through it, so a frame count is never
+/// taken for a time or the other way round.
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+pub struct Fps(f64);
+
+impl Fps {
+    /// `fps` if it is a frame rate (finite and positive).
+    pub fn new(fps: f64) -> Option<Fps> {
+        (fps.is_finite() && fps > 0.0).then_some(Fps(fps))
+    }
+    /// Frames per second.
+    pub fn get(self) -> f64 {
+        self.0
+    }
+    /// The time frame `i` shows.
+    pub fn time_of(self, i: usize) -> Seconds {
+        i as f64 / self.0
+    }
+    /// How many frames `duration` spans: round(duration × fps), as a float
+    /// (checked against the limits before it becomes a count).
+    pub fn frames_in(self, duration: Seconds) -> f64 {
+        (duration * self.0).round()
+    }
+}
+
+impl std::fmt::Display for Fps {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// How often the animation plays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Repeat {

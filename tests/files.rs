@@ -531,7 +531,7 @@ fn the_widest_gif_is_written_and_one_more_is_a_limit_error() {
         width,
         height: 1,
         frames: 1,
-        fps: 25.0,
+        fps: mien::clip::Fps::new(25.0).unwrap(),
         repeat: mien::motion::timeline::Repeat::Forever,
     };
     let out = dir.path().join("wide.gif");

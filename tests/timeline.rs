@@ -6,6 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use mien::clip::Fps;
 use mien::encode::gif_delays;
 use mien::motion::ease::Ease;
 use mien::motion::fap::Fap;
@@ -38,7 +39,7 @@ fn frame_counts_and_gif_delays_keep_exact_time() {
         let n = tl.frame_count();
         assert_eq!(n, (duration * fps).round() as usize);
         assert_eq!(tl.frame_time(1), 1.0 / fps);
-        let delays = gif_delays(n, fps);
+        let delays = gif_delays(n, Fps::new(fps).unwrap());
         assert_eq!(delays.len(), n);
         let mut total = 0u32;
         for (i, d) in delays.iter().enumerate() {
@@ -52,9 +53,14 @@ fn frame_counts_and_gif_delays_keep_exact_time() {
             assert!(*d == base || *d == base + 1, "{fps} fps delay {d}");
         }
     }
-    assert_eq!(gif_delays(6, 25.0), vec![4; 6]);
-    assert_eq!(gif_delays(6, 24.0), vec![4, 4, 5, 4, 4, 4]);
-    assert_eq!(gif_delays(3, 30.0), vec![3, 4, 3]);
+    let fps = |x| Fps::new(x).unwrap();
+    assert_eq!(gif_delays(6, fps(25.0)), vec![4; 6]);
+    assert_eq!(gif_delays(6, fps(24.0)), vec![4, 4, 5, 4, 4, 4]);
+    assert_eq!(gif_delays(3, fps(30.0)), vec![3, 4, 3]);
+    // Not a frame rate: refused when made, so no conversion meets one.
+    for bad in [0.0, -25.0, f64::NAN, f64::INFINITY] {
+        assert!(Fps::new(bad).is_none(), "{bad}");
+    }
 }
 
 #[test]
@@ -69,7 +75,7 @@ fn default_duration_and_output() {
         tl.duration()
     );
     assert_eq!(tl.output(), Path::new("out/test.gif"));
-    assert_eq!(tl.fps(), 25.0);
+    assert_eq!(tl.fps().get(), 25.0);
     assert_eq!(tl.face(), root().join("timelines/../faces/sample.png"));
 }
 

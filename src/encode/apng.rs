@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use image::RgbaImage;
 
 use super::{ClipInfo, Finished, FrameSink};
-use crate::clip::Repeat;
+use crate::clip::{Fps, Repeat};
 use crate::encode::write as output;
 use crate::error::{Error, Result};
 
@@ -30,7 +30,8 @@ fn png_err(file: &Path, e: png::EncodingError) -> Error {
 }
 
 /// The frame delay as (numerator, denominator) seconds.
-pub fn frame_delay(fps: f64) -> (u16, u16) {
+pub fn frame_delay(fps: Fps) -> (u16, u16) {
+    let fps = fps.get();
     if fps.fract() == 0.0 && fps <= u16::MAX as f64 {
         (1, fps as u16)
     } else {

@@ -11,7 +11,7 @@ pub mod write;
 
 use image::RgbaImage;
 
-use crate::clip::Repeat;
+use crate::clip::{Fps, Repeat};
 use crate::error::Result;
 
 /// Receives the frames of a clip in order, a window at a time.
@@ -43,15 +43,16 @@ pub struct ClipInfo {
     pub width: u32,
     pub height: u32,
     pub frames: usize,
-    pub fps: f64,
+    pub fps: Fps,
     pub repeat: Repeat,
 }
 
 /// GIF delays in 1/100 s, rounded so the running total stays exact: frame
 /// i ends at round((i + 1) × 100 / fps) cs (docs/timeline.md; 25 fps → 4 each, 24 fps
 /// → 4, 4, 5, 4, 4, 4, … six frames in 25 cs).
-pub fn gif_delays(frames: usize, fps: f64) -> Vec<u16> {
-    let end = |i: usize| (i as f64 * 100.0 / fps).round() as i64;
+pub fn gif_delays(frames: usize, fps: Fps) -> Vec<u16> {
+    // i × 100 / fps, in this order (the delays are part of the output bytes).
+    let end = |i: usize| (i as f64 * 100.0 / fps.get()).round() as i64;
     (0..frames)
         .map(|i| (end(i + 1) - end(i)).clamp(1, u16::MAX as i64) as u16)
         .collect()

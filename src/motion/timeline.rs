@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use crate::clip::{Format, GIF_MAX_FPS, Repeat, Seconds};
+pub use crate::clip::{Format, Fps, GIF_MAX_FPS, Repeat, Seconds};
 use crate::error::{Error, Place, Result};
 use crate::input::{parse_json, parse_toml};
 pub use crate::motion::cue::{LAST_VISEME, VisemeCue};
@@ -120,7 +120,7 @@ pub struct Timeline {
     pub(crate) landmarks: PathBuf,
     /// The picture is a mirror image (see `face::Face::new`).
     pub(crate) mirrored: bool,
-    pub(crate) fps: f64,
+    pub(crate) fps: Fps,
     pub(crate) duration: Seconds,
     pub(crate) size: Option<u32>,
     pub(crate) repeat: Repeat,
@@ -151,7 +151,7 @@ impl Timeline {
     pub fn mirrored(&self) -> bool {
         self.mirrored
     }
-    pub fn fps(&self) -> f64 {
+    pub fn fps(&self) -> Fps {
         self.fps
     }
     pub fn duration(&self) -> Seconds {
@@ -205,11 +205,12 @@ pub struct Overrides {
 impl Timeline {
     /// Number of frames: round(duration × fps) (docs/timeline.md), at least one.
     pub fn frame_count(&self) -> usize {
-        ((self.duration * self.fps).round() as usize).max(1)
+        // In range: resolve checked it against the frame limit.
+        (self.fps.frames_in(self.duration) as usize).max(1)
     }
     /// Time shown by frame `i`.
     pub fn frame_time(&self, i: usize) -> Seconds {
-        i as f64 / self.fps
+        self.fps.time_of(i)
     }
 }
 
@@ -255,7 +256,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     let size = resolve_size(&raw, file, ov)?;
     let repeat = resolve_repeat(&raw, file)?;
     let (output, format) = resolve_output(&raw, file, dir, ov)?;
-    if format == Format::Gif && fps > GIF_MAX_FPS {
+    if format == Format::Gif && fps.get() > GIF_MAX_FPS {
         return Err(Error::bad_at(
             file,
             fps_place,
@@ -278,7 +279,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         ));
     }
     let duration = resolve_duration(raw.duration, file, &keys, &visemes, &tracks)?;
-    if (duration * fps).round() < 1.0 {
+    if fps.frames_in(duration) < 1.0 {
         return Err(Error::bad_at(
             file,
             "key `duration`",
@@ -286,7 +287,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "make the clip longer",
         ));
     }
-    ov.limits.check_frames(file, (duration * fps).round())?;
+    ov.limits.check_frames(file, fps.frames_in(duration))?;
     Ok(Timeline {
         file: file.to_path_buf(),
         face: dir.join(&raw.face),
@@ -308,17 +309,17 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
 }
 
 /// The frame rate (the command line's over the file's) and where it was set.
-fn resolve_fps(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<(f64, &'static str)> {
+fn resolve_fps(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<(Fps, &'static str)> {
     let fps = ov.fps.or(raw.fps).unwrap_or(25.0);
     let fps_place = if ov.fps.is_some() { "--fps" } else { "key `fps`" };
-    if !(fps.is_finite() && fps > 0.0) {
-        return Err(Error::bad_at(
+    let fps = Fps::new(fps).ok_or_else(|| {
+        Error::bad_at(
             file,
             fps_place,
             format!("fps {fps} must be a positive number"),
             "e.g. fps = 25",
-        ));
-    }
+        )
+    })?;
     Ok((fps, fps_place))
 }
 
