@@ -13,7 +13,8 @@ use mien::Subject;
 use mien::motion::fap::{FAPS, FapVector};
 
 /// Checks one pose on `s`: finite points, an unfolded mesh, every pixel
-/// painted (but on collapsed lines, see warp::coverage), finite output.
+/// painted (but on collapsed lines, see warp::coverage), and an output that
+/// is the input wherever no vertex moved near it, and the same bytes twice.
 fn check(s: &Subject, v: &FapVector, what: &str) {
     let rig = common::profiles().rig;
     let pose = s.pose(&rig, v);
@@ -29,6 +30,42 @@ fn check(s: &Subject, v: &FapVector, what: &str) {
     );
     let mut out = RgbaImage::new(w, h);
     s.render_pose(&pose, &mut out);
+    // The deformation is local: outside every triangle that has a moved
+    // vertex (its box, where it was and where it went, a pixel wider for the
+    // sampler) and the open mouth between the inner lips, the input is
+    // untouched.
+    let (nv, pv) = (s.mesh().vertices(), pose.vertices());
+    let mut near = vec![false; w as usize * h as usize];
+    let (upper, lower) = s.mesh().inner_lips();
+    let mouth: Vec<u32> = upper.iter().chain(lower).copied().collect();
+    let areas = s.mesh().triangles().iter().map(|t| t.to_vec()).chain([mouth]);
+    for t in areas {
+        let t: Vec<usize> = t.iter().map(|&i| i as usize).collect();
+        if t.iter().all(|&i| nv[i] == pv[i]) {
+            continue;
+        }
+        let corners = t.iter().flat_map(|&i| [nv[i], pv[i]]);
+        let lo = corners.clone().fold(Vec2::splat(f32::INFINITY), Vec2::min) - Vec2::splat(1.5);
+        let hi = corners.fold(Vec2::splat(f32::NEG_INFINITY), Vec2::max) + Vec2::splat(1.5);
+        let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
+        let (x1, y1) = (
+            (hi.x.max(0.0) as usize).min(w as usize - 1),
+            (hi.y.max(0.0) as usize).min(h as usize - 1),
+        );
+        for y in y0..=y1 {
+            near[y * w as usize + x0..=y * w as usize + x1].fill(true);
+        }
+    }
+    let changed_away = out
+        .pixels()
+        .zip(s.image().pixels())
+        .zip(&near)
+        .filter(|((o, i), near)| !**near && o != i)
+        .count();
+    assert_eq!(changed_away, 0, "{what}: pixels changed away from every moved triangle");
+    let mut again = RgbaImage::new(w, h);
+    s.render_pose(&pose, &mut again);
+    assert!(again == out, "{what}: two renders of one pose differ");
 }
 
 fn scaled_subject(side: u32) -> Subject {

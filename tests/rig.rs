@@ -83,10 +83,10 @@ fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2
         12 | 13 | 59 | 60 => {
             let left = n == 12 || n == 59;
             let lift = up * step * rig.k_smile * u.mh;
-            let (corners, mids, cheek, m53, m61) = if left {
-                ([55, 63], [54, 56, 62, 64], 50, 54, 62)
+            let (corners, mids, cheek) = if left {
+                ([55, 63], [54, 56, 62, 64], 50)
             } else {
-                ([51, 59], [52, 58, 60, 66], 49, 52, 60)
+                ([51, 59], [52, 58, 60, 66], 49)
             };
             for id in corners {
                 add(id, lift);
@@ -95,7 +95,6 @@ fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2
                 add(id, lift * rig.smile_follow);
             }
             add(cheek, lift * rig.cheek_follow);
-            let _ = (m53, m61);
             add(53, lift * rig.smile_follow * 0.5);
             add(61, lift * rig.smile_follow * 0.5);
         }

@@ -41,7 +41,11 @@ fn cut_timelines_landmarks_and_lipsync_files_never_panic() {
     }
     let json = std::fs::read_to_string(root().join("faces/sample.json")).unwrap();
     for cut in cuts(&json) {
-        assert!(mien::face::parse_fdp_json(&json[..cut], Path::new("cut.json")).is_err() || cut == json.len());
+        // Every cut is short of the whole file (`cuts` stops before its end).
+        assert!(
+            mien::face::parse_fdp_json(&json[..cut], Path::new("cut.json")).is_err(),
+            "a cut FDP file at {cut} was accepted"
+        );
         n += 1;
     }
     let pts = common::pts_text(&common::sample_ibug());
