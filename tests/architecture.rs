@@ -1,5 +1,5 @@
 //! The module graph in `src/lib.rs` is true: no module imports from a stage
-//! above its own (the stages are listed there and in docs/ARCHITECTURE.md).
+//! above its own (the stages are drawn there).
 
 use std::path::Path;
 
