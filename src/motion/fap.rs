@@ -136,31 +136,15 @@ macro_rules! side {
     };
 }
 
-/// The table, in [`Fap`] order.
+/// The table, in [`Fap`] order: number, name, neutral, range, points,
+/// group, side (one row per FAP, as docs/faps.md lists them).
+#[rustfmt::skip]
 pub const FAPS: [FapInfo; N_FAPS] = [
     fap!(OpenJaw, 3, "open_jaw", 0.0, Some((0.0, 1.0)), [8, 9, 10], Jaw, M),
     fap!(LowerTMidlip, 4, "lower_t_midlip", 1.0, None, [57], UpperInnerLip, M),
     fap!(RaiseBMidlip, 5, "raise_b_midlip", 1.0, None, [65], LowerInnerLip, M),
-    fap!(
-        StretchLCornerlip,
-        6,
-        "stretch_l_cornerlip",
-        1.0,
-        WIDE,
-        [55, 63],
-        Wide,
-        L
-    ),
-    fap!(
-        StretchRCornerlip,
-        7,
-        "stretch_r_cornerlip",
-        1.0,
-        WIDE,
-        [51, 59],
-        Wide,
-        R
-    ),
+    fap!(StretchLCornerlip, 6, "stretch_l_cornerlip", 1.0, WIDE, [55, 63], Wide, L),
+    fap!(StretchRCornerlip, 7, "stretch_r_cornerlip", 1.0, WIDE, [51, 59], Wide, R),
     fap!(LowerTLipLm, 8, "lower_t_lip_lm", 1.0, None, [56], UpperInnerLip, L),
     fap!(LowerTLipRm, 9, "lower_t_lip_rm", 1.0, None, [58], UpperInnerLip, R),
     fap!(RaiseBLipLm, 10, "raise_b_lip_lm", 1.0, None, [64], LowerInnerLip, L),
@@ -171,112 +155,22 @@ pub const FAPS: [FapInfo; N_FAPS] = [
     fap!(CloseTREyelid, 20, "close_t_r_eyelid", 1.0, LIDS, [28, 29], UpperLid, R),
     fap!(CloseBLEyelid, 21, "close_b_l_eyelid", 1.0, LIDS, [37, 38], LowerLid, L),
     fap!(CloseBREyelid, 22, "close_b_r_eyelid", 1.0, LIDS, [31, 32], LowerLid, R),
-    fap!(
-        RaiseLIEyebrow,
-        31,
-        "raise_l_i_eyebrow",
-        0.0,
-        BROW,
-        [24, 25],
-        BrowRaise,
-        L
-    ),
-    fap!(
-        RaiseRIEyebrow,
-        32,
-        "raise_r_i_eyebrow",
-        0.0,
-        BROW,
-        [19, 20],
-        BrowRaise,
-        R
-    ),
-    fap!(
-        RaiseLMEyebrow,
-        33,
-        "raise_l_m_eyebrow",
-        0.0,
-        BROW,
-        [23, 26],
-        BrowRaise,
-        L
-    ),
-    fap!(
-        RaiseRMEyebrow,
-        34,
-        "raise_r_m_eyebrow",
-        0.0,
-        BROW,
-        [18, 21],
-        BrowRaise,
-        R
-    ),
+    fap!(RaiseLIEyebrow, 31, "raise_l_i_eyebrow", 0.0, BROW, [24, 25], BrowRaise, L),
+    fap!(RaiseRIEyebrow, 32, "raise_r_i_eyebrow", 0.0, BROW, [19, 20], BrowRaise, R),
+    fap!(RaiseLMEyebrow, 33, "raise_l_m_eyebrow", 0.0, BROW, [23, 26], BrowRaise, L),
+    fap!(RaiseRMEyebrow, 34, "raise_r_m_eyebrow", 0.0, BROW, [18, 21], BrowRaise, R),
     fap!(RaiseLOEyebrow, 35, "raise_l_o_eyebrow", 0.0, BROW, [22], BrowRaise, L),
     fap!(RaiseROEyebrow, 36, "raise_r_o_eyebrow", 0.0, BROW, [17], BrowRaise, R),
-    fap!(
-        SqueezeLEyebrow,
-        37,
-        "squeeze_l_eyebrow",
-        1.0,
-        SQUEEZE,
-        [24, 25],
-        BrowSqueeze,
-        L
-    ),
-    fap!(
-        SqueezeREyebrow,
-        38,
-        "squeeze_r_eyebrow",
-        1.0,
-        SQUEEZE,
-        [19, 20],
-        BrowSqueeze,
-        R
-    ),
-    fap!(
-        StretchLCornerlipO,
-        53,
-        "stretch_l_cornerlip_o",
-        1.0,
-        WIDE,
-        [55, 63],
-        Wide,
-        L
-    ),
-    fap!(
-        StretchRCornerlipO,
-        54,
-        "stretch_r_cornerlip_o",
-        1.0,
-        WIDE,
-        [51, 59],
-        Wide,
-        R
-    ),
+    fap!(SqueezeLEyebrow, 37, "squeeze_l_eyebrow", 1.0, SQUEEZE, [24, 25], BrowSqueeze, L),
+    fap!(SqueezeREyebrow, 38, "squeeze_r_eyebrow", 1.0, SQUEEZE, [19, 20], BrowSqueeze, R),
+    fap!(StretchLCornerlipO, 53, "stretch_l_cornerlip_o", 1.0, WIDE, [55, 63], Wide, L),
+    fap!(StretchRCornerlipO, 54, "stretch_r_cornerlip_o", 1.0, WIDE, [51, 59], Wide, R),
     fap!(LowerTLipLmO, 55, "lower_t_lip_lm_o", 0.5, SNEER, [54], Sneer, L),
     fap!(LowerTLipRmO, 56, "lower_t_lip_rm_o", 0.5, SNEER, [52], Sneer, R),
     fap!(RaiseBLipLmO, 57, "raise_b_lip_lm_o", 0.5, SNEER, [62], Sneer, L),
     fap!(RaiseBLipRmO, 58, "raise_b_lip_rm_o", 0.5, SNEER, [60], Sneer, R),
-    fap!(
-        RaiseLCornerlipO,
-        59,
-        "raise_l_cornerlip_o",
-        1.0,
-        SMILE,
-        [55, 63],
-        Smile,
-        L
-    ),
-    fap!(
-        RaiseRCornerlipO,
-        60,
-        "raise_r_cornerlip_o",
-        1.0,
-        SMILE,
-        [51, 59],
-        Smile,
-        R
-    ),
+    fap!(RaiseLCornerlipO, 59, "raise_l_cornerlip_o", 1.0, SMILE, [55, 63], Smile, L),
+    fap!(RaiseRCornerlipO, 60, "raise_r_cornerlip_o", 1.0, SMILE, [51, 59], Smile, R),
 ];
 
 impl Fap {

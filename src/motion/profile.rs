@@ -267,8 +267,24 @@ fn set_all(v: &mut FapVector, faps: &[Fap], x: f32) {
     }
 }
 
+/// A profile file's keys → its FAP vector, applied in a fixed order: the
+/// viseme it takes its mouth from, the brows, the component states, the
+/// plain values, then `set` (docs/expressions.md, "The profile file
+/// format").
 fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) -> Result<FapVector> {
     let mut v = FapVector::neutral();
+    take_mouth(raw, file, visemes, &mut v)?;
+    set_brows(raw, file, states, &mut v)?;
+    set_states(raw, file, states, &mut v)?;
+    set_values(raw, file, &mut v)?;
+    for (name, x) in &raw.set {
+        v.set_named(name, *x as f64, Place::new(file, format!("key `set.{name}`")))?;
+    }
+    Ok(v)
+}
+
+/// `mouth = "ah"`: the viseme's whole mouth-and-jaw group.
+fn take_mouth(raw: &RawProfile, file: &Path, visemes: &[Profile], v: &mut FapVector) -> Result<()> {
     if let Some(m) = &raw.mouth {
         let vis = visemes.iter().find(|p| &p.name == m).ok_or_else(|| {
             Error::unknown(
@@ -282,6 +298,12 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
             v.set(f, vis.faps.get(f));
         }
     }
+    Ok(())
+}
+
+/// `brow`, `brow_left`, `brow_right` (states) and `brow_raise`,
+/// `brow_squeeze` (values).
+fn set_brows(raw: &RawProfile, file: &Path, states: &States, v: &mut FapVector) -> Result<()> {
     use Group::*;
     for (key, state, side) in [
         ("brow", &raw.brow, None),
@@ -290,16 +312,22 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
     ] {
         if let Some(n) = state {
             let s = states.brow(n, file, key)?;
-            set_all(&mut v, &faps(&[BrowRaise], side), s.raise);
-            set_all(&mut v, &faps(&[BrowSqueeze], side), s.squeeze);
+            set_all(v, &faps(&[BrowRaise], side), s.raise);
+            set_all(v, &faps(&[BrowSqueeze], side), s.squeeze);
         }
     }
     if let Some(x) = raw.brow_raise {
-        set_all(&mut v, &faps(&[BrowRaise], None), finite(x, file, "brow_raise")?);
+        set_all(v, &faps(&[BrowRaise], None), finite(x, file, "brow_raise")?);
     }
     if let Some(x) = raw.brow_squeeze {
-        set_all(&mut v, &faps(&[BrowSqueeze], None), finite(x, file, "brow_squeeze")?);
+        set_all(v, &faps(&[BrowSqueeze], None), finite(x, file, "brow_squeeze")?);
     }
+    Ok(())
+}
+
+/// The lids, wide, smile and sneer, by state name or value.
+fn set_states(raw: &RawProfile, file: &Path, states: &States, v: &mut FapVector) -> Result<()> {
+    use Group::*;
     let groups: [(&str, &str, &Option<StateOr>, Vec<Fap>); 9] = [
         ("lids", "lids", &raw.lids, faps(&[UpperLid, LowerLid], None)),
         ("lids", "lids_left", &raw.lids_left, faps(&[UpperLid, LowerLid], LEFT)),
@@ -318,9 +346,15 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
     ];
     for (group, key, state, faps) in groups {
         if let Some(s) = state {
-            set_all(&mut v, &faps, states.value(group, s, file, key)?);
+            set_all(v, &faps, states.value(group, s, file, key)?);
         }
     }
+    Ok(())
+}
+
+/// `jaw`, `upper_inner_lip`, `lower_inner_lip`.
+fn set_values(raw: &RawProfile, file: &Path, v: &mut FapVector) -> Result<()> {
+    use Group::*;
     let numbers: [(&str, Option<f32>, Vec<Fap>); 3] = [
         ("jaw", raw.jaw, faps(&[Jaw], None)),
         ("upper_inner_lip", raw.upper_inner_lip, faps(&[UpperInnerLip], None)),
@@ -328,13 +362,10 @@ fn resolve(raw: &RawProfile, file: &Path, states: &States, visemes: &[Profile]) 
     ];
     for (key, x, faps) in numbers {
         if let Some(x) = x {
-            set_all(&mut v, &faps, finite(x, file, key)?);
+            set_all(v, &faps, finite(x, file, key)?);
         }
     }
-    for (name, x) in &raw.set {
-        v.set_named(name, *x as f64, Place::new(file, format!("key `set.{name}`")))?;
-    }
-    Ok(v)
+    Ok(())
 }
 
 impl Profiles {
