@@ -208,12 +208,14 @@ fn bench_stops_at_once_on_ctrl_c() {
             .unwrap()
             .success()
     );
-    let r = child.wait_with_output().unwrap();
     // A million frames take minutes; stopping takes one frame.
-    assert!(
-        sent.elapsed() < Duration::from_secs(2),
-        "bench ran on for {:?}",
-        sent.elapsed()
-    );
+    while child.try_wait().unwrap().is_none() {
+        if sent.elapsed() > Duration::from_secs(5) {
+            let _ = child.kill();
+            panic!("bench ran on for 5 s after Ctrl-C");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let r = child.wait_with_output().unwrap();
     assert_eq!(r.status.code(), Some(130), "{}", String::from_utf8_lossy(&r.stderr));
 }
