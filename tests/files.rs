@@ -280,6 +280,61 @@ fn a_target_that_is_a_symlink_is_replaced_not_written_through() {
 }
 
 #[test]
+fn a_target_that_is_a_fifo_or_a_device_is_refused_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch();
+    let d = dir.path();
+    assert!(
+        Command::new("mkfifo")
+            .arg(d.join("pipe.png"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    refused(
+        d,
+        &scratch_cmd("still", d, "pipe.png", &[]),
+        &["pipe.png", "named pipe", "not a file"],
+    );
+    std::fs::create_dir(d.join("frames")).unwrap();
+    assert!(
+        Command::new("mkfifo")
+            .arg(d.join("frames/frame_0002.png"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    std::fs::create_dir(d.join("frames/frame_0003.png")).unwrap();
+    refused(
+        d,
+        &[
+            "render",
+            &s(&d.join("t.toml")),
+            "-o",
+            &format!("{}/", s(&d.join("frames"))),
+        ],
+        &["frame_0002.png", "named pipe"],
+    );
+    std::fs::remove_file(d.join("frames/frame_0002.png")).unwrap();
+    refused(
+        d,
+        &[
+            "render",
+            &s(&d.join("t.toml")),
+            "-o",
+            &format!("{}/", s(&d.join("frames"))),
+        ],
+        &["frame_0003.png", "a folder has a frame's name"],
+    );
+    assert!(
+        std::fs::symlink_metadata(d.join("pipe.png"))
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
+}
+
+#[test]
 fn a_name_the_file_system_allows_is_not_too_long_for_its_temporary() {
     let dir = scratch();
     let d = dir.path();

@@ -64,6 +64,7 @@ impl PngSequenceSink {
         std::fs::create_dir_all(target).map_err(|e| Error::io(target, "cannot create the output folder", e))?;
         // Refuse early if a frame this render would replace is an input.
         for (_, path) in existing_frames(target)? {
+            output::refuse_special(&path)?;
             output::refuse_input(&path)?;
         }
         let staging = tempfile::Builder::new()
@@ -103,7 +104,16 @@ impl FrameSink for PngSequenceSink {
         let mut bytes = 0;
         // Check every name first, so that a refusal changes nothing.
         for i in 0..self.next {
-            output::refuse_input(&self.target.join(frame_name(i)))?;
+            let to = self.target.join(frame_name(i));
+            output::refuse_special(&to)?;
+            if to.is_dir() {
+                return Err(Error::bad(
+                    Place::new(&to, ""),
+                    "a folder has a frame's name",
+                    "move it away, or write the frames elsewhere",
+                ));
+            }
+            output::refuse_input(&to)?;
         }
         for i in 0..self.next {
             let (from, to) = (staging.path().join(frame_name(i)), self.target.join(frame_name(i)));

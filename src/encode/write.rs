@@ -41,6 +41,30 @@ pub fn refuse_input(target: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a `target` that exists but is not a regular file or a symlink: a
+/// device (`/dev/null`), a FIFO or a socket is never replaced by a file.
+pub fn refuse_special(target: &Path) -> Result<()> {
+    use std::os::unix::fs::FileTypeExt;
+    let Ok(meta) = std::fs::symlink_metadata(target) else {
+        return Ok(());
+    };
+    let ft = meta.file_type();
+    let kind = if ft.is_char_device() || ft.is_block_device() {
+        "a device"
+    } else if ft.is_fifo() {
+        "a named pipe (FIFO)"
+    } else if ft.is_socket() {
+        "a socket"
+    } else {
+        return Ok(());
+    };
+    Err(Error::bad(
+        Place::new(target, ""),
+        format!("the output is {kind}, not a file"),
+        "mien writes files: name a file (and `cat` it wherever it should go)",
+    ))
+}
+
 /// The folder a file output goes into (created if missing).
 fn folder_of(target: &Path) -> Result<PathBuf> {
     let dir = target
@@ -90,6 +114,7 @@ impl Output {
                 "give a file name, e.g. out/face.png",
             ));
         }
+        refuse_special(target)?;
         refuse_input(target)?;
         let dir = folder_of(target)?;
         let (file, named) = match unnamed.then(|| unnamed_in(&dir)).flatten() {
@@ -129,6 +154,7 @@ impl Output {
     pub fn commit(self) -> Result<u64> {
         crate::cancel::check()?;
         self.file.sync_all().map_err(|e| Error::write(&self.target, e))?;
+        refuse_special(&self.target)?;
         refuse_input(&self.target)?;
         let len = self.file.metadata().map_err(|e| Error::write(&self.target, e))?.len();
         let Output {
