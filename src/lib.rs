@@ -67,9 +67,11 @@
 //! ```
 //!
 //! `render.rs` drives a timeline through the whole pipeline a window of
-//! frames at a time; `sheet.rs` and `inspect.rs` make the pictures to look at
-//! (every expression on one grid; the points and the mesh over the face);
-//! `sample.rs` draws the built-in sample face.
+//! frames at a time; `commands.rs` holds the binary's commands as library
+//! calls and `bench.rs` its benchmark; `sample.rs` draws the built-in sample
+//! face (for examples, tests and benchmarks). The pictures only the command
+//! line makes — the contact sheet and the inspection overlay — live with it
+//! (`src/cli/`).
 //!
 //! # The module graph
 //!
@@ -77,7 +79,7 @@
 //! checks this on every file):
 //!
 //! ```text
-//!  top       lib, subject, render, sheet, inspect, sample
+//!  top       lib, subject, render, commands, bench, sample
 //!              │
 //!  stages    motion     picture     encode      (siblings: none imports another)
 //!              │          │           │
@@ -102,13 +104,11 @@ pub mod encode;
 pub mod error;
 pub mod face;
 pub mod input;
-pub mod inspect;
 pub mod limits;
 pub mod motion;
 pub mod picture;
 pub mod render;
 pub mod sample;
-pub mod sheet;
 mod subject;
 
 pub use error::{Error, Result};

@@ -93,7 +93,7 @@ fn run(cli: Cli) -> Result<()> {
             let profiles = commands::load_profiles(a.face.profiles.as_deref(), &limits)?;
             let subject = a.face.files().load(&limits)?;
             let out = Output::create(&a.output)?;
-            let (img, held) = mien::sheet::contact_sheet(&subject, &profiles, a.amount, a.tile)?;
+            let (img, held) = cli::sheet::contact_sheet(&subject, &profiles, a.amount, a.tile)?;
             if !held.is_empty() {
                 eprintln!(
                     "mien: note: these poses would fold the mesh and were held back (*): {}",
@@ -109,7 +109,7 @@ fn run(cli: Cli) -> Result<()> {
             let subject = a.face.files().load(&limits)?;
             let out = Output::create(&a.output)?;
             say!("{}", commands::inspect_report(&subject));
-            let overlay = mien::inspect::overlay(&subject);
+            let overlay = cli::inspect::overlay(&subject);
             mien::cancel::check()?;
             out.write_image(&overlay)?;
             say!("wrote {}", a.output.display());

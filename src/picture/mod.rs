@@ -3,7 +3,10 @@
 //! open mouth's interior (`mouth`) and the drawing primitives they share
 //! (`draw`). Imports only from the face model and the ground modules.
 
-pub(crate) mod draw;
+/// Drawing primitives. Public only so that the binary's contact sheet and
+/// overlay can draw; not part of the library's API.
+#[doc(hidden)]
+pub mod draw;
 pub mod mesh;
 pub mod mouth;
 pub mod warp;

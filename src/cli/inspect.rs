@@ -6,9 +6,9 @@ use glam::Vec2;
 use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 
-use crate::Subject;
-use crate::picture::draw::{blend, ellipse, fill_polygon, line, text};
-use crate::picture::mesh::VertexKind;
+use mien::Subject;
+use mien::picture::draw::{blend, ellipse, fill_polygon, line, text};
+use mien::picture::mesh::VertexKind;
 
 const MESH: [u8; 4] = [40, 90, 220, 150];
 const POINT: [u8; 4] = [220, 30, 30, 255];
@@ -19,7 +19,7 @@ const ID: [u8; 4] = [0, 0, 0, 255];
 /// The overlay: the face framed and scaled to 1024 pixels, so IDs stay
 /// legible on small faces.
 pub fn overlay(subject: &Subject) -> RgbaImage {
-    let (fx, fy, side) = subject.face().frame(crate::face::INSPECT_MARGIN);
+    let (fx, fy, side) = subject.face().frame(mien::face::INSPECT_MARGIN);
     let s = 1024.0 / side as f32;
     let origin = Vec2::new(fx as f32, fy as f32);
     let (ow, oh) = (1024u32, 1024u32);
@@ -32,24 +32,24 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
         blend(&mut d.0, [255, 255, 255, 255], 0.35);
     }
     let m = &subject.mesh();
-    for t in &m.triangles {
+    for t in m.triangles() {
         for k in 0..3 {
             let (a, b) = (
-                (m.vertices[t[k] as usize] - origin) * s,
-                (m.vertices[t[(k + 1) % 3] as usize] - origin) * s,
+                (m.vertices()[t[k] as usize] - origin) * s,
+                (m.vertices()[t[(k + 1) % 3] as usize] - origin) * s,
             );
             line(&mut img, a, b, MESH);
         }
     }
-    for (v, kind) in m.vertices.iter().zip(&m.kinds) {
+    for (v, kind) in m.vertices().iter().zip(m.kinds()) {
         match kind {
             VertexKind::Anchor => fill_polygon(&mut img, &ellipse((*v - origin) * s, 3.0, 3.0), ANCHOR),
             VertexKind::Curve(..) => fill_polygon(&mut img, &ellipse((*v - origin) * s, 1.5, 1.5), MESH),
             VertexKind::Feature(_) => {}
         }
     }
-    let l = &subject.face().landmarks;
-    for id in 1..=crate::face::N_POINTS as u8 {
+    let l = &subject.face().landmarks();
+    for id in 1..=mien::face::N_POINTS as u8 {
         let p = (l.get(id) - origin) * s;
         let colour = if l.is_derived(id) { DERIVED } else { POINT };
         fill_polygon(&mut img, &ellipse(p, 3.0, 3.0), colour);

@@ -1,5 +1,10 @@
 //! The command line: clap's definitions of every command, flag and help
-//! text, and nothing else (the commands are `mien::commands`).
+//! text (the commands themselves are `mien::commands`), and the two
+//! pictures only the command line makes: the contact sheet (`sheet`) and
+//! the inspection overlay (`inspect`).
+
+pub mod inspect;
+pub mod sheet;
 
 use std::path::PathBuf;
 

@@ -6,9 +6,9 @@ use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 use rayon::prelude::*;
 
-use crate::Subject;
-use crate::motion::profile::Profiles;
-use crate::picture::draw::{blend, text, text_width};
+use mien::Subject;
+use mien::motion::profile::Profiles;
+use mien::picture::draw::{blend, text, text_width};
 
 const BACKGROUND: [u8; 4] = [236, 236, 232, 255];
 const LABEL: [u8; 4] = [30, 30, 30, 255];
@@ -18,15 +18,15 @@ const COLUMNS: u32 = 6;
 /// One square tile per expression and viseme, `tile` pixels wide, framing the
 /// face. Tiles whose pose
 /// the fold guard had to hold back are marked with a `*` and listed in the
-/// returned names. Stops with [`crate::Error::Cancelled`] between tiles when
+/// returned names. Stops with [`mien::Error::Cancelled`] between tiles when
 /// a signal asks it to.
 pub fn contact_sheet(
     subject: &Subject,
     profiles: &Profiles,
     amount: f32,
     tile: u32,
-) -> crate::Result<(RgbaImage, Vec<String>)> {
-    let entries: Vec<(String, &crate::motion::fap::FapVector)> = profiles
+) -> mien::Result<(RgbaImage, Vec<String>)> {
+    let entries: Vec<(String, &mien::motion::fap::FapVector)> = profiles
         .expressions
         .iter()
         .map(|p| (p.name.clone(), &p.faps))
@@ -34,11 +34,11 @@ pub fn contact_sheet(
         .collect();
     // Tiles show the face, not the whole picture (a portrait photo's face
     // may be a small part of it).
-    let (fx, fy, side) = subject.face().frame(crate::face::SHEET_MARGIN);
+    let (fx, fy, side) = subject.face().frame(mien::face::SHEET_MARGIN);
     // Whole frames in flight at once: all of them for a sticker-sized face,
     // one at a time for a big photo (memory does not grow with the cores).
     let frame_bytes = subject.image().as_raw().len().max(1);
-    let at_once = (crate::render::WINDOW_BYTES / frame_bytes).max(1);
+    let at_once = (mien::render::WINDOW_BYTES / frame_bytes).max(1);
     let mut tiles: Vec<(RgbaImage, bool)> = Vec::with_capacity(entries.len());
     for chunk in entries.chunks(at_once) {
         tiles.extend(render_tiles(subject, profiles, chunk, amount, tile, (fx, fy, side))?);
@@ -78,15 +78,15 @@ pub fn contact_sheet(
 fn render_tiles(
     subject: &Subject,
     profiles: &Profiles,
-    entries: &[(String, &crate::motion::fap::FapVector)],
+    entries: &[(String, &mien::motion::fap::FapVector)],
     amount: f32,
     tile: u32,
     (fx, fy, side): (u32, u32, u32),
-) -> crate::Result<Vec<(RgbaImage, bool)>> {
+) -> mien::Result<Vec<(RgbaImage, bool)>> {
     entries
         .par_iter()
         .map(|(_, faps)| {
-            crate::cancel::check()?;
+            mien::cancel::check()?;
             let (frame, limited) = subject.render(&profiles.rig, &faps.scaled(amount));
             // Only the framed square is flattened (a big photo's whole frame
             // is not copied again).
