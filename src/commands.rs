@@ -98,10 +98,10 @@ impl Pose {
     }
 }
 
-/// `mien still`: the posed frame, and whether the fold guard held it back.
-pub fn still(subject: &Subject, profiles: &Profiles, pose: &Pose) -> Result<(RgbaImage, Limited)> {
-    let faps = pose.faps(profiles)?;
-    let (img, limited) = subject.render(&profiles.rig, &faps);
+/// `mien still`: the frame for `faps` (from [`Pose::faps`]), and whether
+/// the fold guard held it back.
+pub fn still(subject: &Subject, profiles: &Profiles, faps: &FapVector) -> Result<(RgbaImage, Limited)> {
+    let (img, limited) = subject.render(&profiles.rig, faps);
     crate::cancel::check()?;
     Ok((img, limited))
 }

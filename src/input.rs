@@ -59,10 +59,14 @@ pub fn input_named(id: FileId) -> Option<PathBuf> {
     opened.iter().find(|(_, i)| *i == id).map(|(p, _)| p.clone())
 }
 
-/// What a non-regular file is, for the message.
-fn kind_of(ft: std::fs::FileType) -> &'static str {
+/// What a file that is not a regular file is, for messages ("a folder",
+/// "a device" …); `None` for a regular file or a symlink. Shared by the
+/// readers here and the writers' refusal of special targets.
+pub fn special_kind(ft: std::fs::FileType) -> Option<&'static str> {
     use std::os::unix::fs::FileTypeExt;
-    if ft.is_dir() {
+    Some(if ft.is_file() || ft.is_symlink() {
+        return None;
+    } else if ft.is_dir() {
         "a folder"
     } else if ft.is_fifo() {
         "a named pipe (FIFO)"
@@ -72,7 +76,7 @@ fn kind_of(ft: std::fs::FileType) -> &'static str {
         "a socket"
     } else {
         "not a regular file"
-    }
+    })
 }
 
 /// Opens `path` for reading if it is a regular file, and remembers it as an
@@ -90,7 +94,7 @@ pub fn open(path: &Path, what: &'static str) -> Result<(File, u64)> {
             Place::new(path, ""),
             format!(
                 "cannot read {what}: it is {}, not a regular file",
-                kind_of(meta.file_type())
+                special_kind(meta.file_type()).unwrap_or("not a regular file")
             ),
             "give a file saved on disk",
         ));

@@ -76,12 +76,13 @@ fn run(cli: Cli) -> Result<()> {
                 set: a.set,
             };
             let profiles = commands::load_profiles(a.face.profiles.as_deref(), &limits)?;
-            pose.faps(&profiles)?;
+            // Resolved before the picture is read: a bad name fails fast.
+            let faps = pose.faps(&profiles)?;
             let subject = a.face.files().load(&limits)?;
             // Created before the work, so a signal during it finds the
             // temporary (and removes it).
             let out = Output::create(&a.output)?;
-            let (img, limited) = commands::still(&subject, &profiles, &pose)?;
+            let (img, limited) = commands::still(&subject, &profiles, &faps)?;
             note_held(limited);
             out.write_image(&img)?;
             say!("wrote {}", a.output.display());

@@ -13,7 +13,8 @@
 //! - Temporary names are short (`.mien-XXXXXX.tmp`), so any target name the
 //!   file system allows also works for its temporary.
 //! - A target that is a symlink is replaced by the new file; the link's
-//!   target is never written through (what editors do).
+//!   target is never written through (what editors do). A target that is a
+//!   device, a FIFO or a socket is refused, never replaced.
 //! - An output that is any input of the run — by identity (device and
 //!   inode), whatever name, hard link or symlink reaches it — is refused,
 //!   when the output is created and again just before it is moved into place.
@@ -44,25 +45,19 @@ pub fn refuse_input(target: &Path) -> Result<()> {
 /// Refuses a `target` that exists but is not a regular file or a symlink: a
 /// device (`/dev/null`), a FIFO or a socket is never replaced by a file.
 pub fn refuse_special(target: &Path) -> Result<()> {
-    use std::os::unix::fs::FileTypeExt;
-    let Ok(meta) = std::fs::symlink_metadata(target) else {
-        return Ok(());
-    };
-    let ft = meta.file_type();
-    let kind = if ft.is_char_device() || ft.is_block_device() {
-        "a device"
-    } else if ft.is_fifo() {
-        "a named pipe (FIFO)"
-    } else if ft.is_socket() {
-        "a socket"
-    } else {
-        return Ok(());
-    };
-    Err(Error::bad(
-        Place::new(target, ""),
-        format!("the output is {kind}, not a file"),
-        "mien writes files: name a file (and `cat` it wherever it should go)",
-    ))
+    let kind = std::fs::symlink_metadata(target)
+        .ok()
+        .and_then(|m| crate::input::special_kind(m.file_type()))
+        // A folder is refused by `Output::create` with its own hint.
+        .filter(|k| *k != "a folder");
+    match kind {
+        None => Ok(()),
+        Some(kind) => Err(Error::bad(
+            Place::new(target, ""),
+            format!("the output is {kind}, not a file"),
+            "mien writes files: name a file (and `cat` it wherever it should go)",
+        )),
+    }
 }
 
 /// The folder a file output goes into (created if missing).
