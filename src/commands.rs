@@ -208,3 +208,82 @@ pub fn write_sample_face(dir: &Path) -> Result<()> {
     crate::encode::write::write_image(&dir.join("sample.png"), &sample::draw())?;
     crate::encode::write::write_atomic(&dir.join("sample.json"), (json + "\n").as_bytes())
 }
+
+/// The file formats `mien landmarks` writes, by extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointsFormat {
+    /// mien's FDP JSON (`.json`): the 66 points.
+    Fdp,
+    /// iBUG 68-point `.pts`.
+    Ibug,
+}
+
+impl PointsFormat {
+    pub fn of(target: &Path) -> Result<PointsFormat> {
+        match target
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("json") => Ok(PointsFormat::Fdp),
+            Some("pts") => Ok(PointsFormat::Ibug),
+            _ => Err(Error::bad(
+                Place::new(target, ""),
+                "landmark files are .json (mien's 66 points) or .pts (iBUG's 68)",
+                "name the output e.g. out/me.json",
+            )),
+        }
+    }
+}
+
+/// `mien landmarks`: the faces in the picture (largest first) and the
+/// picture's size. No face is an error naming the picture.
+pub fn find_landmarks(face: &Path, limits: &Limits) -> Result<(Vec<crate::face::finder::Found>, (u32, u32))> {
+    let image = crate::load_image_within(face, limits)?;
+    let found = crate::face::finder::find_faces(&image)?;
+    if found.is_empty() {
+        return Err(crate::face::finder::no_face(face));
+    }
+    Ok((found, image.dimensions()))
+}
+
+/// A found face as a landmark file's text, and what mien's checks say of
+/// its points (None when they pass; the file is still worth writing, to fix
+/// by hand).
+pub fn landmark_file(
+    found: &crate::face::finder::Found,
+    format: PointsFormat,
+    (w, h): (u32, u32),
+    target: &Path,
+) -> (String, Option<String>) {
+    use crate::face::finder::mapping;
+    let fdp = mapping::to_fdp(&found.mesh);
+    let check = crate::face::Face::new(fdp.clone(), w, h, target)
+        .err()
+        .map(|e| e.to_string());
+    let text = match format {
+        PointsFormat::Fdp => {
+            serde_json::to_string_pretty(&FdpFile::from_landmarks(&fdp, w, h)).expect("an FDP file serialises") + "\n"
+        }
+        PointsFormat::Ibug => crate::face::to_pts(&mapping::to_ibug(&found.mesh)),
+    };
+    (text, check)
+}
+
+/// Where `mien landmarks --all` writes face `index` (0 = the largest):
+/// the output itself, then NAME-2.EXT, NAME-3.EXT…
+pub fn nth_output(target: &Path, index: usize) -> PathBuf {
+    if index == 0 {
+        return target.to_path_buf();
+    }
+    let stem = target
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = target
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    target.with_file_name(format!("{stem}-{}{ext}", index + 1))
+}

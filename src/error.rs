@@ -79,6 +79,9 @@ pub enum Error {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// mien itself is broken: an embedded model did not load or run.
+    #[error("internal error: {0}; this build of mien is broken, please report it")]
+    Internal(String),
     /// An image could not be decoded or encoded.
     #[error("{}: {action}: {source}", .file.display())]
     Image {

@@ -98,6 +98,7 @@
 
 pub mod bench;
 pub mod cancel;
+pub mod cartoons;
 pub mod clip;
 pub mod commands;
 pub mod encode;

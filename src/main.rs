@@ -116,6 +116,39 @@ fn run(cli: Cli) -> Result<()> {
             say!("wrote {}", a.output.display());
             Ok(())
         }
+        Command::Landmarks(a) => {
+            let format = commands::PointsFormat::of(&a.output)?;
+            let (found, size) = commands::find_landmarks(&a.face, &limits)?;
+            let count = if a.all { found.len() } else { 1 };
+            // Every output is checked (and its temporary made) before any is written.
+            let outs = (0..count)
+                .map(|i| Output::create(&commands::nth_output(&a.output, i)))
+                .collect::<Result<Vec<_>, _>>()?;
+            for (face, out) in found.iter().zip(outs) {
+                let target = out.target().to_path_buf();
+                let (text, check) = commands::landmark_file(face, format, size, &target);
+                {
+                    use std::io::Write;
+                    let mut w = out.writer()?;
+                    w.write_all(text.as_bytes())
+                        .map_err(|e| mien::Error::write(&target, e))?;
+                }
+                out.commit()?;
+                say!(
+                    "wrote {}: a face {:.0} px between the eye corners (mesh score {:.2})",
+                    target.display(),
+                    face.eye_span(),
+                    face.score
+                );
+                if let Some(problem) = check {
+                    eprintln!("mien: warning: these points fail mien's checks; fix them by hand before use: {problem}");
+                }
+            }
+            if !a.all && found.len() > 1 {
+                say!("({} more faces found; --all writes them too)", found.len() - 1);
+            }
+            Ok(())
+        }
         Command::Profiles(a) => {
             let p = commands::load_profiles(a.profiles.as_deref(), &limits)?;
             say!("{}", commands::profiles_listing(&p));

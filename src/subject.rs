@@ -108,13 +108,19 @@ pub fn load_image_within(path: &Path, limits: &limits::Limits) -> Result<RgbaIma
 }
 
 /// Reads a face picture and its landmark file, checking that the points were
-/// placed on a picture of this size (when the file says).
+/// placed on a picture of this size (when the file says). A landmark file
+/// named `auto` ([`crate::face::finder::AUTO`]) runs the landmark finder on
+/// the picture instead.
 pub fn load_face_files(
     image_file: &Path,
     landmarks_file: &Path,
     limits: &limits::Limits,
 ) -> Result<(RgbaImage, Landmarks)> {
     let image = load_image_within(image_file, limits)?;
+    if crate::face::finder::is_auto(landmarks_file) {
+        let landmarks = crate::face::finder::landmarks_of(&image, image_file)?;
+        return Ok((image, landmarks));
+    }
     let (landmarks, size) = crate::face::load_landmarks(landmarks_file, limits)?;
     if let Some((w, h)) = size
         && (w, h) != image.dimensions()

@@ -16,6 +16,8 @@ use clap::{Args, Parser, Subcommand};
     version,
     about = "Make one face picture talk and emote (MPEG-4 FAPs + mesh warp).",
     after_help = "Examples:\n  \
+      mien still   --face me.jpg --landmarks auto --profile smile -o out/smile.png\n  \
+      mien landmarks --face me.jpg -o out/me.json            # find the points, to check or edit\n  \
       mien render  timelines/hello.toml                      # → out/hello.gif\n  \
       mien sheet   --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
       mien still   --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
@@ -93,6 +95,16 @@ pub enum Command {
     Sheet(SheetArgs),
     /// Draw the points, their IDs and the mesh over the face; print the FAPU.
     Inspect(InspectArgs),
+    /// Find the face in a picture and write its points (mien .json or iBUG .pts).
+    #[command(after_help = "Examples:\n  \
+      mien landmarks --face me.jpg -o out/me.json\n  \
+      mien landmarks --face me.jpg -o out/me.pts                # iBUG 68 points, for other tools\n  \
+      mien landmarks --face group.jpg --all -o out/group.json   # out/group.json, out/group-2.json, …\n  \
+      mien inspect --face me.jpg --landmarks out/me.json -o out/me-points.png\n\n\
+      The finder is MediaPipe's face detector and face mesh (Apache-2.0), built into mien. It finds faces \
+      seen from the front or partly turned, tilted or upside down; a drawing it misses gets \
+      \"no face found\": place the points by hand (docs/points.md).")]
+    Landmarks(LandmarksArgs),
     /// List the profiles, visemes and FAP names.
     Profiles(ProfilesArg),
     /// Measure warp speed (frames per second) on the built-in sample face.
@@ -143,8 +155,9 @@ pub struct FaceArgs {
     /// The face picture (PNG or JPEG; alpha is kept).
     #[arg(long)]
     pub face: PathBuf,
-    /// Its feature points: iBUG 68-point .pts, or mien FDP .json.
-    #[arg(long)]
+    /// Its feature points: iBUG 68-point .pts, mien FDP .json, or `auto` to
+    /// find them in the picture (`mien landmarks`; a file named auto is ./auto).
+    #[arg(long, default_value = "auto")]
     pub landmarks: PathBuf,
     /// The picture is a mirror image (the subject's right eye on the image's
     /// right); without it, such points are refused as left/right swapped.
@@ -205,6 +218,19 @@ pub struct InspectArgs {
     /// Output picture: .png or .jpg.
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct LandmarksArgs {
+    /// The picture to find the face in (PNG or JPEG).
+    #[arg(long)]
+    pub face: PathBuf,
+    /// Output: .json (mien's 66 points) or .pts (iBUG's 68).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Write every face found, largest first: OUTPUT, then NAME-2.EXT, NAME-3.EXT…
+    #[arg(long)]
+    pub all: bool,
 }
 
 #[derive(Args)]

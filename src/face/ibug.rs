@@ -113,7 +113,7 @@ pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
 }
 
 /// Points resampled at equal arc length along a polyline, ends included.
-fn resample(line: &[Vec2], n: usize) -> Vec<Vec2> {
+pub(crate) fn resample(line: &[Vec2], n: usize) -> Vec<Vec2> {
     let lengths: Vec<f32> = line.windows(2).map(|w| w[0].distance(w[1])).collect();
     let total: f32 = lengths.iter().sum();
     (0..n)
@@ -131,6 +131,16 @@ fn resample(line: &[Vec2], n: usize) -> Vec<Vec2> {
             *line.last().unwrap()
         })
         .collect()
+}
+
+/// The 68 points as an iBUG `.pts` file (`version: 1`, 0-based order),
+/// in the same pixel convention mien reads them with.
+pub fn to_pts(p: &[Vec2; 68]) -> String {
+    let mut s = String::from("version: 1\nn_points: 68\n{\n");
+    for q in p {
+        s += &format!("{:.3} {:.3}\n", q.x, q.y);
+    }
+    s + "}\n"
 }
 
 /// Default brow thickness as a fraction of the brow–eye gap (docs/points.md).

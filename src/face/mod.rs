@@ -12,10 +12,11 @@ use glam::Vec2;
 use crate::error::{Error, Place, Result};
 
 mod fdp;
+pub mod finder;
 mod ibug;
 
 pub use fdp::{FdpFile, FdpPoint, ImageSize, parse_fdp_json};
-pub use ibug::{BROW_THICKNESS, from_ibug, parse_pts};
+pub use ibug::{BROW_THICKNESS, from_ibug, parse_pts, to_pts};
 
 /// Number of 2D-FDP points (IDs 1..=66).
 pub const N_POINTS: usize = 66;

@@ -20,10 +20,15 @@ use crate::motion::profile::Profiles;
 /// Time added after the last event when `duration` is not given (s).
 pub const TAIL: Seconds = 0.5;
 
+fn auto() -> String {
+    crate::face::finder::AUTO.into()
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTimeline {
     face: String,
+    #[serde(default = "auto")]
     landmarks: String,
     #[serde(default)]
     mirrored: bool,
@@ -291,7 +296,12 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
     Ok(Timeline {
         file: file.to_path_buf(),
         face: dir.join(&raw.face),
-        landmarks: dir.join(&raw.landmarks),
+        // `landmarks = "auto"` runs the finder on the face.
+        landmarks: if raw.landmarks == crate::face::finder::AUTO {
+            PathBuf::from(crate::face::finder::AUTO)
+        } else {
+            dir.join(&raw.landmarks)
+        },
         mirrored: raw.mirrored,
         fps,
         duration,

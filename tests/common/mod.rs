@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+pub use std::process::{Command, Output};
 
 use glam::Vec2;
 use mien::Subject;
@@ -54,7 +54,12 @@ pub fn sample_subject() -> Subject {
 /// import tests: every point the SPEC maps directly is an FDP point of the
 /// sample face, the rest are in-between positions.
 pub fn sample_ibug() -> Vec<Vec2> {
-    let l = mien::sample::landmarks();
+    ibug_from(&mien::sample::landmarks(), 3.0)
+}
+
+/// 68 iBUG points laid out from a face's exact 66 (as [`sample_ibug`]), the
+/// inner lip corners moved `inner_shift` pixels into the mouth.
+pub fn ibug_from(l: &Landmarks, inner_shift: f32) -> Vec<Vec2> {
     let p = |id: u8| l.get(id);
     let mid = |a: u8, b: u8| (p(a) + p(b)) * 0.5;
     let mut v = Vec::with_capacity(68);
@@ -91,11 +96,11 @@ pub fn sample_ibug() -> Vec<Vec2> {
     ]);
     // Inner lip 60..67.
     v.extend([
-        p(51) + Vec2::new(3.0, 0.0),
+        p(51) + Vec2::new(inner_shift, 0.0),
         p(58),
         p(57),
         p(56),
-        p(55) - Vec2::new(3.0, 0.0),
+        p(55) - Vec2::new(inner_shift, 0.0),
         p(64),
         p(65),
         p(66),
