@@ -76,3 +76,21 @@ pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
     }
     Ok(runs)
 }
+
+/// Times the landmark finder on the sample face (detection, meshing and
+/// refinement; the models loaded first): best of `runs`, in seconds, and
+/// the seconds the first call took with loading the models.
+pub fn finder(runs: usize) -> Result<(f64, f64)> {
+    let img = sample::draw();
+    let t = Instant::now();
+    crate::face::finder::find_faces(&img)?;
+    let first = t.elapsed().as_secs_f64();
+    let mut best = f64::INFINITY;
+    for _ in 0..runs.max(1) {
+        crate::cancel::check()?;
+        let t = Instant::now();
+        crate::face::finder::find_faces(&img)?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok((best, first))
+}

@@ -36,7 +36,8 @@ impl FaceFiles {
         if self.mirrored {
             landmarks.set_mirrored(true);
         }
-        let subject = Subject::new(image, landmarks, &self.face, &self.landmarks)?;
+        let points = crate::face::finder::points_name(&self.face, &self.landmarks);
+        let subject = Subject::new(image, landmarks, &self.face, &points)?;
         crate::cancel::check()?;
         Ok(subject)
     }

@@ -53,6 +53,8 @@
 //! ```text
 //!  load      picture + landmark file ─▶ Face       face/ (model; fdp.rs, ibug.rs:
 //!                                                  the file formats), subject.rs
+//!  find      picture ─▶ 468 mesh points ─▶ 66      face/finder/ (`--landmarks auto`:
+//!            (or iBUG's 68)                        MediaPipe's models on rten)
 //!  resolve   profiles/*.toml ─▶ FapVector          motion/profile.rs, fap.rs
 //!            timeline ─▶ Timeline                  motion/timeline.rs (lipsync.rs,
 //!                                                  audio.rs, cue.rs)
@@ -69,7 +71,8 @@
 //! `render.rs` drives a timeline through the whole pipeline a window of
 //! frames at a time; `commands.rs` holds the binary's commands as library
 //! calls and `bench.rs` its benchmark; `sample.rs` draws the built-in sample
-//! face (for examples, tests and benchmarks). The pictures only the command
+//! face (for examples, tests and benchmarks) and `cartoons.rs` two more in
+//! other styles (for tests). The pictures only the command
 //! line makes — the contact sheet and the inspection overlay — live with it
 //! (`src/cli/`).
 //!

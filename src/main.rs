@@ -168,6 +168,12 @@ fn run(cli: Cli) -> Result<()> {
                 let mean = run.mean();
                 say!("{line}; mean {:.3} ms = {:.0} frames/s", mean * 1000.0, 1.0 / mean);
             })?;
+            let (best, first) = mien::bench::finder(5)?;
+            say!(
+                "landmark finder on the sample face (--landmarks auto): {:.1} ms (best of 5; the first call, loading the models: {:.1} ms)",
+                best * 1000.0,
+                first * 1000.0
+            );
             Ok(())
         }
         Command::SampleFace { dir } => {

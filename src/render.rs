@@ -72,6 +72,7 @@ fn window(width: u32, height: u32) -> usize {
 /// to `size` × `size` (the points scaled with it).
 pub fn load_subject(tl: &Timeline) -> Result<Subject> {
     let (image, mut landmarks) = load_face_files(&tl.face, &tl.landmarks, &tl.limits)?;
+    let points = crate::face::finder::points_name(&tl.face, &tl.landmarks);
     if tl.mirrored {
         landmarks.set_mirrored(true);
     }
@@ -86,7 +87,7 @@ pub fn load_subject(tl: &Timeline) -> Result<Subject> {
                 hint: "scale it with `size = 512` in the timeline or --size 512, or raise --max-size".into(),
             });
         }
-        return Subject::new(image, landmarks, &tl.face, &tl.landmarks);
+        return Subject::new(image, landmarks, &tl.face, &points);
     };
     let probe = Face::new(landmarks.clone(), image.width(), image.height(), &tl.landmarks)?;
     let (x, y, side) = probe.frame(crate::face::CLIP_MARGIN);
@@ -95,7 +96,7 @@ pub fn load_subject(tl: &Timeline) -> Result<Subject> {
     let k = size as f32 / side as f32;
     let origin = glam::Vec2::new(x as f32, y as f32);
     let moved = landmarks.map(|p| ((p - origin) * k).clamp(glam::Vec2::ZERO, glam::Vec2::splat(size as f32)));
-    Subject::new(scaled, moved, &tl.face, &tl.landmarks)
+    Subject::new(scaled, moved, &tl.face, &points)
 }
 
 /// Every frame's FAP vector, in order.

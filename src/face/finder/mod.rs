@@ -92,6 +92,9 @@ const MAX_REFINE: usize = 4;
 /// shapes the mesh mistook for one (a space suit's folds, a cap badge) keep
 /// moving by 0.04–0.11 a pass.
 const MAX_DRIFT: f32 = 0.03;
+/// A mesh this good (score less drift, [`Found::fit`]) is taken as the face
+/// it covers: other detections inside it are not meshed.
+const GOOD_FIT: f32 = 0.95;
 /// Crop side over the face box (MediaPipe's own factor).
 const CROP_SCALE: f32 = 1.5;
 /// At most this many detections are meshed.
@@ -218,17 +221,27 @@ fn mesh_detection(pyr: &Pyramid, d: &detect::Detection) -> Result<Option<Found>>
 
 /// Every face in the picture, largest (widest eye span) first.
 pub fn find_faces(img: &RgbaImage) -> Result<Vec<Found>> {
+    use rayon::prelude::*;
+    nets::load()?;
     let pyr = Pyramid::new(img);
     let n = nets::DETECTOR_SIDE;
-    let mut dets = Vec::new();
-    for view in views(pyr.size()) {
-        crate::cancel::check()?;
-        let (boxes, logits) = nets::detect(pyr.crop(&view, n, -1.0, 1.0, Border::Black))?;
-        dets.extend(detect::decode(&view, &boxes, &logits));
-    }
-    let merged = detect::merge(dets);
+    // The views in parallel, each on one thread; collected in order, so
+    // the result does not depend on the thread count.
+    let per_view = views(pyr.size())
+        .par_iter()
+        .map(|view| {
+            crate::cancel::check()?;
+            let (boxes, logits) = nets::detect(pyr.crop(view, n, -1.0, 1.0, Border::Black))?;
+            Ok(detect::decode(view, &boxes, &logits))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let merged = detect::merge(per_view.into_iter().flatten().collect());
     let mut found: Vec<Found> = Vec::new();
     for d in merged.iter().take(MAX_FACES) {
+        // A detection inside a face already meshed well is that face again.
+        if found.iter().any(|f| f.fit() >= GOOD_FIT && f.covers(d.centre)) {
+            continue;
+        }
         let Some(f) = mesh_detection(&pyr, d)? else { continue };
         // Detections of one face (from views of other scales or turns) mesh
         // to overlapping meshes (faces in a picture do not overlap so far
@@ -251,6 +264,16 @@ pub const AUTO: &str = "auto";
 /// Whether a landmarks argument asks for the finder.
 pub fn is_auto(landmarks: &std::path::Path) -> bool {
     landmarks.as_os_str() == AUTO
+}
+
+/// What messages call a face's points: the landmark file, or for `auto`
+/// the picture they were found in.
+pub fn points_name(image_file: &std::path::Path, landmarks: &std::path::Path) -> std::path::PathBuf {
+    if is_auto(landmarks) {
+        format!("{} (points found by --landmarks auto)", image_file.display()).into()
+    } else {
+        landmarks.to_path_buf()
+    }
 }
 
 /// The error for a picture the finder sees no face in.

@@ -1,6 +1,6 @@
 //! The two embedded networks (models/, converted by
-//! tools/mediapipe-to-onnx.py) and how they are run: on one thread of their
-//! own, so a result never depends on how many cores the machine has.
+//! tools/mediapipe-to-onnx.py) and how they are run: each run on one
+//! thread, so a result never depends on how many cores the machine has.
 
 use std::sync::{Arc, OnceLock};
 
@@ -22,19 +22,34 @@ pub const MESH_POINTS: usize = 468;
 struct Nets {
     detector: Model,
     mesh: Model,
-    pool: Arc<ThreadPool>,
+}
+
+thread_local! {
+    /// A one-thread pool for the networks on each of mien's threads: a run
+    /// never splits across threads, so its result cannot depend on how
+    /// many there are, and views can run side by side.
+    static POOL: Arc<ThreadPool> = Arc::new(ThreadPool::with_num_threads(1));
+}
+
+/// Loads the networks (once a process). Called before any parallel work:
+/// a first load from inside a rayon worker while others wait on it could
+/// deadlock if loading itself used the pool.
+pub fn load() -> Result<()> {
+    nets().map(|_| ())
 }
 
 fn nets() -> Result<&'static Nets> {
     static NETS: OnceLock<std::result::Result<Nets, String>> = OnceLock::new();
     let loaded = NETS.get_or_init(|| {
         let load = |bytes: &'static [u8], what: &str| {
-            Model::load_static_slice(bytes).map_err(|e| format!("the embedded {what} model does not load: {e}"))
+            rten::ModelOptions::with_all_ops()
+                .prepack_weights(true)
+                .load_static_slice(bytes)
+                .map_err(|e| format!("the embedded {what} model does not load: {e}"))
         };
         Ok(Nets {
             detector: load(DETECTOR_ONNX, "face detector")?,
             mesh: load(MESH_ONNX, "face mesh")?,
-            pool: Arc::new(ThreadPool::with_num_threads(1)),
         })
     });
     loaded.as_ref().map_err(|e| Error::Internal(e.clone()))
@@ -42,10 +57,10 @@ fn nets() -> Result<&'static Nets> {
 
 /// Runs a network on one planar RGB image (channels first) and returns its
 /// outputs, flattened, in the model's output order.
-fn run(model: &Model, pool: &Arc<ThreadPool>, side: usize, planes: Vec<f32>) -> Result<Vec<Vec<f32>>> {
+fn run(model: &Model, side: usize, planes: Vec<f32>) -> Result<Vec<Vec<f32>>> {
     debug_assert_eq!(planes.len(), 3 * side * side);
     let input = NdTensor::from_data([1, 3, side, side], planes);
-    let opts = RunOptions::default().with_thread_pool(Some(pool.clone()));
+    let opts = RunOptions::default().with_thread_pool(Some(POOL.with(Arc::clone)));
     let Some(&input_id) = model.input_ids().first() else {
         return Err(Error::Internal("the embedded model has no input".into()));
     };
@@ -67,7 +82,7 @@ fn run(model: &Model, pool: &Arc<ThreadPool>, side: usize, planes: Vec<f32>) -> 
 /// regressors, and 896 score logits.
 pub fn detect(planes: Vec<f32>) -> Result<(Vec<f32>, Vec<f32>)> {
     let n = nets()?;
-    let mut out = run(&n.detector, &n.pool, DETECTOR_SIDE, planes)?.into_iter();
+    let mut out = run(&n.detector, DETECTOR_SIDE, planes)?.into_iter();
     match (out.next(), out.next()) {
         (Some(boxes), Some(scores)) if boxes.len() == 896 * 16 && scores.len() == 896 => Ok((boxes, scores)),
         _ => Err(Error::Internal(
@@ -80,7 +95,7 @@ pub fn detect(planes: Vec<f32>) -> Result<(Vec<f32>, Vec<f32>)> {
 /// the face-presence logit.
 pub fn mesh(planes: Vec<f32>) -> Result<(Vec<f32>, f32)> {
     let n = nets()?;
-    let mut out = run(&n.mesh, &n.pool, MESH_SIDE, planes)?.into_iter();
+    let mut out = run(&n.mesh, MESH_SIDE, planes)?.into_iter();
     match (out.next(), out.next()) {
         (Some(points), Some(flag)) if points.len() == MESH_POINTS * 3 && flag.len() == 1 => Ok((points, flag[0])),
         _ => Err(Error::Internal("the face mesh gave outputs of the wrong size".into())),
