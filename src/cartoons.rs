@@ -8,7 +8,7 @@ use glam::Vec2;
 use image::{Rgba, RgbaImage};
 
 use crate::face::{Landmarks, N_POINTS};
-use crate::picture::draw::{ellipse, fill_polygon, smooth_closed, smooth_open, stroke};
+use crate::picture::draw::{ellipse, fill_clipped, fill_polygon, smooth_closed, smooth_open, stroke};
 use crate::sample::SIZE;
 
 /// A drawing style.
@@ -163,20 +163,14 @@ pub fn draw(style: Style) -> RgbaImage {
             for (ids, iris) in eye_ids.iter().zip([47u8, 48]) {
                 let eye = smooth_closed(&pts(ids), 8);
                 fill_polygon(&mut img, &eye, [250, 250, 250, 255]);
-                let mut iris_img = RgbaImage::new(SIZE, SIZE);
-                fill_polygon(&mut iris_img, &ellipse(p(iris), 17.0, 17.0), [60, 36, 24, 255]);
-                fill_polygon(
-                    &mut iris_img,
-                    &ellipse(p(iris) + Vec2::new(-5.0, -6.0), 4.5, 4.5),
-                    [250, 250, 250, 255],
+                fill_clipped(
+                    &mut img,
+                    &[
+                        (ellipse(p(iris), 17.0, 17.0), [60, 36, 24, 255]),
+                        (ellipse(p(iris) + Vec2::new(-5.0, -6.0), 4.5, 4.5), [250, 250, 250, 255]),
+                    ],
+                    &eye,
                 );
-                let mut mask = RgbaImage::new(SIZE, SIZE);
-                fill_polygon(&mut mask, &eye, [255, 255, 255, 255]);
-                for (dst, (src, m)) in img.pixels_mut().zip(iris_img.pixels().zip(mask.pixels())) {
-                    let mut col = src.0;
-                    col[3] = (col[3] as u32 * m.0[3] as u32 / 255) as u8;
-                    crate::picture::draw::blend(&mut dst.0, col, 1.0);
-                }
             }
             // Nose: a shade under the tip; no line.
             fill_polygon(

@@ -145,7 +145,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if !a.all && found.len() > 1 {
-                say!("({} more faces found; --all writes them too)", found.len() - 1);
+                say!("({} more face(s) found; --all writes them too)", found.len() - 1);
             }
             Ok(())
         }

@@ -9,7 +9,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Landmarks, N_POINTS};
-use crate::picture::draw::{ellipse, fill_polygon, smooth_closed, smooth_open, stroke};
+use crate::picture::draw::{ellipse, fill_clipped, fill_polygon, smooth_closed, smooth_open, stroke};
 
 pub const SIZE: u32 = 512;
 
@@ -172,21 +172,15 @@ pub fn draw() -> RgbaImage {
     for (ids, iris) in [([27u8, 28, 29, 30, 31, 32], 47u8), ([33, 34, 35, 36, 37, 38], 48)] {
         let eye = smooth_closed(&pts(&ids), 8);
         fill_polygon(&mut img, &eye, WHITE);
-        let mut iris_img = RgbaImage::new(SIZE, SIZE);
-        fill_polygon(&mut iris_img, &ellipse(p(iris), 14.0, 14.0), IRIS);
-        fill_polygon(&mut iris_img, &ellipse(p(iris), 6.5, 6.5), PUPIL);
-        fill_polygon(
-            &mut iris_img,
-            &ellipse(p(iris) + Vec2::new(-4.0, -5.0), 3.0, 3.0),
-            WHITE,
+        fill_clipped(
+            &mut img,
+            &[
+                (ellipse(p(iris), 14.0, 14.0), IRIS),
+                (ellipse(p(iris), 6.5, 6.5), PUPIL),
+                (ellipse(p(iris) + Vec2::new(-4.0, -5.0), 3.0, 3.0), WHITE),
+            ],
+            &eye,
         );
-        let mut mask = RgbaImage::new(SIZE, SIZE);
-        fill_polygon(&mut mask, &eye, [255, 255, 255, 255]);
-        for (dst, (src, m)) in img.pixels_mut().zip(iris_img.pixels().zip(mask.pixels())) {
-            let mut c = src.0;
-            c[3] = (c[3] as u32 * m.0[3] as u32 / 255) as u8;
-            crate::picture::draw::blend(&mut dst.0, c, 1.0);
-        }
         let upper: Vec<u8> = ids[..4].to_vec();
         let lower: Vec<u8> = vec![ids[3], ids[4], ids[5], ids[0]];
         stroke(&mut img, &smooth_open(&pts(&upper), 8), false, 3.5, LINE);

@@ -255,6 +255,20 @@ fn several_faces_are_all_found_largest_first() {
     // Grace Hopper's face is the larger.
     assert!(nme(&mapping::to_ibug(&faces[0].mesh), &rg) <= 0.04);
     assert!(nme(&mapping::to_ibug(&faces[1].mesh), &ra) <= 0.04);
+    // `mien landmarks --all` writes both, largest first; without it, one.
+    let d = tmp("all");
+    let picture = d.join("both.png");
+    both.save(&picture).unwrap();
+    let out = d.join("faces.pts");
+    let o = landmarks(&picture, &out, &["--all"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(nme(&read_pts(&out), &rg) <= 0.04);
+    assert!(nme(&read_pts(&d.join("faces-2.pts")), &ra) <= 0.04);
+    assert!(!d.join("faces-3.pts").exists());
+    let one = d.join("one.json");
+    let o = landmarks(&picture, &one, &[]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 more face(s) found"));
+    assert!(one.exists() && !d.join("one-2.json").exists());
 }
 
 /// A drawing's exact points in iBUG's layout, the brows along their
@@ -315,6 +329,19 @@ fn the_finder_is_deterministic_on_any_thread_count() {
     let one = run(1);
     assert_eq!(one, run(2));
     assert_eq!(one, run(1));
+}
+
+/// Runs `mien landmarks --face FACE -o OUT EXTRA…`.
+fn landmarks(face: &Path, out: &Path, extra: &[&str]) -> common::Output {
+    let mut args = vec![
+        "landmarks",
+        "--face",
+        face.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    mien(&args)
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {

@@ -189,3 +189,21 @@ pub fn text(img: &mut RgbaImage, x: i32, y: i32, scale: u32, colour: [u8; 4], s:
 pub fn text_width(s: &str, scale: u32) -> u32 {
     s.chars().count() as u32 * 8 * scale
 }
+
+/// Fills each `(polygon, colour)` of `layers` in order on a layer of its
+/// own, clipped to the polygon `clip`, and blends that layer over `img` (an
+/// iris and its pupil inside the eye's white, say).
+pub fn fill_clipped(img: &mut RgbaImage, layers: &[(Vec<Vec2>, [u8; 4])], clip: &[Vec2]) {
+    let (w, h) = img.dimensions();
+    let mut layer = RgbaImage::new(w, h);
+    for (poly, colour) in layers {
+        fill_polygon(&mut layer, poly, *colour);
+    }
+    let mut mask = RgbaImage::new(w, h);
+    fill_polygon(&mut mask, clip, [255, 255, 255, 255]);
+    for (dst, (src, m)) in img.pixels_mut().zip(layer.pixels().zip(mask.pixels())) {
+        let mut c = src.0;
+        c[3] = (c[3] as u32 * m.0[3] as u32 / 255) as u8;
+        blend(&mut dst.0, c, 1.0);
+    }
+}
