@@ -54,6 +54,8 @@ pub enum Repeat {
 pub enum Format {
     Gif,
     Apng,
+    /// Animated WebP, lossless or lossy.
+    Webp,
     /// A folder of `frame_0001.png` …
     PngSequence,
 }
@@ -68,6 +70,7 @@ impl Format {
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
             "gif" => Some(Format::Gif),
             "png" | "apng" => Some(Format::Apng),
+            "webp" => Some(Format::Webp),
             _ => None,
         }
     }

@@ -64,8 +64,8 @@
 //!            held back if a triangle would fold
 //!  warp      vertices ─▶ pixels                    picture/warp.rs
 //!  paint     the open mouth's interior             picture/mouth.rs
-//!  encode    frames ─▶ GIF / APNG / PNG frames,    encode/ (write.rs: every file
-//!            stills                                mien writes, atomically)
+//!  encode    frames ─▶ GIF / APNG / WebP /         encode/ (write.rs: every file
+//!            PNG frames, stills                    mien writes, atomically)
 //! ```
 //!
 //! `render.rs` drives a timeline through the whole pipeline a window of

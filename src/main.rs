@@ -223,6 +223,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
         size: a.size,
         lipsync: a.lipsync,
         audio: a.audio,
+        quality: a.quality,
         limits,
     };
     let tl = mien::motion::timeline::load(&a.timeline, &profiles, &overrides)?;
@@ -241,6 +242,9 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
             "mien: note: some poses would fold the mesh and were held back (to {:.0}% at most)",
             summary.held_back * 100.0
         );
+    }
+    for w in &summary.warnings {
+        eprintln!("mien: warning: {w}");
     }
     if !a.quiet {
         say!("{}", commands::summary_line(&tl, &summary));

@@ -9,7 +9,7 @@ use image::RgbaImage;
 use image::imageops::{FilterType, resize};
 use rayon::prelude::*;
 
-use crate::clip::Format;
+use crate::clip::{Format, Repeat};
 use crate::encode::write as output;
 use crate::encode::{ClipInfo, FrameSink, apng::ApngSink, gif, gif::GifSink, png_seq::PngSequenceSink};
 use crate::error::{Error, Result};
@@ -18,7 +18,7 @@ use crate::motion::fap::FapVector;
 use crate::motion::profile::Profiles;
 use crate::motion::sequence::Sequence;
 use crate::motion::timeline::Timeline;
-use crate::{Subject, load_face_files};
+use crate::{Pose, Subject, load_face_files};
 
 /// Told how far the render has come; returning false stops it (the output
 /// is then not written).
@@ -52,6 +52,47 @@ pub struct Summary {
     pub held_back: f32,
     /// What the encoder had to say (e.g. older frames removed).
     pub note: Option<String>,
+    /// What the user should know about the clip (e.g. a loop that jumps).
+    pub warnings: Vec<String>,
+}
+
+/// How a looping clip's seam moves: the largest distance a feature point
+/// moves from the last frame back to the first, and the largest it moves
+/// between any two consecutive frames, in pixels.
+pub fn seam(subject: &Subject, profiles: &Profiles, faps: &[FapVector]) -> (f32, f32) {
+    let poses: Vec<Pose> = faps.par_iter().map(|v| subject.pose(&profiles.rig, v)).collect();
+    let moved = |a: &Pose, b: &Pose| {
+        a.points()
+            .iter()
+            .zip(b.points())
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0f32, f32::max)
+    };
+    let step = poses.windows(2).map(|w| moved(&w[0], &w[1])).fold(0.0f32, f32::max);
+    match (poses.first(), poses.last()) {
+        (Some(a), Some(b)) => (moved(b, a), step),
+        _ => (0.0, step),
+    }
+}
+
+/// A seam jumps when it moves a point more than this many pixels and more
+/// than twice the clip's largest step between frames.
+const SEAM_PIXELS: f32 = 1.0;
+
+/// The warning for a looping clip whose end does not flow into its start.
+pub fn seam_warning(tl: &Timeline, subject: &Subject, profiles: &Profiles, faps: &[FapVector]) -> Option<String> {
+    if tl.repeat == Repeat::Once || faps.len() < 2 {
+        return None;
+    }
+    let (seam, step) = seam(subject, profiles, faps);
+    (seam > SEAM_PIXELS && seam > 2.0 * step).then(|| {
+        format!(
+            "{}: the loop jumps: from the last frame back to the first a point moves {seam:.1} px \
+             (the largest step inside the clip is {step:.1} px); end on the expression the clip starts \
+             with, or set `loop = false`",
+            tl.file().display()
+        )
+    })
 }
 
 /// Bytes of frames in flight at once, at most (the window is smaller for
@@ -115,6 +156,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         output::refuse_input(&tl.output)?;
     }
     let faps = frame_faps(tl);
+    let warnings: Vec<String> = seam_warning(tl, &subject, profiles, &faps).into_iter().collect();
     let (w, h) = subject.image().dimensions();
     let clip = ClipInfo {
         width: w,
@@ -122,6 +164,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         frames: faps.len(),
         fps: tl.fps,
         repeat: tl.repeat,
+        quality: tl.quality,
     };
     let draw = |v: &FapVector| -> (RgbaImage, f32) {
         let (img, limited) = subject.render(&profiles.rig, v);
@@ -137,6 +180,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
             Box::new(GifSink::for_clip(&tl.output, &clip, &samples, subject.image())?)
         }
         Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
+        Format::Webp => Box::new(crate::encode::webp::WebpSink::create(&tl.output, &clip)?),
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
     };
     let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);
@@ -163,6 +207,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         height: h,
         bytes: finished.bytes,
         note: finished.note,
+        warnings,
         render_seconds: render_s,
         encode_seconds: encode_s,
         total_seconds: start.elapsed().as_secs_f64(),

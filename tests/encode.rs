@@ -1,7 +1,9 @@
 //! The encoders, decoded back: a GIF shows the rendered frames within a stated
 //! colour tolerance and with the input's transparency; an APNG has the right
-//! frames, delays and loop count and is lossless; a PNG sequence has its
-//! frames; thread count changes no byte.
+//! frames, delays and loop count and is lossless; an animated WebP (decoded by
+//! libwebp, its container read by hand) shows each frame at its time,
+//! losslessly or within a stated tolerance, with its loop count; a PNG
+//! sequence has its frames; thread count changes no byte.
 
 mod common;
 
@@ -215,4 +217,231 @@ fn png_sequence_is_a_folder_of_frames() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(beside.len(), 1, "{beside:?}");
+}
+
+/// The chunks of a RIFF WebP file: (fourcc, payload).
+fn riff_chunks(bytes: &[u8]) -> Vec<([u8; 4], &[u8])> {
+    assert_eq!(&bytes[0..4], b"RIFF");
+    assert_eq!(&bytes[8..12], b"WEBP");
+    assert_eq!(
+        u32::from_le_bytes(bytes[4..8].try_into().unwrap()) as usize,
+        bytes.len() - 8
+    );
+    let (mut at, mut out) = (12, Vec::new());
+    while at + 8 <= bytes.len() {
+        let id: [u8; 4] = bytes[at..at + 4].try_into().unwrap();
+        let len = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().unwrap()) as usize;
+        out.push((id, &bytes[at + 8..at + 8 + len]));
+        at += 8 + len + len % 2;
+    }
+    assert_eq!(at, bytes.len(), "chunks fill the file");
+    out
+}
+
+/// Decodes an animated WebP: each stored frame (as shown, composited) with
+/// its start and end in ms, and the loop count from the ANIM chunk.
+/// A decoded WebP frame: start and end in ms, and the picture shown.
+type Shown = (i64, i64, RgbaImage);
+
+fn decode_webp(path: &Path) -> (Vec<Shown>, u16, (u32, u32)) {
+    let bytes = std::fs::read(path).unwrap();
+    let chunks = riff_chunks(&bytes);
+    let anim = chunks.iter().find(|c| &c.0 == b"ANIM").expect("an ANIM chunk").1;
+    let loops = u16::from_le_bytes(anim[4..6].try_into().unwrap());
+    let durations: Vec<i64> = chunks
+        .iter()
+        .filter(|c| &c.0 == b"ANMF")
+        .map(|c| i64::from(c.1[12]) | i64::from(c.1[13]) << 8 | i64::from(c.1[14]) << 16)
+        .collect();
+    let dec = webp_animation::Decoder::new(&bytes).unwrap();
+    let size = dec.dimensions();
+    let mut frames = Vec::new();
+    let mut start = 0i64;
+    for f in dec.into_iter() {
+        let end = f.timestamp() as i64;
+        let img = RgbaImage::from_raw(size.0, size.1, f.data().to_vec()).unwrap();
+        frames.push((start, end, img));
+        start = end;
+    }
+    assert_eq!(frames.len(), durations.len(), "one ANMF chunk a frame");
+    for ((s, e, _), d) in frames.iter().zip(&durations) {
+        assert_eq!(e - s, *d, "the ANMF duration is the frame's display time");
+    }
+    (frames, loops, size)
+}
+
+/// The decoded frame showing at each rendered frame's start.
+fn shown_at(decoded: &[Shown], frames: usize, fps: mien::clip::Fps) -> Vec<&RgbaImage> {
+    (0..frames)
+        .map(|i| {
+            let t = mien::encode::webp::start_ms(i, fps);
+            &decoded
+                .iter()
+                .find(|(s, e, _)| *s <= t && t < *e)
+                .expect("a frame at every time")
+                .2
+        })
+        .collect()
+}
+
+#[test]
+fn webp_lossless_shows_every_rendered_frame_exactly_at_its_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip.webp");
+    let tl = clip(&out);
+    render(&tl, &common::profiles(), &Silent).unwrap();
+    let want = rendered(&tl);
+    let (decoded, loops, size) = decode_webp(&out);
+    assert_eq!(size, want[0].dimensions());
+    assert_eq!(loops, 3, "loop = 2: plays once and twice more");
+    assert_eq!(
+        decoded.last().unwrap().1,
+        mien::encode::webp::start_ms(want.len(), tl.fps()),
+        "whole clip's time"
+    );
+    for (i, (w, s)) in want.iter().zip(shown_at(&decoded, want.len(), tl.fps())).enumerate() {
+        for (p, q) in w.pixels().zip(s.pixels()) {
+            // Lossless: every visible pixel exact; under alpha 0 the colour
+            // is free (libwebp may change it).
+            if p.0[3] == 0 {
+                assert_eq!(q.0[3], 0, "frame {i}: transparency differs");
+            } else {
+                assert_eq!(p, q, "frame {i} is not lossless");
+            }
+        }
+    }
+    assert!(
+        want[0].pixels().any(|p| p.0[3] == 0),
+        "the clip has transparency to keep"
+    );
+}
+
+#[test]
+fn webp_lossy_is_close_keeps_alpha_and_is_smaller() {
+    let dir = tempfile::tempdir().unwrap();
+    let lossless = dir.path().join("a.webp");
+    render(&clip(&lossless), &common::profiles(), &Silent).unwrap();
+    let out = dir.path().join("b.webp");
+    let ov = Overrides {
+        output: Some(out.to_string_lossy().into_owned()),
+        quality: Some(80.0),
+        ..Default::default()
+    };
+    let tl = timeline::parse(CLIP, &root().join("timelines/clip.toml"), &common::profiles(), &ov).unwrap();
+    render(&tl, &common::profiles(), &Silent).unwrap();
+    let want = rendered(&tl);
+    let (decoded, _, _) = decode_webp(&out);
+    let mut worst = f64::INFINITY;
+    for (i, (w, s)) in want.iter().zip(shown_at(&decoded, want.len(), tl.fps())).enumerate() {
+        worst = worst.min(psnr(w, s));
+        let flipped = w
+            .pixels()
+            .zip(s.pixels())
+            .filter(|(p, q)| (p.0[3] >= 128) != (q.0[3] >= 128))
+            .count();
+        assert!(
+            flipped * 1000 <= w.pixels().len(),
+            "frame {i}: {flipped} pixels changed side of half alpha"
+        );
+    }
+    // Stated tolerance at quality 80 on a 128² cartoon.
+    assert!(worst >= 30.0, "worst frame PSNR {worst:.1} dB");
+    let (a, b) = (
+        std::fs::metadata(&lossless).unwrap().len(),
+        std::fs::metadata(&out).unwrap().len(),
+    );
+    assert!(b < a, "lossy {b} bytes, lossless {a}");
+}
+
+#[test]
+fn webp_stores_a_still_once_and_bytes_do_not_depend_on_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    // One neutral key: every frame is the neutral face, one stored frame.
+    let still = "face = \"../faces/sample.png\"\nlandmarks = \"../faces/sample.json\"\nfps = 25\nduration = 1.2\nsize = 64\n\
+                 [[keys]]\nat = 0.0\nexpression = \"neutral\"\n";
+    let out = dir.path().join("still.webp");
+    let ov = Overrides {
+        output: Some(out.to_string_lossy().into_owned()),
+        ..Default::default()
+    };
+    let tl = timeline::parse(still, &root().join("timelines/still.toml"), &common::profiles(), &ov).unwrap();
+    let summary = render(&tl, &common::profiles(), &Silent).unwrap();
+    assert_eq!(summary.frames, 30);
+    let (decoded, loops, _) = decode_webp(&out);
+    assert_eq!(loops, 0, "loops forever by default");
+    assert_eq!(decoded.len(), 1);
+    assert_eq!((decoded[0].0, decoded[0].1), (0, 1200));
+    let bytes = |threads: usize| {
+        let out = dir.path().join(format!("t{threads}.webp"));
+        let tl = clip(&out);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&tl, &common::profiles(), &Silent).unwrap());
+        std::fs::read(&out).unwrap()
+    };
+    assert!(bytes(1) == bytes(3), "1 and 3 threads differ");
+}
+
+#[test]
+fn quality_is_for_webp_only_and_between_0_and_100() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = root().join("timelines/wink.toml");
+    let tl = tl.to_str().unwrap();
+    let gif = dir.path().join("w.gif");
+    common::fails(
+        &["render", tl, "-o", gif.to_str().unwrap(), "--quality", "80"],
+        &gif,
+        &["--quality", ".webp"],
+    );
+    let webp = dir.path().join("w.webp");
+    common::fails(
+        &["render", tl, "-o", webp.to_str().unwrap(), "--quality", "120"],
+        &webp,
+        &["--quality", "between 0 and 100"],
+    );
+    common::fails(
+        &["render", tl, "-o", webp.to_str().unwrap(), "--quality", "-1"],
+        &webp,
+        &["--quality"],
+    );
+}
+
+#[test]
+fn a_loop_whose_end_does_not_flow_into_its_start_is_warned_of() {
+    let keys_to = |end: &str, looping: &str| {
+        format!(
+            "face = \"../faces/sample.png\"\nlandmarks = \"../faces/sample.json\"\nfps = 10\nduration = 1.2\nsize = 128\n{looping}\
+             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 0.5\nexpression = \"laugh\"\n\
+             [[keys]]\nat = 1.1\nexpression = \"{end}\"\n"
+        )
+    };
+    let warning = |text: &str| {
+        let tl = timeline::parse(
+            text,
+            &root().join("timelines/seam.toml"),
+            &common::profiles(),
+            &Overrides::default(),
+        )
+        .unwrap();
+        let subject = load_subject(&tl).unwrap();
+        mien::render::seam_warning(&tl, &subject, &common::profiles(), &frame_faps(&tl))
+    };
+    let jump = warning(&keys_to("laugh", "")).expect("ends laughing, starts neutral: a jump");
+    assert!(jump.contains("seam.toml") && jump.contains("loop = false"), "{jump}");
+    assert_eq!(warning(&keys_to("neutral", "")), None, "back to neutral: seamless");
+    assert_eq!(
+        warning(&keys_to("laugh", "loop = false\n")),
+        None,
+        "plays once: no seam"
+    );
+    // Every shipped timeline that loops, loops seamlessly.
+    for t in ["hello", "emoticons", "laugh", "wink", "lipsync"] {
+        let path = root().join(format!("timelines/{t}.toml"));
+        let tl = timeline::load(&path, &common::profiles(), &Overrides::default()).unwrap();
+        let subject = load_subject(&tl).unwrap();
+        assert_eq!(
+            mien::render::seam_warning(&tl, &subject, &common::profiles(), &frame_faps(&tl)),
+            None,
+            "{t}"
+        );
+    }
 }

@@ -588,6 +588,7 @@ fn the_widest_gif_is_written_and_one_more_is_a_limit_error() {
         frames: 1,
         fps: mien::clip::Fps::new(25.0).unwrap(),
         repeat: mien::motion::timeline::Repeat::Forever,
+        quality: None,
     };
     let out = dir.path().join("wide.gif");
     let mut sink = Box::new(GifSink::create(&out, &clip(65_535), vec![[0, 0, 0], [255, 255, 255]], false).unwrap());

@@ -85,6 +85,7 @@ pub enum Command {
       mien render timelines/hello.toml\n  \
       mien render timelines/emoticons.toml -o out/tour.png --size 256\n  \
       mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
+      mien render timelines/hello.toml -o out/hello.webp --size 512 --quality 80\n  \
       mien render timelines/hello.toml --check\n  \
       mien render timelines/talk.toml --lipsync speech.tsv    # Rhubarb Lip Sync output\n  \
       mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
@@ -121,7 +122,8 @@ pub enum Command {
 pub struct RenderArgs {
     /// The timeline (.toml or .json); paths in it are relative to it.
     pub timeline: PathBuf,
-    /// Output: .gif, .png (APNG) or a folder ending in / (PNG frames).
+    /// Output: .gif, .png (APNG), .webp (animated WebP) or a folder ending
+    /// in / (PNG frames).
     /// Default: the timeline's `output`, else out/<timeline name>.gif.
     #[arg(short, long)]
     pub output: Option<String>,
@@ -139,6 +141,9 @@ pub struct RenderArgs {
     /// Open the jaw by the loudness of a WAV recording (lip-flap).
     #[arg(long, value_name = "WAV")]
     pub audio: Option<PathBuf>,
+    /// Lossy quality 0–100 for a .webp output (default: lossless).
+    #[arg(long, value_name = "Q", allow_negative_numbers = true)]
+    pub quality: Option<f32>,
     /// Check the timeline and its face, render nothing.
     #[arg(long)]
     pub check: bool,

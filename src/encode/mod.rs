@@ -1,5 +1,5 @@
-//! Encoders behind one [`FrameSink`] trait: animated GIF, APNG and a folder of
-//! PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
+//! Encoders behind one [`FrameSink`] trait: animated GIF, APNG, animated
+//! WebP and a folder of PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
 //! temporary beside the target ([`crate::encode::write::Output`]) and moves it into
 //! place only when the whole clip is written, so a failed or stopped run
 //! leaves what was there.
@@ -7,6 +7,7 @@
 pub mod apng;
 pub mod gif;
 pub mod png_seq;
+pub mod webp;
 pub mod write;
 
 use image::RgbaImage;
@@ -45,6 +46,9 @@ pub struct ClipInfo {
     pub frames: usize,
     pub fps: Fps,
     pub repeat: Repeat,
+    /// Lossy quality 0–100 for the formats that have one (WebP); None is
+    /// lossless.
+    pub quality: Option<f32>,
 }
 
 /// GIF delays in 1/100 s, rounded so the running total stays exact: frame

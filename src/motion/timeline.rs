@@ -32,6 +32,7 @@ struct RawTimeline {
     landmarks: String,
     #[serde(default)]
     mirrored: bool,
+    quality: Option<f32>,
     fps: Option<f64>,
     duration: Option<f64>,
     size: Option<u32>,
@@ -131,6 +132,8 @@ pub struct Timeline {
     pub(crate) repeat: Repeat,
     pub(crate) output: PathBuf,
     pub(crate) format: Format,
+    /// Lossy quality (WebP), None for lossless.
+    pub(crate) quality: Option<f32>,
     pub(crate) blink: Option<Blink>,
     pub(crate) keys: Vec<Key>,
     /// Typed visemes and lip-sync cues, in time order.
@@ -174,6 +177,10 @@ impl Timeline {
     pub fn format(&self) -> Format {
         self.format
     }
+    /// Lossy quality 0–100 (WebP only); None is lossless.
+    pub fn quality(&self) -> Option<f32> {
+        self.quality
+    }
     pub fn blink(&self) -> Option<Blink> {
         self.blink
     }
@@ -204,6 +211,8 @@ pub struct Overrides {
     pub lipsync: Option<PathBuf>,
     /// A recording for lip-flap instead of the timeline's.
     pub audio: Option<PathBuf>,
+    /// Lossy quality instead of the timeline's.
+    pub quality: Option<f32>,
     pub limits: crate::limits::Limits,
 }
 
@@ -309,6 +318,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         repeat,
         output,
         format,
+        quality: resolve_quality(&raw, file, ov, format)?,
         blink,
         keys,
         visemes,
@@ -403,10 +413,39 @@ fn resolve_output(raw: &RawTimeline, file: &Path, dir: &Path, ov: &Overrides) ->
             file,
             at,
             format!("cannot tell the format of {}", crate::error::quote(&written)),
-            "end it in .gif, .png (APNG) or / (a folder of PNG frames)",
+            "end it in .gif, .png (APNG), .webp or / (a folder of PNG frames)",
         )
     })?;
     Ok((output, format))
+}
+
+/// The lossy quality (the command line's over the file's): 0–100, for WebP.
+fn resolve_quality(raw: &RawTimeline, file: &Path, ov: &Overrides, format: Format) -> Result<Option<f32>> {
+    let Some(q) = ov.quality.or(raw.quality) else {
+        return Ok(None);
+    };
+    let at = if ov.quality.is_some() {
+        "--quality"
+    } else {
+        "key `quality`"
+    };
+    if format != Format::Webp {
+        return Err(Error::bad_at(
+            file,
+            at,
+            "only a .webp output has a lossy quality (GIF, APNG and PNG frames are lossless or palette-based)",
+            "drop it, or render to a .webp",
+        ));
+    }
+    if !(0.0..=100.0).contains(&q) {
+        return Err(Error::bad_at(
+            file,
+            at,
+            format!("quality {q} is not between 0 and 100"),
+            "e.g. 80; leave it out for lossless",
+        ));
+    }
+    Ok(Some(q))
 }
 
 fn resolve_blink(raw: &RawTimeline, file: &Path) -> Result<Option<Blink>> {

@@ -1,0 +1,180 @@
+//! Animated WebP (libwebp's animation encoder, through `webp-animation`):
+//! lossless by default or lossy at a quality, with alpha, the loop count,
+//! and each frame's display time in whole milliseconds so that the running
+//! total stays exact (frame i starts at round(i × 1000 / fps) ms). A frame
+//! equal to the one before is not stored again: the earlier one is shown
+//! for both (docs/timeline.md).
+
+use image::RgbaImage;
+use webp_animation::{AnimParams, Encoder, EncoderOptions, EncodingConfig, EncodingType};
+
+use super::{ClipInfo, Finished, FrameSink};
+use crate::clip::{Fps, Repeat};
+use crate::encode::write as output;
+use crate::error::{Error, Place, Result};
+
+/// The encoder runs on a thread of its own (libwebp's encoder may not move
+/// between threads), fed through a bounded channel, so warping the next
+/// frames overlaps with encoding these and memory stays bounded.
+pub struct WebpSink {
+    target: std::path::PathBuf,
+    out: Option<output::Output>,
+    frames: Option<std::sync::mpsc::SyncSender<RgbaImage>>,
+    worker: Option<std::thread::JoinHandle<Result<Encoded>>>,
+}
+
+/// What the encoder thread made.
+struct Encoded {
+    data: Vec<u8>,
+    pushed: usize,
+    stored: usize,
+}
+
+/// Frames in flight between the renderer and the encoder thread.
+const IN_FLIGHT: usize = 8;
+
+fn webp_err(file: &std::path::Path, e: webp_animation::Error) -> Error {
+    Error::Encode {
+        file: file.to_path_buf(),
+        what: "cannot encode the WebP",
+        source: format!("{e:?}").into(),
+    }
+}
+
+/// When frame `i` starts, in ms (the running total of whole-ms durations).
+pub fn start_ms(i: usize, fps: Fps) -> i64 {
+    (i as f64 * 1000.0 / fps.get()).round() as i64
+}
+
+/// Encodes the frames that arrive, storing a frame only when it differs
+/// from the one before.
+fn encode(
+    target: std::path::PathBuf,
+    size: (u32, u32),
+    options: EncoderOptions,
+    fps: Fps,
+    frames: std::sync::mpsc::Receiver<RgbaImage>,
+) -> Result<Encoded> {
+    let mut enc = Encoder::new_with_options(size, options).map_err(|e| webp_err(&target, e))?;
+    let (mut pushed, mut stored, mut last) = (0, 0, None::<RgbaImage>);
+    for f in frames {
+        if last.as_ref() != Some(&f) {
+            // In range: create() checked the clip's end against i32.
+            let at = start_ms(pushed, fps) as i32;
+            enc.add_frame(f.as_raw(), at).map_err(|e| webp_err(&target, e))?;
+            stored += 1;
+            last = Some(f);
+        }
+        pushed += 1;
+    }
+    let data = enc
+        .finalize(start_ms(pushed, fps) as i32)
+        .map_err(|e| webp_err(&target, e))?;
+    Ok(Encoded {
+        data: data.to_vec(),
+        pushed,
+        stored,
+    })
+}
+
+impl WebpSink {
+    pub fn create(target: &std::path::Path, clip: &ClipInfo) -> Result<WebpSink> {
+        // WebP's limits: 16383 px a side; timestamps in i32 milliseconds.
+        if clip.width > 16383 || clip.height > 16383 {
+            return Err(Error::limit(
+                Place::new(target, ""),
+                format!("a {}×{} clip", clip.width, clip.height),
+                "WebP's 16383 pixels a side",
+                "render it smaller (--size)",
+            ));
+        }
+        if start_ms(clip.frames, clip.fps) > i32::MAX as i64 {
+            return Err(Error::limit(
+                Place::new(target, ""),
+                format!("{} frames at {} fps", clip.frames, clip.fps),
+                "WebP's 24 days of animation",
+                "",
+            ));
+        }
+        let loop_count = match clip.repeat {
+            Repeat::Forever => 0,
+            Repeat::Once => 1,
+            Repeat::Times(n) => n as i32 + 1,
+        };
+        let (encoding_type, quality) = match clip.quality {
+            None => (EncodingType::Lossless, 75.0),
+            Some(q) => (EncodingType::new_lossy(), q),
+        };
+        let options = EncoderOptions {
+            anim_params: AnimParams { loop_count },
+            encoding_config: Some(EncodingConfig {
+                encoding_type,
+                quality,
+                method: 4,
+            }),
+            ..Default::default()
+        };
+        let out = output::Output::create(target)?;
+        let (tx, rx) = std::sync::mpsc::sync_channel(IN_FLIGHT);
+        let (t, size, fps) = (target.to_path_buf(), (clip.width, clip.height), clip.fps);
+        let worker = std::thread::Builder::new()
+            .name("mien-webp".into())
+            .spawn(move || encode(t, size, options, fps, rx))
+            .map_err(|e| Error::io(target, "cannot start the WebP encoder", e))?;
+        Ok(WebpSink {
+            target: target.into(),
+            out: Some(out),
+            frames: Some(tx),
+            worker: Some(worker),
+        })
+    }
+
+    /// The encoder thread's result (it ended early only on an error).
+    fn join(&mut self) -> Result<Encoded> {
+        drop(self.frames.take());
+        let worker = self.worker.take().expect("joined once");
+        worker
+            .join()
+            .unwrap_or_else(|_| Err(Error::Internal("the WebP encoder thread panicked".into())))
+    }
+}
+
+impl FrameSink for WebpSink {
+    fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
+        for f in frames {
+            let sent = self.frames.as_ref().expect("push after finish").send(f);
+            if sent.is_err() {
+                // The encoder stopped: its error says why.
+                return self.join().map(|_| ());
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(mut self: Box<Self>) -> Result<Finished> {
+        let encoded = self.join()?;
+        let out = self.out.take().expect("finish once");
+        {
+            use std::io::Write;
+            let mut w = out.writer()?;
+            w.write_all(&encoded.data).map_err(|e| Error::write(&self.target, e))?;
+        }
+        let bytes = out.commit()?;
+        let merged = encoded.pushed - encoded.stored;
+        Ok(Finished {
+            bytes,
+            note: (merged > 0)
+                .then(|| format!("{merged} frames equal to the one before shown longer, not stored again")),
+        })
+    }
+}
+
+impl Drop for WebpSink {
+    fn drop(&mut self) {
+        // Unfinished (an error or a stop): end the encoder thread; `out`
+        // removes its temporary.
+        if self.worker.is_some() {
+            let _ = self.join();
+        }
+    }
+}
