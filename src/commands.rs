@@ -288,3 +288,63 @@ pub fn nth_output(target: &Path, index: usize) -> PathBuf {
         .unwrap_or_default();
     target.with_file_name(format!("{stem}-{}{ext}", index + 1))
 }
+
+/// `mien render --preset`: checks the clip against the preset and fits it
+/// into the budget, writing the result atomically (`check`: only the
+/// checks). None when only checked.
+pub fn render_preset(
+    preset: &crate::sticker::Preset,
+    tl: &Timeline,
+    profiles: &Profiles,
+    reload: &dyn Fn(f64) -> Result<Timeline>,
+    check: bool,
+) -> Result<Option<crate::sticker::Fitted>> {
+    if tl.format() != crate::clip::Format::Webp {
+        return Err(Error::bad(
+            Place::new(tl.output(), ""),
+            format!("the {} preset writes a .{} file", preset.name, preset.format),
+            format!("name the output e.g. out/sticker.{}", preset.format),
+        ));
+    }
+    preset.check_length(tl)?;
+    if check {
+        crate::render::load_subject(tl)?;
+        return Ok(None);
+    }
+    let out = crate::encode::write::Output::create(tl.output())?;
+    let fitted = crate::sticker::fit(preset, tl, profiles, reload)?;
+    {
+        use std::io::Write;
+        let mut w = out.writer()?;
+        w.write_all(&fitted.bytes).map_err(|e| Error::write(tl.output(), e))?;
+    }
+    out.commit()?;
+    Ok(Some(fitted))
+}
+
+/// The line that ends a preset render.
+pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Option<&crate::sticker::Fitted>) -> String {
+    let Some(f) = fitted else {
+        return format!(
+            "{}: ok for the {} preset ({:.2} s)",
+            tl.file().display(),
+            preset.name,
+            tl.duration()
+        );
+    };
+    format!(
+        "wrote {} for {}: {}, {} fps, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
+        tl.output().display(),
+        preset.name,
+        f.quality
+            .map_or("lossless".to_string(), |q| format!("lossy quality {q}")),
+        f.fps,
+        f.side,
+        f.side,
+        f.frames,
+        f.bytes.len(),
+        preset.bytes_max,
+        f.tried.len(),
+        preset.upload
+    )
+}

@@ -69,7 +69,7 @@
 //! ```
 //!
 //! `render.rs` drives a timeline through the whole pipeline a window of
-//! frames at a time; `commands.rs` holds the binary's commands as library
+//! frames at a time; `sticker.rs` fits a clip to a messenger's preset; `commands.rs` holds the binary's commands as library
 //! calls and `bench.rs` its benchmark; `sample.rs` draws the built-in sample
 //! face (for examples, tests and benchmarks) and `cartoons.rs` two more in
 //! other styles (for tests). The pictures only the command
@@ -82,7 +82,7 @@
 //! checks this on every file):
 //!
 //! ```text
-//!  top       lib, subject, render, commands, bench, sample
+//!  top       lib, subject, render, sticker, commands, bench, sample, cartoons
 //!              │
 //!  stages    motion     picture     encode      (siblings: none imports another)
 //!              │          │           │
@@ -113,6 +113,7 @@ pub mod motion;
 pub mod picture;
 pub mod render;
 pub mod sample;
+pub mod sticker;
 mod subject;
 
 pub use error::{Error, Result};

@@ -217,6 +217,35 @@ fn progress_bar(frames: usize, hidden: bool) -> indicatif::ProgressBar {
 fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     use std::io::IsTerminal;
     let profiles = commands::load_profiles(a.profiles.as_deref(), &limits)?;
+    if let Some(name) = &a.preset {
+        let preset = mien::sticker::preset(name)?;
+        preset.check_supported()?;
+        let stem = a
+            .timeline
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let overrides = |fps: Option<f64>| mien::motion::timeline::Overrides {
+            output: Some(
+                a.output
+                    .clone()
+                    .unwrap_or_else(|| format!("out/{stem}.{}", preset.format)),
+            ),
+            fps: fps.or(a.fps),
+            size: Some(preset.side()),
+            lipsync: a.lipsync.clone(),
+            audio: a.audio.clone(),
+            quality: None,
+            limits,
+        };
+        let load = |fps: Option<f64>| mien::motion::timeline::load(&a.timeline, &profiles, &overrides(fps));
+        let tl = load(None)?;
+        let fitted = commands::render_preset(&preset, &tl, &profiles, &|fps| load(Some(fps)), a.check)?;
+        if !a.quiet {
+            say!("{}", commands::preset_line(&preset, &tl, fitted.as_ref()));
+        }
+        return Ok(());
+    }
     let overrides = mien::motion::timeline::Overrides {
         output: a.output,
         fps: a.fps,

@@ -219,59 +219,8 @@ fn png_sequence_is_a_folder_of_frames() {
     assert_eq!(beside.len(), 1, "{beside:?}");
 }
 
-/// The chunks of a RIFF WebP file: (fourcc, payload).
-fn riff_chunks(bytes: &[u8]) -> Vec<([u8; 4], &[u8])> {
-    assert_eq!(&bytes[0..4], b"RIFF");
-    assert_eq!(&bytes[8..12], b"WEBP");
-    assert_eq!(
-        u32::from_le_bytes(bytes[4..8].try_into().unwrap()) as usize,
-        bytes.len() - 8
-    );
-    let (mut at, mut out) = (12, Vec::new());
-    while at + 8 <= bytes.len() {
-        let id: [u8; 4] = bytes[at..at + 4].try_into().unwrap();
-        let len = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().unwrap()) as usize;
-        out.push((id, &bytes[at + 8..at + 8 + len]));
-        at += 8 + len + len % 2;
-    }
-    assert_eq!(at, bytes.len(), "chunks fill the file");
-    out
-}
-
-/// Decodes an animated WebP: each stored frame (as shown, composited) with
-/// its start and end in ms, and the loop count from the ANIM chunk.
-/// A decoded WebP frame: start and end in ms, and the picture shown.
-type Shown = (i64, i64, RgbaImage);
-
-fn decode_webp(path: &Path) -> (Vec<Shown>, u16, (u32, u32)) {
-    let bytes = std::fs::read(path).unwrap();
-    let chunks = riff_chunks(&bytes);
-    let anim = chunks.iter().find(|c| &c.0 == b"ANIM").expect("an ANIM chunk").1;
-    let loops = u16::from_le_bytes(anim[4..6].try_into().unwrap());
-    let durations: Vec<i64> = chunks
-        .iter()
-        .filter(|c| &c.0 == b"ANMF")
-        .map(|c| i64::from(c.1[12]) | i64::from(c.1[13]) << 8 | i64::from(c.1[14]) << 16)
-        .collect();
-    let dec = webp_animation::Decoder::new(&bytes).unwrap();
-    let size = dec.dimensions();
-    let mut frames = Vec::new();
-    let mut start = 0i64;
-    for f in dec.into_iter() {
-        let end = f.timestamp() as i64;
-        let img = RgbaImage::from_raw(size.0, size.1, f.data().to_vec()).unwrap();
-        frames.push((start, end, img));
-        start = end;
-    }
-    assert_eq!(frames.len(), durations.len(), "one ANMF chunk a frame");
-    for ((s, e, _), d) in frames.iter().zip(&durations) {
-        assert_eq!(e - s, *d, "the ANMF duration is the frame's display time");
-    }
-    (frames, loops, size)
-}
-
 /// The decoded frame showing at each rendered frame's start.
-fn shown_at(decoded: &[Shown], frames: usize, fps: mien::clip::Fps) -> Vec<&RgbaImage> {
+fn shown_at(decoded: &[common::Shown], frames: usize, fps: mien::clip::Fps) -> Vec<&RgbaImage> {
     (0..frames)
         .map(|i| {
             let t = mien::encode::webp::start_ms(i, fps);
@@ -291,7 +240,7 @@ fn webp_lossless_shows_every_rendered_frame_exactly_at_its_time() {
     let tl = clip(&out);
     render(&tl, &common::profiles(), &Silent).unwrap();
     let want = rendered(&tl);
-    let (decoded, loops, size) = decode_webp(&out);
+    let (decoded, loops, size) = common::decode_webp(&out);
     assert_eq!(size, want[0].dimensions());
     assert_eq!(loops, 3, "loop = 2: plays once and twice more");
     assert_eq!(
@@ -330,7 +279,7 @@ fn webp_lossy_is_close_keeps_alpha_and_is_smaller() {
     let tl = timeline::parse(CLIP, &root().join("timelines/clip.toml"), &common::profiles(), &ov).unwrap();
     render(&tl, &common::profiles(), &Silent).unwrap();
     let want = rendered(&tl);
-    let (decoded, _, _) = decode_webp(&out);
+    let (decoded, _, _) = common::decode_webp(&out);
     let mut worst = f64::INFINITY;
     for (i, (w, s)) in want.iter().zip(shown_at(&decoded, want.len(), tl.fps())).enumerate() {
         worst = worst.min(psnr(w, s));
@@ -367,7 +316,7 @@ fn webp_stores_a_still_once_and_bytes_do_not_depend_on_threads() {
     let tl = timeline::parse(still, &root().join("timelines/still.toml"), &common::profiles(), &ov).unwrap();
     let summary = render(&tl, &common::profiles(), &Silent).unwrap();
     assert_eq!(summary.frames, 30);
-    let (decoded, loops, _) = decode_webp(&out);
+    let (decoded, loops, _) = common::decode_webp(&out);
     assert_eq!(loops, 0, "loops forever by default");
     assert_eq!(decoded.len(), 1);
     assert_eq!((decoded[0].0, decoded[0].1), (0, 1200));

@@ -86,6 +86,7 @@ pub enum Command {
       mien render timelines/emoticons.toml -o out/tour.png --size 256\n  \
       mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
       mien render timelines/hello.toml -o out/hello.webp --size 512 --quality 80\n  \
+      mien render timelines/hello.toml --preset whatsapp       # → out/hello.webp, ≤ 500 000 bytes\n  \
       mien render timelines/hello.toml --check\n  \
       mien render timelines/talk.toml --lipsync speech.tsv    # Rhubarb Lip Sync output\n  \
       mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
@@ -144,6 +145,11 @@ pub struct RenderArgs {
     /// Lossy quality 0–100 for a .webp output (default: lossless).
     #[arg(long, value_name = "Q", allow_negative_numbers = true)]
     pub quality: Option<f32>,
+    /// Fit a messenger's limits (profiles/presets.toml): its format and
+    /// canvas, its frame-rate cap and length limit, and the best quality
+    /// within its byte budget. e.g. whatsapp.
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["size", "quality"])]
+    pub preset: Option<String>,
     /// Check the timeline and its face, render nothing.
     #[arg(long)]
     pub check: bool,

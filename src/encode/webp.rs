@@ -48,20 +48,21 @@ pub fn start_ms(i: usize, fps: Fps) -> i64 {
 
 /// Encodes the frames that arrive, storing a frame only when it differs
 /// from the one before.
-fn encode(
-    target: std::path::PathBuf,
+fn encode<F: std::borrow::Borrow<RgbaImage>>(
+    target: &std::path::Path,
     size: (u32, u32),
     options: EncoderOptions,
     fps: Fps,
-    frames: std::sync::mpsc::Receiver<RgbaImage>,
+    frames: impl IntoIterator<Item = F>,
 ) -> Result<Encoded> {
-    let mut enc = Encoder::new_with_options(size, options).map_err(|e| webp_err(&target, e))?;
-    let (mut pushed, mut stored, mut last) = (0, 0, None::<RgbaImage>);
+    let mut enc = Encoder::new_with_options(size, options).map_err(|e| webp_err(target, e))?;
+    let (mut pushed, mut stored, mut last) = (0, 0, None::<F>);
     for f in frames {
-        if last.as_ref() != Some(&f) {
-            // In range: create() checked the clip's end against i32.
+        if last.as_ref().map(|l| l.borrow()) != Some(f.borrow()) {
+            // In range: check_clip() checked the clip's end against i32.
             let at = start_ms(pushed, fps) as i32;
-            enc.add_frame(f.as_raw(), at).map_err(|e| webp_err(&target, e))?;
+            enc.add_frame(f.borrow().as_raw(), at)
+                .map_err(|e| webp_err(target, e))?;
             stored += 1;
             last = Some(f);
         }
@@ -69,7 +70,7 @@ fn encode(
     }
     let data = enc
         .finalize(start_ms(pushed, fps) as i32)
-        .map_err(|e| webp_err(&target, e))?;
+        .map_err(|e| webp_err(target, e))?;
     Ok(Encoded {
         data: data.to_vec(),
         pushed,
@@ -77,49 +78,62 @@ fn encode(
     })
 }
 
+/// Checks the clip against WebP's limits and makes the encoder's options.
+fn options_for(target: &std::path::Path, clip: &ClipInfo) -> Result<EncoderOptions> {
+    // WebP's limits: 16383 px a side; timestamps in i32 milliseconds.
+    if clip.width > 16383 || clip.height > 16383 {
+        return Err(Error::limit(
+            Place::new(target, ""),
+            format!("a {}×{} clip", clip.width, clip.height),
+            "WebP's 16383 pixels a side",
+            "render it smaller (--size)",
+        ));
+    }
+    if start_ms(clip.frames, clip.fps) > i32::MAX as i64 {
+        return Err(Error::limit(
+            Place::new(target, ""),
+            format!("{} frames at {} fps", clip.frames, clip.fps),
+            "WebP's 24 days of animation",
+            "",
+        ));
+    }
+    let loop_count = match clip.repeat {
+        Repeat::Forever => 0,
+        Repeat::Once => 1,
+        Repeat::Times(n) => n as i32 + 1,
+    };
+    let (encoding_type, quality) = match clip.quality {
+        None => (EncodingType::Lossless, 75.0),
+        Some(q) => (EncodingType::new_lossy(), q),
+    };
+    Ok(EncoderOptions {
+        anim_params: AnimParams { loop_count },
+        encoding_config: Some(EncodingConfig {
+            encoding_type,
+            quality,
+            method: 4,
+        }),
+        ..Default::default()
+    })
+}
+
+/// The whole clip encoded in memory (for fitting a byte budget): the bytes
+/// and how many frames were stored.
+pub fn encode_frames(target: &std::path::Path, clip: &ClipInfo, frames: &[RgbaImage]) -> Result<(Vec<u8>, usize)> {
+    let options = options_for(target, clip)?;
+    let e = encode(target, (clip.width, clip.height), options, clip.fps, frames)?;
+    Ok((e.data, e.stored))
+}
+
 impl WebpSink {
     pub fn create(target: &std::path::Path, clip: &ClipInfo) -> Result<WebpSink> {
-        // WebP's limits: 16383 px a side; timestamps in i32 milliseconds.
-        if clip.width > 16383 || clip.height > 16383 {
-            return Err(Error::limit(
-                Place::new(target, ""),
-                format!("a {}×{} clip", clip.width, clip.height),
-                "WebP's 16383 pixels a side",
-                "render it smaller (--size)",
-            ));
-        }
-        if start_ms(clip.frames, clip.fps) > i32::MAX as i64 {
-            return Err(Error::limit(
-                Place::new(target, ""),
-                format!("{} frames at {} fps", clip.frames, clip.fps),
-                "WebP's 24 days of animation",
-                "",
-            ));
-        }
-        let loop_count = match clip.repeat {
-            Repeat::Forever => 0,
-            Repeat::Once => 1,
-            Repeat::Times(n) => n as i32 + 1,
-        };
-        let (encoding_type, quality) = match clip.quality {
-            None => (EncodingType::Lossless, 75.0),
-            Some(q) => (EncodingType::new_lossy(), q),
-        };
-        let options = EncoderOptions {
-            anim_params: AnimParams { loop_count },
-            encoding_config: Some(EncodingConfig {
-                encoding_type,
-                quality,
-                method: 4,
-            }),
-            ..Default::default()
-        };
+        let options = options_for(target, clip)?;
         let out = output::Output::create(target)?;
         let (tx, rx) = std::sync::mpsc::sync_channel(IN_FLIGHT);
         let (t, size, fps) = (target.to_path_buf(), (clip.width, clip.height), clip.fps);
         let worker = std::thread::Builder::new()
             .name("mien-webp".into())
-            .spawn(move || encode(t, size, options, fps, rx))
+            .spawn(move || encode(&t, size, options, fps, rx))
             .map_err(|e| Error::io(target, "cannot start the WebP encoder", e))?;
         Ok(WebpSink {
             target: target.into(),

@@ -231,3 +231,54 @@ pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
     }
     winding != 0
 }
+
+/// The chunks of a RIFF WebP file: (fourcc, payload).
+pub fn riff_chunks(bytes: &[u8]) -> Vec<([u8; 4], &[u8])> {
+    assert_eq!(&bytes[0..4], b"RIFF");
+    assert_eq!(&bytes[8..12], b"WEBP");
+    assert_eq!(
+        u32::from_le_bytes(bytes[4..8].try_into().unwrap()) as usize,
+        bytes.len() - 8
+    );
+    let (mut at, mut out) = (12, Vec::new());
+    while at + 8 <= bytes.len() {
+        let id: [u8; 4] = bytes[at..at + 4].try_into().unwrap();
+        let len = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().unwrap()) as usize;
+        out.push((id, &bytes[at + 8..at + 8 + len]));
+        at += 8 + len + len % 2;
+    }
+    assert_eq!(at, bytes.len(), "chunks fill the file");
+    out
+}
+
+/// Decodes an animated WebP: each stored frame (as shown, composited) with
+/// its start and end in ms, and the loop count from the ANIM chunk.
+/// A decoded WebP frame: start and end in ms, and the picture shown.
+pub type Shown = (i64, i64, image::RgbaImage);
+
+pub fn decode_webp(path: &Path) -> (Vec<Shown>, u16, (u32, u32)) {
+    let bytes = std::fs::read(path).unwrap();
+    let chunks = riff_chunks(&bytes);
+    let anim = chunks.iter().find(|c| &c.0 == b"ANIM").expect("an ANIM chunk").1;
+    let loops = u16::from_le_bytes(anim[4..6].try_into().unwrap());
+    let durations: Vec<i64> = chunks
+        .iter()
+        .filter(|c| &c.0 == b"ANMF")
+        .map(|c| i64::from(c.1[12]) | i64::from(c.1[13]) << 8 | i64::from(c.1[14]) << 16)
+        .collect();
+    let dec = webp_animation::Decoder::new(&bytes).unwrap();
+    let size = dec.dimensions();
+    let mut frames = Vec::new();
+    let mut start = 0i64;
+    for f in dec.into_iter() {
+        let end = f.timestamp() as i64;
+        let img = image::RgbaImage::from_raw(size.0, size.1, f.data().to_vec()).unwrap();
+        frames.push((start, end, img));
+        start = end;
+    }
+    assert_eq!(frames.len(), durations.len(), "one ANMF chunk a frame");
+    for ((s, e, _), d) in frames.iter().zip(&durations) {
+        assert_eq!(e - s, *d, "the ANMF duration is the frame's display time");
+    }
+    (frames, loops, size)
+}

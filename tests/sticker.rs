@@ -1,0 +1,187 @@
+//! Sticker presets: every preset is well formed; `--preset whatsapp` writes
+//! an animated WebP on the platform's canvas, within its frame-rate cap and
+//! byte budget, on a flat cartoon and on a detailed photo; a clip too long,
+//! a budget nothing fits and a format mien cannot fit yet are errors that
+//! write nothing.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use common::{fails, mien, root, stderr};
+
+#[test]
+fn every_preset_is_well_formed() {
+    let all = mien::sticker::presets().unwrap();
+    let names: BTreeSet<&str> = all.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names.len(), all.len(), "names are unique");
+    for want in [
+        "telegram",
+        "telegram-emoji",
+        "whatsapp",
+        "signal",
+        "line",
+        "discord",
+        "discord-emoji",
+        "slack-emoji",
+        "kakao",
+    ] {
+        assert!(names.contains(want), "{want} is missing");
+    }
+    for p in &all {
+        assert!(
+            ["webp", "webm", "apng", "gif"].contains(&p.format.as_str()),
+            "{}: {}",
+            p.name,
+            p.format
+        );
+        assert!(
+            p.width >= 16 && p.height >= 16 && p.fps_max > 0.0 && p.bytes_max > 1000,
+            "{p:?}"
+        );
+        assert!(!p.upload.is_empty());
+    }
+    let wa = mien::sticker::preset("whatsapp").unwrap();
+    assert_eq!((wa.side(), wa.bytes_max, wa.seconds_max), (512, 500_000, Some(10.0)));
+    // At least 8 ms a frame and at most 30 fps: the rates tried are capped.
+    assert_eq!(wa.frame_rates(60.0)[0], 30.0);
+    assert!(wa.frame_rates(25.0).windows(2).all(|w| w[0] > w[1]));
+}
+
+/// Renders `timeline` with `--preset whatsapp` into `out` and checks the
+/// file against the preset.
+fn check_whatsapp(timeline: &Path, out: &Path) -> String {
+    let o = mien(&[
+        "render",
+        timeline.to_str().unwrap(),
+        "--preset",
+        "whatsapp",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout).into_owned();
+    let bytes = std::fs::metadata(out).unwrap().len();
+    assert!(bytes <= 500_000, "{bytes} bytes over the budget");
+    assert!(said.contains(&format!("{bytes} of 500000 bytes")), "{said}");
+    let (frames, loops, size) = common::decode_webp(out);
+    assert_eq!(size, (512, 512));
+    assert_eq!(loops, 0);
+    for (s, e, _) in &frames {
+        assert!(e - s >= 8, "a frame shows {} ms", e - s);
+    }
+    // At most 30 fps: no frame shorter than 33 ms (whole-ms rounding).
+    assert!(
+        frames.iter().all(|(s, e, _)| e - s >= 33),
+        "{:?}",
+        frames.iter().map(|f| f.1 - f.0).collect::<Vec<_>>()
+    );
+    said
+}
+
+#[test]
+fn whatsapp_fits_a_cartoon_and_a_photo() {
+    let dir = tempfile::tempdir().unwrap();
+    let said = check_whatsapp(&root().join("timelines/hello.toml"), &dir.path().join("hello.webp"));
+    assert!(said.contains("whatsapp") && said.contains("upload:"), "{said}");
+    // A detailed photo compresses worse than a flat cartoon: it must fit too.
+    let photo = dir.path().join("photo.toml");
+    std::fs::write(
+        &photo,
+        format!(
+            "face = {:?}\nlandmarks = \"auto\"\nfps = 30\nduration = 3.0\n\
+             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 1.0\nexpression = \"laugh\"\n\
+             [[keys]]\nat = 2.0\nexpression = \"surprise\"\n[[keys]]\nat = 2.9\nexpression = \"neutral\"\n",
+            root().join("tests/photos/astronaut.jpg")
+        ),
+    )
+    .unwrap();
+    let said = check_whatsapp(&photo, &dir.path().join("photo.webp"));
+    assert!(
+        said.contains("lossy quality"),
+        "a photo at 512² is over 500 kB lossless: {said}"
+    );
+}
+
+#[test]
+fn what_cannot_fit_is_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.webp");
+    let o = |t: &str| root().join("timelines").join(t).to_string_lossy().into_owned();
+    // Longer than the platform allows.
+    fails(
+        &[
+            "render",
+            &o("emoticons.toml"),
+            "--preset",
+            "whatsapp",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        &["10 s", "duration"],
+    );
+    // A format mien cannot fit yet, and an unknown preset.
+    fails(
+        &[
+            "render",
+            &o("hello.toml"),
+            "--preset",
+            "telegram",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        &["WebM"],
+    );
+    fails(
+        &[
+            "render",
+            &o("hello.toml"),
+            "--preset",
+            "myspace",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &out,
+        &["whatsapp", "telegram"],
+    );
+    // The wrong kind of output for the preset.
+    let gif = dir.path().join("x.gif");
+    fails(
+        &[
+            "render",
+            &o("hello.toml"),
+            "--preset",
+            "whatsapp",
+            "-o",
+            gif.to_str().unwrap(),
+        ],
+        &gif,
+        &[".webp"],
+    );
+    // A budget nothing reaches: the error lists what was tried.
+    let profiles = common::profiles();
+    let mut tiny = mien::sticker::preset("whatsapp").unwrap();
+    tiny.bytes_max = 2000;
+    let load = |fps: Option<f64>| {
+        let ov = mien::motion::timeline::Overrides {
+            output: Some(out.to_string_lossy().into_owned()),
+            size: Some(128),
+            fps,
+            ..Default::default()
+        };
+        mien::motion::timeline::load(&root().join("timelines/hello.toml"), &profiles, &ov)
+    };
+    let tl = load(None).unwrap();
+    let e = mien::commands::render_preset(&tiny, &tl, &profiles, &|f| load(Some(f)), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no encoding fits") && e.contains("q0") && e.contains("10 fps"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing over the budget is written");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary left");
+}
