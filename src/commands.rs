@@ -348,3 +348,270 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
         preset.upload
     )
 }
+
+/// What `mien pack` makes: one sticker per expression and per timeline.
+#[derive(Debug, Clone)]
+pub struct PackJob {
+    pub face: PathBuf,
+    pub landmarks: PathBuf,
+    pub preset: String,
+    /// Expression names; empty with no timelines means all.
+    pub expressions: Vec<String>,
+    pub timelines: Option<PathBuf>,
+    pub out: PathBuf,
+}
+
+/// A sticker of the pack to make: its name, its timeline's text (or file)
+/// and its emoji.
+struct PackItem {
+    name: String,
+    timeline: PathBuf,
+    text: String,
+    emoji: String,
+}
+
+/// `mien pack`: renders every sticker whose inputs changed since the last
+/// run (the others are kept), the tray icon where the platform needs one,
+/// and `manifest.json`. `report` hears one line a sticker.
+pub fn pack(
+    job: &PackJob,
+    profiles: &Profiles,
+    limits: &Limits,
+    report: &mut dyn FnMut(String),
+) -> Result<crate::sticker::Manifest> {
+    use crate::sticker::{self, Manifest, PackEntry};
+    let preset = sticker::preset(&job.preset)?;
+    preset.check_supported()?;
+    if job.out.exists() && !job.out.is_dir() {
+        return Err(Error::bad(
+            Place::new(&job.out, ""),
+            "the pack's output is a file",
+            "give a folder, e.g. -o out/pack/",
+        ));
+    }
+    let face = std::path::absolute(&job.face).map_err(|e| Error::io(&job.face, "cannot find", e))?;
+    let landmarks = if crate::face::finder::is_auto(&job.landmarks) {
+        job.landmarks.clone()
+    } else {
+        std::path::absolute(&job.landmarks).map_err(|e| Error::io(&job.landmarks, "cannot find", e))?
+    };
+    // What every sticker is made from, for the digests.
+    let mut face_bytes = Vec::new();
+    {
+        use std::io::Read;
+        crate::input::open_media(&face, "the face picture", limits)?
+            .take(limits.media_bytes)
+            .read_to_end(&mut face_bytes)
+            .map_err(|e| Error::io(&face, "cannot read", e))?;
+    }
+    let landmark_bytes = if crate::face::finder::is_auto(&landmarks) {
+        b"auto".to_vec()
+    } else {
+        crate::input::read_text(&landmarks, "the landmark file", limits)?.into_bytes()
+    };
+    let preset_text = format!("{preset:?}");
+    let mut items = Vec::new();
+    let names: Vec<String> = if job.expressions.is_empty() && job.timelines.is_none() {
+        profiles.expressions.iter().map(|e| e.name.clone()).collect()
+    } else {
+        job.expressions.clone()
+    };
+    for name in names {
+        profiles.expression(&name, Place::new("--expressions", name.clone()))?;
+        items.push(PackItem {
+            timeline: PathBuf::from(format!("{name} (a mien pack sticker).toml")),
+            text: sticker::expression_timeline(&face, &landmarks, &name),
+            emoji: sticker::emoji_for(&name).into(),
+            name,
+        });
+    }
+    if let Some(dir) = &job.timelines {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, "cannot read the timelines folder", e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml" || x == "json"))
+            .collect();
+        files.sort();
+        for f in files {
+            let name = f
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            items.push(PackItem {
+                text: crate::input::read_text(&f, "the timeline", limits)?,
+                timeline: f,
+                emoji: "🙂".into(),
+                name,
+            });
+        }
+    }
+    // Every name checked before anything is made.
+    std::fs::create_dir_all(&job.out).map_err(|e| Error::io(&job.out, "cannot create the pack's folder", e))?;
+    let manifest_path = job.out.join("manifest.json");
+    // The old listing, read (bounded) but not as an input: it is rewritten.
+    let old: Option<Manifest> = std::fs::File::open(&manifest_path).ok().and_then(|f| {
+        use std::io::Read;
+        let mut text = String::new();
+        f.take(limits.text_bytes).read_to_string(&mut text).ok()?;
+        serde_json::from_str(&text).ok()
+    });
+    let up_to_date = |entry: &PackEntry| {
+        let kept = old
+            .as_ref()
+            .and_then(|m| m.stickers.iter().chain(m.tray.iter()).find(|e| e.file == entry.file));
+        kept.filter(|k| {
+            k.key == entry.key && std::fs::metadata(job.out.join(&k.file)).is_ok_and(|m| m.len() == k.bytes)
+        })
+        .cloned()
+    };
+    // The stickers in parallel (each encoder runs on one thread); the
+    // listing and the report in the items' order.
+    use rayon::prelude::*;
+    let made = items
+        .par_iter()
+        .map(|item| -> Result<(PackEntry, String)> {
+            crate::cancel::check()?;
+            let file = format!("{}.{}", item.name, preset.format);
+            let target = job.out.join(&file);
+            let key = sticker::digest(&[
+                &face_bytes,
+                &landmark_bytes,
+                item.text.as_bytes(),
+                preset_text.as_bytes(),
+            ]);
+            let probe = PackEntry {
+                file: file.clone(),
+                source: item.name.clone(),
+                emoji: item.emoji.clone(),
+                bytes: 0,
+                quality: None,
+                fps: 0.0,
+                key,
+            };
+            if let Some(kept) = up_to_date(&probe) {
+                return Ok((kept, format!("up to date: {file}")));
+            }
+            let ov = |fps: Option<f64>| crate::motion::timeline::Overrides {
+                output: Some(target.to_string_lossy().into_owned()),
+                size: Some(preset.side()),
+                fps,
+                limits: *limits,
+                ..Default::default()
+            };
+            let load =
+                |fps: Option<f64>| crate::motion::timeline::parse(&item.text, &item.timeline, profiles, &ov(fps));
+            let tl = load(None)?;
+            let fitted = render_preset(&preset, &tl, profiles, &|f| load(Some(f)), false)?.expect("rendered");
+            let line = crate::sticker::pack_line(&file, &fitted, preset.bytes_max);
+            Ok((
+                PackEntry {
+                    bytes: fitted.bytes.len() as u64,
+                    quality: fitted.quality,
+                    fps: fitted.fps,
+                    ..probe
+                },
+                line,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut stickers = Vec::new();
+    for (entry, line) in made {
+        report(line);
+        stickers.push(entry);
+    }
+    let tray = match (preset.tray_side, preset.tray_bytes_max) {
+        (Some(side), Some(max)) => Some(pack_tray(
+            &face,
+            &landmarks,
+            side,
+            max,
+            &job.out,
+            profiles,
+            limits,
+            &face_bytes,
+            &landmark_bytes,
+            &up_to_date,
+            report,
+        )?),
+        _ => None,
+    };
+    let manifest = Manifest {
+        format: "mien-pack".into(),
+        preset: preset.name.clone(),
+        upload: preset.upload.clone(),
+        tray,
+        stickers,
+    };
+    let json = serde_json::to_string_pretty(&manifest).expect("a manifest serialises") + "\n";
+    crate::encode::write::write_atomic(&manifest_path, json.as_bytes())?;
+    Ok(manifest)
+}
+
+/// The pack's tray icon: the smiling face, `side` pixels square, a PNG
+/// within `max` bytes.
+#[allow(clippy::too_many_arguments)]
+fn pack_tray(
+    face: &Path,
+    landmarks: &Path,
+    side: u32,
+    max: u64,
+    out: &Path,
+    profiles: &Profiles,
+    limits: &Limits,
+    face_bytes: &[u8],
+    landmark_bytes: &[u8],
+    up_to_date: &dyn Fn(&crate::sticker::PackEntry) -> Option<crate::sticker::PackEntry>,
+    report: &mut dyn FnMut(String),
+) -> Result<crate::sticker::PackEntry> {
+    let lm = if crate::face::finder::is_auto(landmarks) {
+        crate::face::finder::AUTO.to_string()
+    } else {
+        landmarks.to_string_lossy().into_owned()
+    };
+    let text = format!(
+        "face = {:?}\nlandmarks = {lm:?}\nfps = 25\nduration = 0.04\nsize = {side}\n[[keys]]\nat = 0.0\nexpression = \"smile\"\n",
+        face.to_string_lossy()
+    );
+    let entry = crate::sticker::PackEntry {
+        file: "tray.png".into(),
+        source: "smile".into(),
+        emoji: String::new(),
+        bytes: 0,
+        quality: None,
+        fps: 0.0,
+        key: crate::sticker::digest(&[face_bytes, landmark_bytes, text.as_bytes(), &max.to_le_bytes()]),
+    };
+    if let Some(kept) = up_to_date(&entry) {
+        report("up to date: tray.png".into());
+        return Ok(kept);
+    }
+    let target = out.join("tray.png");
+    let ov = crate::motion::timeline::Overrides {
+        output: Some(out.join("tray.gif").to_string_lossy().into_owned()),
+        limits: *limits,
+        ..Default::default()
+    };
+    let tl = crate::motion::timeline::parse(&text, &out.join("tray.toml"), profiles, &ov)?;
+    let frame = crate::sticker::render_frames(&tl, profiles)?.remove(0);
+    let mut png = Vec::new();
+    frame
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| Error::Image {
+            file: target.clone(),
+            action: "cannot encode",
+            source: e,
+        })?;
+    if png.len() as u64 > max {
+        return Err(Error::bad(
+            Place::new(&target, ""),
+            format!("the tray icon is {} bytes, over its {max}", png.len()),
+            "use a simpler picture",
+        ));
+    }
+    crate::encode::write::write_atomic(&target, &png)?;
+    report(format!("made tray.png: {side}×{side}, {} of {max} bytes", png.len()));
+    Ok(crate::sticker::PackEntry {
+        bytes: png.len() as u64,
+        ..entry
+    })
+}

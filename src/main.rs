@@ -149,6 +149,40 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Pack(a) => {
+            let profiles = commands::load_profiles(a.profiles.as_deref(), &limits)?;
+            let expressions: Vec<String> = match a.expressions.as_deref() {
+                None => Vec::new(),
+                Some("all") => profiles.expressions.iter().map(|e| e.name.clone()).collect(),
+                Some(list) => list
+                    .split(',')
+                    .map(|s| s.trim().to_string())
+                    .filter(|s| !s.is_empty())
+                    .collect(),
+            };
+            let job = commands::PackJob {
+                face: a.face,
+                landmarks: a.landmarks,
+                preset: a.preset,
+                expressions,
+                timelines: a.timelines,
+                out: a.output.clone(),
+            };
+            let t = std::time::Instant::now();
+            let m = commands::pack(&job, &profiles, &limits, &mut |line| say!("  {line}"))?;
+            let total: u64 = m.stickers.iter().map(|s| s.bytes).sum();
+            say!(
+                "wrote {}: {} stickers for {} ({:.1} KiB in all), manifest.json{} in {:.1} s\n  upload: {}",
+                a.output.display(),
+                m.stickers.len(),
+                m.preset,
+                total as f64 / 1024.0,
+                if m.tray.is_some() { ", tray.png" } else { "" },
+                t.elapsed().as_secs_f64(),
+                m.upload
+            );
+            Ok(())
+        }
         Command::Profiles(a) => {
             let p = commands::load_profiles(a.profiles.as_deref(), &limits)?;
             say!("{}", commands::profiles_listing(&p));

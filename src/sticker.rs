@@ -32,6 +32,9 @@ pub struct Preset {
     pub seconds_max: Option<f64>,
     pub bytes_max: u64,
     pub min_frame_ms: Option<u32>,
+    /// The pack's tray icon: its side and byte budget (WhatsApp: 96, 50 kB).
+    pub tray_side: Option<u32>,
+    pub tray_bytes_max: Option<u64>,
     /// Where and how to upload (for the summary and the docs).
     pub upload: String,
 }
@@ -250,4 +253,92 @@ pub fn render_frames(tl: &Timeline, profiles: &Profiles) -> Result<Vec<RgbaImage
     let faps = crate::render::frame_faps(tl);
     crate::cancel::check()?;
     Ok(faps.par_iter().map(|v| subject.render(&profiles.rig, v).0).collect())
+}
+
+/// An emoji for each built-in expression (a pack's listing; WhatsApp asks
+/// for one to three a sticker).
+pub fn emoji_for(expression: &str) -> &'static str {
+    match expression {
+        "neutral" => "😐",
+        "angry" => "😠",
+        "annoyed" => "😒",
+        "smile" => "🙂",
+        "sadness" => "😢",
+        "happiness" => "😄",
+        "surprise" => "😮",
+        "blink" => "😌",
+        "kiss" => "😘",
+        "laugh" => "😂",
+        "sleepy" => "😴",
+        "sinister-smile" => "😏",
+        "fear" => "😨",
+        "disgust" => "🤢",
+        _ => "🙂",
+    }
+}
+
+/// The timeline of one expression's sticker: neutral, into the expression,
+/// held, back to neutral, so the loop's end meets its start.
+pub fn expression_timeline(face: &Path, landmarks: &Path, expression: &str) -> String {
+    let lm = if crate::face::finder::is_auto(landmarks) {
+        crate::face::finder::AUTO.to_string()
+    } else {
+        landmarks.to_string_lossy().into_owned()
+    };
+    format!(
+        "face = {face:?}\nlandmarks = {lm:?}\nfps = 25\nduration = 2.0\nloop = true\n\
+         [[keys]]\nat = 0.0\nexpression = \"neutral\"\n\
+         [[keys]]\nat = 0.45\nexpression = {expression:?}\nease = \"cubic-in-out\"\n\
+         [[keys]]\nat = 1.45\nexpression = {expression:?}\n\
+         [[keys]]\nat = 1.9\nexpression = \"neutral\"\nease = \"cubic-in-out\"\n",
+        face = face.to_string_lossy()
+    )
+}
+
+/// One sticker of a pack, as the listing records it.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct PackEntry {
+    pub file: String,
+    /// The expression or timeline it shows.
+    pub source: String,
+    pub emoji: String,
+    pub bytes: u64,
+    pub quality: Option<u8>,
+    pub fps: f64,
+    /// A digest of everything it was made from (inputs, preset, mien's
+    /// version): a re-run skips it when this is unchanged.
+    pub key: String,
+}
+
+/// A pack's `manifest.json`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct Manifest {
+    pub format: String,
+    pub preset: String,
+    pub upload: String,
+    pub tray: Option<PackEntry>,
+    pub stickers: Vec<PackEntry>,
+}
+
+/// The digest of a sticker's inputs.
+pub fn digest(parts: &[&[u8]]) -> String {
+    use sha2::Digest;
+    let mut h = sha2::Sha256::new();
+    for p in parts {
+        h.update((p.len() as u64).to_le_bytes());
+        h.update(p);
+    }
+    h.update(env!("CARGO_PKG_VERSION").as_bytes());
+    h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
+}
+
+/// A pack's line for one sticker made.
+pub fn pack_line(file: &str, f: &Fitted, budget: u64) -> String {
+    format!(
+        "made {file}: {}, {} fps, {} frames, {} of {budget} bytes",
+        f.quality.map_or("lossless".to_string(), |q| format!("quality {q}")),
+        f.fps,
+        f.frames,
+        f.bytes.len()
+    )
 }

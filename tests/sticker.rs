@@ -185,3 +185,74 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
     assert!(!out.exists(), "nothing over the budget is written");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary left");
 }
+
+#[test]
+fn a_pack_has_its_stickers_tray_and_listing_and_a_rerun_redoes_only_what_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pack");
+    let timelines = dir.path().join("timelines");
+    std::fs::create_dir_all(&timelines).unwrap();
+    let (face, points) = (common::sample("sample.png"), common::sample("sample.json"));
+    let base = ["pack", "--face", &face, "--landmarks", &points, "--preset", "whatsapp"];
+    let pack = |extra: &[&str]| {
+        let mut args = base.to_vec();
+        args.push("-o");
+        args.push(out.to_str().unwrap());
+        args.extend(extra);
+        let o = mien(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let said = pack(&["--expressions", "smile,kiss"]);
+    assert_eq!(said.matches("  made ").count(), 3, "two stickers and the tray: {said}");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let stickers = manifest["stickers"].as_array().unwrap();
+    assert_eq!(stickers.len(), 2);
+    assert_eq!(stickers[1]["emoji"], "😘");
+    for s in stickers {
+        let file = out.join(s["file"].as_str().unwrap());
+        let bytes = std::fs::metadata(&file).unwrap().len();
+        assert_eq!(bytes, s["bytes"].as_u64().unwrap());
+        assert!(bytes <= 500_000);
+        let (frames, _, size) = common::decode_webp(&file);
+        assert_eq!(size, (512, 512));
+        // The loop starts and ends neutral: its first and last frames match.
+        assert_eq!(
+            frames.first().unwrap().2,
+            frames.last().unwrap().2,
+            "{file:?} loops without a jump"
+        );
+    }
+    let tray = image::open(out.join("tray.png")).unwrap();
+    assert_eq!((tray.width(), tray.height()), (96, 96));
+    assert!(std::fs::metadata(out.join("tray.png")).unwrap().len() <= 50_000);
+    // Again: nothing changed, nothing is rendered, no byte moves.
+    let before = common::snapshot(&out);
+    let said = pack(&["--expressions", "smile,kiss"]);
+    assert_eq!(said.matches("up to date: ").count(), 3, "{said}");
+    assert_eq!(common::snapshot(&out), before);
+    // A new timeline: only it is made.
+    std::fs::copy(root().join("timelines/wink.toml"), timelines.join("wink.toml")).unwrap();
+    std::fs::write(
+        timelines.join("wink.toml"),
+        std::fs::read_to_string(timelines.join("wink.toml"))
+            .unwrap()
+            .replace("../faces/", &format!("{}/faces/", root().display())),
+    )
+    .unwrap();
+    let said = pack(&[
+        "--expressions",
+        "smile,kiss",
+        "--timelines",
+        timelines.to_str().unwrap(),
+    ]);
+    assert_eq!(said.matches("up to date: ").count(), 3, "{said}");
+    assert!(said.contains("made wink.webp"), "{said}");
+    // An unknown expression is an error.
+    let bad = dir.path().join("bad");
+    let mut args = base.to_vec();
+    args.extend(["--expressions", "smirk", "-o", bad.to_str().unwrap()]);
+    fails(&args, &bad.join("manifest.json"), &["smirk"]);
+    assert!(!bad.exists(), "nothing made for a bad pack");
+}

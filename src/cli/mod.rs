@@ -107,6 +107,16 @@ pub enum Command {
       seen from the front or partly turned, tilted or upside down; a drawing it misses gets \
       \"no face found\": place the points by hand (docs/points.md).")]
     Landmarks(LandmarksArgs),
+    /// Render a sticker pack for a messenger: one sticker per expression
+    /// and per timeline, fitted to the preset, plus what the pack needs.
+    #[command(after_help = "Examples:\n  \
+      mien pack --face me.jpg --preset whatsapp -o out/pack/                      # all 14 expressions\n  \
+      mien pack --face me.jpg --preset whatsapp --expressions smile,laugh,kiss -o out/pack/\n  \
+      mien pack --face me.jpg --preset whatsapp --timelines my-stickers/ -o out/pack/\n\n\
+      Each expression becomes a 2 s loop: neutral, into the expression, held, back. The folder gets \
+      one .webp a sticker, tray.png (WhatsApp's 96×96 tray icon) and manifest.json (file, emoji, \
+      bytes). Run it again and only stickers whose inputs changed are rendered.")]
+    Pack(PackArgs),
     /// List the profiles, visemes and FAP names.
     Profiles(ProfilesArg),
     /// Measure warp speed (frames per second) on the built-in sample face.
@@ -229,6 +239,32 @@ pub struct InspectArgs {
     /// Output picture: .png or .jpg.
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct PackArgs {
+    /// The face picture (PNG or JPEG).
+    #[arg(long)]
+    pub face: PathBuf,
+    /// Its points: .pts, .json, or auto (found in the picture).
+    #[arg(long, default_value = "auto")]
+    pub landmarks: PathBuf,
+    /// The messenger (profiles/presets.toml), e.g. whatsapp.
+    #[arg(long)]
+    pub preset: String,
+    /// Expressions to make stickers of, comma-separated, or all (the
+    /// default when no --timelines is given: all fourteen).
+    #[arg(long, value_name = "all|LIST")]
+    pub expressions: Option<String>,
+    /// A folder of timelines: one sticker each.
+    #[arg(long, value_name = "DIR")]
+    pub timelines: Option<PathBuf>,
+    /// The pack's folder.
+    #[arg(short, long, default_value = "out/pack")]
+    pub output: PathBuf,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub profiles: Option<PathBuf>,
 }
 
 #[derive(Args)]

@@ -31,16 +31,24 @@ thread_local! {
     static POOL: Arc<ThreadPool> = Arc::new(ThreadPool::with_num_threads(1));
 }
 
-/// Loads the networks (once a process). Called before any parallel work:
-/// a first load from inside a rayon worker while others wait on it could
-/// deadlock if loading itself used the pool.
+/// Loads the networks (once a process).
 pub fn load() -> Result<()> {
     nets().map(|_| ())
 }
 
 fn nets() -> Result<&'static Nets> {
     static NETS: OnceLock<std::result::Result<Nets, String>> = OnceLock::new();
+    // Loaded on a thread of its own: a rayon worker that waited for rten's
+    // pool inside this initialiser could steal a job that needs the models
+    // too, and wait on itself.
     let loaded = NETS.get_or_init(|| {
+        std::thread::scope(|s| s.spawn(load_nets).join()).unwrap_or_else(|_| Err("loading the models panicked".into()))
+    });
+    loaded.as_ref().map_err(|e| Error::Internal(e.clone()))
+}
+
+fn load_nets() -> std::result::Result<Nets, String> {
+    {
         let load = |bytes: &'static [u8], what: &str| {
             rten::ModelOptions::with_all_ops()
                 .prepack_weights(true)
@@ -51,8 +59,7 @@ fn nets() -> Result<&'static Nets> {
             detector: load(DETECTOR_ONNX, "face detector")?,
             mesh: load(MESH_ONNX, "face mesh")?,
         })
-    });
-    loaded.as_ref().map_err(|e| Error::Internal(e.clone()))
+    }
 }
 
 /// Runs a network on one planar RGB image (channels first) and returns its
