@@ -15,7 +15,8 @@ structured inputs, failing if any output differs by more than 1e-4
 What the conversion changes (also in models/PROVENANCE.md):
 - the graphs run channels-first (NCHW): the input is [1, 3, H, W] instead of
   TFLite's [1, H, W, 3]; outputs keep TFLite's shapes and names;
-- float16 weights behind DEQUANTIZE nodes are widened to float32 constants;
+- float16 weights behind DEQUANTIZE nodes stay float16 constants (rten
+  widens them to float32 when it loads the model, exactly as DEQUANTIZE does);
 - fused activations become separate Relu nodes; SAME padding becomes explicit
   pads. Nothing is retrained, pruned or re-quantised.
 
@@ -105,8 +106,8 @@ class Converter:
         return total // 2, total - total // 2
 
     def conv(self, op, ins, out, depthwise):
-        x, w = ins[0], self.consts[ins[1]].astype(np.float32)
-        b = self.consts[ins[2]].astype(np.float32) if len(ins) > 2 and ins[2] >= 0 else None
+        x, w = ins[0], self.consts[ins[1]]
+        b = self.consts[ins[2]] if len(ins) > 2 and ins[2] >= 0 else None
         cls = tflite.DepthwiseConv2DOptions if depthwise else tflite.Conv2DOptions
         o = options(op, cls)
         _, h, wd, c = self.shape(x)
@@ -144,7 +145,9 @@ class Converter:
             o = op.Outputs(0)
             out = self.name(o)
             if opname == "DEQUANTIZE":
-                self.consts[o] = self.consts[ins[0]].astype(np.float32)
+                # Kept as stored (float16): rten widens FLOAT16 constants to
+                # float32 when it loads them, exactly.
+                self.consts[o] = self.consts[ins[0]]
                 continue
             layout[o] = "nchw" if len(self.shape(o)) == 4 else "plain"
             self.env[o] = out
@@ -155,7 +158,7 @@ class Converter:
             elif opname == "RELU":
                 self.node("Relu", [self.env[ins[0]]], out)
             elif opname == "PRELU":
-                alpha = self.consts[ins[1]].astype(np.float32)
+                alpha = self.consts[ins[1]]
                 alpha = alpha.reshape(-1, 1, 1)  # per channel, NCHW broadcast
                 self.node("PRelu", [self.env[ins[0]], self.const(alpha, "alpha")], out)
             elif opname == "ADD":
@@ -216,8 +219,20 @@ class Converter:
         return m
 
 
+def widened(onnx_model):
+    """The model with its float16 constants widened to float32, as rten
+    loads it (onnxruntime takes no mixed-precision Conv)."""
+    m = onnx.ModelProto()
+    m.CopyFrom(onnx_model)
+    for i, t in enumerate(m.graph.initializer):
+        if t.data_type == TensorProto.FLOAT16:
+            m.graph.initializer[i].CopyFrom(numpy_helper.from_array(numpy_helper.to_array(t).astype(np.float32), t.name))
+    return m
+
+
 def check(tflite_bytes, onnx_model, name):
     """Worst output difference against the TFLite interpreter, relative to range."""
+    onnx_model = widened(onnx_model)
     from ai_edge_litert.interpreter import Interpreter
     import onnxruntime as ort
     it = Interpreter(model_content=tflite_bytes)

@@ -288,10 +288,33 @@ pub fn no_face(image_file: &std::path::Path) -> crate::error::Error {
 }
 
 /// mien's 66 points of the largest face in the picture.
+///
+/// The last few pictures' points are kept (by a digest of the pixels): a
+/// pack renders many stickers of one face, and a fit renders a clip at
+/// several frame rates, each loading the face again.
 pub fn landmarks_of(img: &RgbaImage, image_file: &std::path::Path) -> Result<crate::face::Landmarks> {
+    use std::hash::{Hash, Hasher};
+    static SEEN: std::sync::Mutex<Vec<(u64, crate::face::Landmarks)>> = std::sync::Mutex::new(Vec::new());
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (img.dimensions(), img.as_raw()).hash(&mut h);
+    let key = h.finish();
+    let cached = SEEN
+        .lock()
+        .ok()
+        .and_then(|seen| seen.iter().find(|e| e.0 == key).map(|e| e.1.clone()));
+    if let Some(l) = cached {
+        return Ok(l);
+    }
     let faces = find_faces(img)?;
     let Some(face) = faces.first() else {
         return Err(no_face(image_file));
     };
-    Ok(mapping::to_fdp(&face.mesh))
+    let l = mapping::to_fdp(&face.mesh);
+    if let Ok(mut seen) = SEEN.lock() {
+        if seen.len() >= 4 {
+            seen.remove(0);
+        }
+        seen.push((key, l.clone()));
+    }
+    Ok(l)
 }
