@@ -133,6 +133,11 @@ fn read_bounded(path: &Path, what: &'static str, limit: u64, flag: &str) -> Resu
     Ok(bytes)
 }
 
+/// Reads a binary input of at most `limit` bytes (`flag` raises it).
+pub fn read_bytes(path: &Path, what: &'static str, limit: u64, flag: &str) -> Result<Vec<u8>> {
+    read_bounded(path, what, limit, flag)
+}
+
 /// Reads a text input: a regular file, at most `limits.text_bytes`, UTF-8,
 /// without a leading byte-order mark.
 pub fn read_text(path: &Path, what: &'static str, limits: &Limits) -> Result<String> {

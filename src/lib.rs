@@ -114,6 +114,7 @@ pub mod picture;
 pub mod render;
 pub mod sample;
 pub mod sticker;
+pub mod studio;
 mod subject;
 
 pub use error::{Error, Result};

@@ -188,6 +188,36 @@ fn run(cli: Cli) -> Result<()> {
             say!("{}", commands::profiles_listing(&p));
             Ok(())
         }
+        Command::Studio(a) => {
+            let options = mien::studio::Options {
+                face: a.face.map(|face| commands::FaceFiles {
+                    face,
+                    landmarks: a.landmarks.clone(),
+                    mirrored: a.mirrored,
+                }),
+                timeline: a.timeline,
+                profiles: a.profiles,
+                save_landmarks: a.save_landmarks,
+                save_profiles: a.save_profiles,
+                port: a.port,
+                limits,
+            };
+            let studio = mien::studio::Studio::bind(&options)?;
+            let url = studio.url();
+            say!("studio: {url}");
+            eprintln!("mien: the studio is running; Ctrl-C stops it");
+            if a.open {
+                // Best effort: the address is printed either way.
+                let _ = std::process::Command::new("xdg-open")
+                    .arg(&url)
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn();
+            }
+            studio.serve()?;
+            eprintln!("mien: studio stopped");
+            Ok(())
+        }
         Command::Bench(a) => {
             say!(
                 "warp + mouth interior of a {0}×{0} frame of the sample face, {1} frames per figure (best of 3 runs):",

@@ -117,6 +117,18 @@ pub enum Command {
       one .webp a sticker, tray.png (WhatsApp's 96×96 tray icon) and manifest.json (file, emoji, \
       bytes). Run it again and only stickers whose inputs changed are rendered.")]
     Pack(PackArgs),
+    /// Edit expressions, points and timelines in the browser (a local page
+    /// that re-renders the face as a slider moves).
+    #[command(after_help = "Examples:\n  \
+      mien studio --face faces/sample.png --landmarks faces/sample.json --open\n  \
+      mien studio --face me.jpg                                   # points found in the picture\n  \
+      mien studio --timeline timelines/hello.toml                 # play it; edits to the file show at once\n  \
+      mien studio --face me.jpg --landmarks me.json --save-landmarks me.json --save-profiles my-profiles/\n\n\
+      The first line printed is the page's address, e.g. http://127.0.0.1:41234/?token=…; open it in a \
+      browser on this machine (the token keeps other users and other pages out). Ctrl-C stops the studio. \
+      \"Save\" buttons download; --save-landmarks FILE and --save-profiles DIR (a copy of profiles/) also \
+      write there. See docs/studio.md.")]
+    Studio(StudioArgs),
     /// List the profiles, visemes and FAP names.
     Profiles(ProfilesArg),
     /// Measure warp speed (frames per second) on the built-in sample face.
@@ -265,6 +277,37 @@ pub struct PackArgs {
     /// Read profiles from this folder instead of the built-in ones.
     #[arg(long, value_name = "DIR")]
     pub profiles: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct StudioArgs {
+    /// The face picture (PNG or JPEG); without it, the timeline's face.
+    #[arg(long, required_unless_present = "timeline")]
+    pub face: Option<PathBuf>,
+    /// Its points: .pts, .json, or auto (found in the picture).
+    #[arg(long, default_value = "auto")]
+    pub landmarks: PathBuf,
+    /// The picture is a mirror image (docs/points.md).
+    #[arg(long)]
+    pub mirrored: bool,
+    /// A timeline to play, scrub and export; reloaded when the file changes.
+    #[arg(long, value_name = "FILE")]
+    pub timeline: Option<PathBuf>,
+    /// Read profiles from this folder instead of the built-in ones.
+    #[arg(long, value_name = "DIR")]
+    pub profiles: Option<PathBuf>,
+    /// "Save points" also writes the FDP JSON here (atomically).
+    #[arg(long, value_name = "FILE")]
+    pub save_landmarks: Option<PathBuf>,
+    /// "Save as profile" also writes DIR/expressions/NAME.toml (DIR: a copy of profiles/).
+    #[arg(long, value_name = "DIR")]
+    pub save_profiles: Option<PathBuf>,
+    /// Port on 127.0.0.1 (default: one the system chooses).
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Open the page in the default browser (xdg-open).
+    #[arg(long)]
+    pub open: bool,
 }
 
 #[derive(Args)]

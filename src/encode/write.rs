@@ -259,6 +259,18 @@ pub fn write_image(target: &Path, img: &image::RgbaImage) -> Result<()> {
     Output::create(target)?.write_image(img).map(|_| ())
 }
 
+/// `img` as the PNG file [`Output::write_image`] writes for a `.png` still
+/// (the studio serves these bytes, so its "Save PNG" is `mien still`'s).
+pub fn png_bytes(img: &image::RgbaImage) -> Result<Vec<u8>> {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut bytes, image::ImageFormat::Png).map_err(|e| Error::Encode {
+        file: "the studio's preview".into(),
+        what: "cannot encode the picture",
+        source: Box::new(e),
+    })?;
+    Ok(bytes.into_inner())
+}
+
 impl Output {
     /// Encodes `img` into this output in the format its name asks for and
     /// moves it into place. (Created before the work that makes `img`, an

@@ -15,4 +15,7 @@ pub struct VisemeCue {
     pub at: Seconds,
     pub end: Seconds,
     pub faps: FapVector,
+    /// What the cue was written as (a viseme or mouth-shape name), for
+    /// showing the track (the studio); the sequencer reads only `faps`.
+    pub label: String,
 }

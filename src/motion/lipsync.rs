@@ -414,6 +414,7 @@ pub fn resolve(
                     at: at.max(0.0),
                     end,
                     faps,
+                    label: c.shape.clone(),
                 });
             }
         }

@@ -140,6 +140,7 @@ impl Sequence {
                     at: 0.0,
                     end: f64::INFINITY,
                     faps: tl.flap_mouth,
+                    label: "loudness".into(),
                 };
                 (f, open)
             }),

@@ -108,6 +108,8 @@ pub struct Key {
     pub ease: Ease,
     /// The key sets a lid FAP itself: automatic blinks keep off it.
     pub sets_lids: bool,
+    /// The expression's name as the file wrote it, for showing the track.
+    pub label: String,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -512,6 +514,7 @@ fn resolve_keys(raw: &[RawKey], file: &Path, profiles: &Profiles) -> Result<Vec<
             faps,
             ease,
             sets_lids,
+            label: k.expression.clone(),
         });
     }
     Ok(keys)
@@ -548,7 +551,12 @@ fn resolve_visemes(raw: &[RawViseme], file: &Path, profiles: &Profiles) -> Resul
             }
             None => raw.get(i + 1).map_or(at + LAST_VISEME, |next| next.at.max(at)),
         };
-        visemes.push(VisemeCue { at, end, faps });
+        visemes.push(VisemeCue {
+            at,
+            end,
+            faps,
+            label: v.viseme.clone(),
+        });
     }
     Ok(visemes)
 }

@@ -282,3 +282,116 @@ pub fn decode_webp(path: &Path) -> (Vec<Shown>, u16, (u32, u32)) {
     }
     (frames, loops, size)
 }
+
+/// A running `mien studio`, stopped (SIGTERM, then kill) when dropped.
+pub struct StudioProcess {
+    pub child: std::process::Child,
+    pub url: String,
+    pub port: u16,
+    pub token: String,
+}
+
+impl StudioProcess {
+    /// Starts `mien studio ARGS` and reads the address it prints first.
+    pub fn start(args: &[&str]) -> StudioProcess {
+        use std::io::BufRead;
+        let mut child = Command::new(bin())
+            .arg("studio")
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("start mien studio");
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let url = line
+            .trim()
+            .strip_prefix("studio: ")
+            .unwrap_or_else(|| panic!("first line should be the address: {line:?}"))
+            .to_string();
+        let rest = url.strip_prefix("http://127.0.0.1:").expect("listens on 127.0.0.1");
+        let (port, token) = rest.split_once("/?token=").expect("the address carries a token");
+        StudioProcess {
+            port: port.parse().unwrap(),
+            token: token.to_string(),
+            url,
+            child,
+        }
+    }
+
+    /// Sends `request` (its text as written, `{token}` and `{port}`
+    /// replaced) and returns the status and the body.
+    pub fn raw(&self, request: &str, body: &[u8]) -> (u16, Vec<u8>, String) {
+        use std::io::{Read, Write};
+        let text = request.replace("{token}", &self.token).replace("{port}", &self.port.to_string());
+        let mut s = std::net::TcpStream::connect(("127.0.0.1", self.port)).unwrap();
+        s.set_read_timeout(Some(std::time::Duration::from_secs(60))).unwrap();
+        s.write_all(text.as_bytes()).unwrap();
+        s.write_all(body).unwrap();
+        let mut all = Vec::new();
+        let _ = s.read_to_end(&mut all);
+        let split = all.windows(4).position(|w| w == b"\r\n\r\n").map_or(all.len(), |i| i + 4);
+        let head = String::from_utf8_lossy(&all[..split]).into_owned();
+        let status = head
+            .split_whitespace()
+            .nth(1)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0);
+        let mut body = all[split..].to_vec();
+        if head.to_ascii_lowercase().contains("transfer-encoding: chunked") {
+            body = unchunk(&body);
+        }
+        (status, body, head)
+    }
+
+    /// GET `path` (with the token) from the right host.
+    pub fn get(&self, path: &str) -> (u16, Vec<u8>, String) {
+        let sep = if path.contains('?') { '&' } else { '?' };
+        self.raw(
+            &format!("GET {path}{sep}token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"),
+            b"",
+        )
+    }
+
+    /// POST JSON to `path` (with the token).
+    pub fn post(&self, path: &str, json: &str) -> (u16, Vec<u8>, String) {
+        self.raw(
+            &format!(
+                "POST {path}?token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\
+                 Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+                json.len()
+            ),
+            json.as_bytes(),
+        )
+    }
+}
+
+fn unchunk(mut b: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    while let Some(i) = b.windows(2).position(|w| w == b"\r\n") {
+        let n = usize::from_str_radix(std::str::from_utf8(&b[..i]).unwrap().trim(), 16).unwrap_or(0);
+        if n == 0 {
+            break;
+        }
+        out.extend_from_slice(&b[i + 2..i + 2 + n]);
+        b = &b[i + 2 + n + 2..];
+    }
+    out
+}
+
+impl Drop for StudioProcess {
+    fn drop(&mut self) {
+        let _ = Command::new("kill").arg("-TERM").arg(self.child.id().to_string()).status();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        while std::time::Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -1,0 +1,410 @@
+//! `mien studio` over plain HTTP (the browser test is `studio_browser.rs`):
+//! who it answers, that its pixels and files are `mien still`'s, that bad
+//! requests get 4xx and leave it running, that a stalled client holds up
+//! nobody, and that a signal stops it cleanly.
+
+mod common;
+
+use common::*;
+use std::time::{Duration, Instant};
+
+fn sample_studio(extra: &[&str]) -> StudioProcess {
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let mut args = vec!["--face", face.as_str(), "--landmarks", lm.as_str()];
+    args.extend_from_slice(extra);
+    StudioProcess::start(&args)
+}
+
+#[test]
+fn answers_only_with_its_token_and_its_own_host() {
+    let s = sample_studio(&[]);
+    assert_eq!(s.get("/").0, 200);
+    assert_eq!(s.get("/api/info").0, 200);
+    // No token, a wrong one, a prefix of the right one.
+    for path in ["/", "/api/info", "/studio.js"] {
+        let (code, _, _) = s.raw(
+            &format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"),
+            b"",
+        );
+        assert_eq!(code, 403, "{path} without a token");
+    }
+    let wrong = format!("{}0", &s.token[..s.token.len() - 1]);
+    let (code, _, _) = s.raw(
+        &format!("GET /api/info?token={wrong} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"),
+        b"",
+    );
+    assert_eq!(code, 403);
+    let (code, _, _) = s.raw(
+        &format!(
+            "GET /api/info?token={} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n",
+            &s.token[..8]
+        ),
+        b"",
+    );
+    assert_eq!(code, 403);
+    // DNS rebinding: the right token from a page on another name.
+    for host in ["evil.example:{port}", "127.0.0.1:1", "127.0.0.1", "localhost.evil:{port}"] {
+        let (code, _, _) = s.raw(
+            &format!("GET /api/info?token={{token}} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"),
+            b"",
+        );
+        assert_eq!(code, 421, "Host {host}");
+    }
+    let (code, _, _) = s.raw(
+        "GET /api/info?token={token} HTTP/1.1\r\nHost: localhost:{port}\r\nConnection: close\r\n\r\n",
+        b"",
+    );
+    assert_eq!(code, 200, "localhost is this server too");
+    // Files it was not given, by any spelling.
+    for path in [
+        "/../Cargo.toml",
+        "/%2e%2e/Cargo.toml",
+        "/Cargo.toml",
+        "/faces/sample.json",
+        "/src/studio/page/studio.js",
+        "//etc/passwd",
+    ] {
+        let (code, body, _) = s.get(path);
+        assert_eq!(code, 404, "{path}");
+        let body = String::from_utf8_lossy(&body);
+        assert!(!body.contains("[package]") && !body.contains("root:"), "{path}: {body}");
+    }
+    // The page's assets carry the token in their addresses.
+    let (_, page, head) = s.get("/");
+    let page = String::from_utf8(page).unwrap();
+    assert!(page.contains(&format!("/studio.js?token={}", s.token)), "{page}");
+    assert!(head.to_ascii_lowercase().contains("content-security-policy"), "{head}");
+}
+
+#[test]
+fn listens_on_loopback_only() {
+    let s = sample_studio(&[]);
+    // The port answers on 127.0.0.1 …
+    assert!(std::net::TcpStream::connect(("127.0.0.1", s.port)).is_ok());
+    // … and on no other address of this machine.
+    let others: Vec<std::net::IpAddr> = std::fs::read_to_string("/proc/net/fib_trie")
+        .unwrap_or_default()
+        .lines()
+        .zip(std::fs::read_to_string("/proc/net/fib_trie").unwrap_or_default().lines().skip(1))
+        .filter(|(_, next)| next.contains("/32 host LOCAL"))
+        .filter_map(|(l, _)| l.trim().trim_start_matches("|-- ").parse().ok())
+        .filter(|a: &std::net::IpAddr| !a.is_loopback())
+        .collect();
+    for a in others {
+        let r = std::net::TcpStream::connect_timeout(&(a, s.port).into(), Duration::from_millis(500));
+        assert!(r.is_err(), "answers on {a}");
+    }
+}
+
+#[test]
+fn the_preview_is_mien_still_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = sample_studio(&[]);
+    let cases = [
+        (r#"{"profile":"smile"}"#, vec!["--profile", "smile"]),
+        (
+            r#"{"profile":"laugh","amount":0.6,"set":{"open_jaw":0.35,"close_t_l_eyelid":0.2}}"#,
+            vec!["--profile", "laugh", "--amount", "0.6", "--set", "close_t_l_eyelid=0.2", "--set", "open_jaw=0.35"],
+        ),
+        (r#"{"viseme":"oh","amount":1.2}"#, vec!["--viseme", "oh", "--amount", "1.2"]),
+    ];
+    for (i, (json, flags)) in cases.iter().enumerate() {
+        let (code, png, head) = s.post("/api/still", json);
+        assert_eq!(code, 200, "{json}: {}", String::from_utf8_lossy(&png));
+        assert!(head.to_ascii_lowercase().contains("x-mien-faps:"), "{head}");
+        let out = dir.path().join(format!("{i}.png"));
+        let (face, lm) = (sample("sample.png"), sample("sample.json"));
+        let mut args = vec!["still", "--face", &face, "--landmarks", &lm, "-o", out.to_str().unwrap()];
+        args.extend(flags.iter().copied());
+        let o = mien(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(png, std::fs::read(&out).unwrap(), "{json}: the preview differs from mien still");
+    }
+}
+
+#[test]
+fn bad_requests_get_4xx_and_the_studio_keeps_running() {
+    let s = sample_studio(&[]);
+    let big = vec![b'x'; 300 * 1024];
+    let cases: Vec<(String, Vec<u8>)> = vec![
+        (
+            "POST /api/still?token={token} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\nContent-Length: 9\r\nConnection: close\r\n\r\n".into(),
+            b"{\"prof\":1".to_vec(),
+        ),
+        (
+            format!("POST /api/still?token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n", big.len()),
+            big.clone(),
+        ),
+        ("GARBAGE\r\n\r\n".into(), vec![]),
+        ("GET /api/frame?i=x&token={token} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n".into(), vec![]),
+        ("DELETE /api/info?token={token} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n".into(), vec![]),
+    ];
+    for (req, body) in &cases {
+        let (code, text, _) = s.raw(req, body);
+        assert!((400..500).contains(&code), "{req:?} → {code} {}", String::from_utf8_lossy(&text));
+    }
+    // Names it does not know: 422 with the message `mien still` gives.
+    for (json, mention) in [
+        (r#"{"profile":"smirk"}"#, "smirk"),
+        (r#"{"profile":"smile","set":{"open_jaws":1}}"#, "open_jaws"),
+        (r#"{"profile":"smile","amount":1e40}"#, ""),
+    ] {
+        let (code, body, _) = s.post("/api/still", json);
+        let body = String::from_utf8_lossy(&body);
+        assert!((400..500).contains(&code), "{json} → {code}");
+        assert!(body.contains(mention), "{json}: {body}");
+    }
+    // Points out of order are refused with what is wrong; the face keeps
+    // the points it had.
+    let (_, info, _) = s.get("/api/info");
+    let info: serde_json::Value = serde_json::from_slice(&info).unwrap();
+    let mut points: Vec<[f32; 2]> = serde_json::from_value(info["points"]["points"].clone()).unwrap();
+    for i in 26..32 {
+        points.swap(i, i + 6); // the eyes swapped (27–32 with 33–38)
+    }
+    let (code, body, _) = s.post("/api/points", &serde_json::json!({ "points": points }).to_string());
+    let body = String::from_utf8_lossy(&body);
+    assert_eq!(code, 422, "{}", &body[..body.len().min(300)]);
+    assert!(body.contains("the point editor"), "{body}");
+    let (_, after, _) = s.get("/api/info");
+    let after: serde_json::Value = serde_json::from_slice(&after).unwrap();
+    assert!(after["points"] == info["points"], "refused points were taken");
+    assert_eq!(s.get("/api/info").0, 200, "still answering");
+}
+
+#[test]
+fn a_stalled_client_holds_up_no_one() {
+    use std::io::Write;
+    let s = sample_studio(&[]);
+    // Half a request, never finished; and one that sends a body slowly.
+    let mut stalled = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    stalled.write_all(b"GET /api/info?token=").unwrap();
+    let mut slow = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    slow.write_all(
+        format!(
+            "POST /api/still?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n{{",
+            s.token, s.port
+        )
+        .as_bytes(),
+    )
+    .unwrap();
+    let t = Instant::now();
+    for _ in 0..5 {
+        assert_eq!(s.post("/api/still", r#"{"profile":"smile"}"#).0, 200);
+    }
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+    drop((stalled, slow));
+}
+
+#[test]
+fn saved_profiles_and_points_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let profiles = dir.path().join("profiles");
+    copy_dir(&root().join("profiles"), &profiles);
+    let points = dir.path().join("points.json");
+    let s = sample_studio(&[
+        "--save-profiles",
+        profiles.to_str().unwrap(),
+        "--save-landmarks",
+        points.to_str().unwrap(),
+    ]);
+    let pose = r#"{"profile":"surprise","amount":0.8,"set":{"raise_l_cornerlip":1.21,"open_jaw":0.41}}"#;
+    let (code, body, _) = s.post(
+        "/api/profile",
+        &format!(r#"{{"name":"my-surprise","description":"a test","pose":{pose}}}"#),
+    );
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let saved = profiles.join("expressions/my-surprise.toml");
+    let text = std::fs::read_to_string(&saved).unwrap();
+    let reply: serde_json::Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(reply["toml"].as_str().unwrap(), text, "the download is the saved file");
+    // Saving again under the same name is refused unless confirmed.
+    let again = format!(r#"{{"name":"my-surprise","pose":{pose}}}"#);
+    assert_eq!(s.post("/api/profile", &again).0, 422);
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), text);
+    for bad in ["../escape", "", "UPPER", "a/b"] {
+        let (code, _, _) = s.post("/api/profile", &format!(r#"{{"name":"{bad}","pose":{pose}}}"#));
+        assert_eq!(code, 422, "{bad:?}");
+    }
+    assert!(!dir.path().join("escape.toml").exists());
+    let (_, preview, _) = s.post("/api/still", pose);
+    let out = dir.path().join("round.png");
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let o = mien(&[
+        "still",
+        "--face",
+        &face,
+        "--landmarks",
+        &lm,
+        "--profiles",
+        profiles.to_str().unwrap(),
+        "--profile",
+        "my-surprise",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), preview, "the saved profile renders the preview's pixels");
+
+    // Points: move the chin down 6 px, save, and the file has it.
+    let (_, info, _) = s.get("/api/info");
+    let info: serde_json::Value = serde_json::from_slice(&info).unwrap();
+    let mut pts: Vec<[f32; 2]> = serde_json::from_value(info["points"]["points"].clone()).unwrap();
+    pts[8][1] += 6.0;
+    let (code, body, _) = s.post("/api/points", &serde_json::json!({ "points": pts, "save": true }).to_string());
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&points).unwrap()).unwrap();
+    let chin = file["points"].as_array().unwrap().iter().find(|p| p["id"] == 9).unwrap();
+    assert!((chin["y"].as_f64().unwrap() - pts[8][1] as f64).abs() < 1e-3, "{chin}");
+    // The saved file loads as the face's points: a still from it equals the studio's.
+    let (_, studio_png, _) = s.post("/api/still", r#"{"profile":"smile"}"#);
+    let out2 = dir.path().join("moved.png");
+    let o = mien(&[
+        "still",
+        "--face",
+        &face,
+        "--landmarks",
+        points.to_str().unwrap(),
+        "--profile",
+        "smile",
+        "-o",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out2).unwrap(), studio_png);
+}
+
+fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.path().is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn the_timeline_reloads_and_exports_like_mien_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = dir.path().join("clip.toml");
+    let text = format!(
+        "face = {:?}\nlandmarks = {:?}\nfps = 10\nduration = 1.0\nsize = 128\n\
+         [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 0.6\nexpression = \"smile\"\n\
+         [[visemes]]\nat = 0.2\nviseme = \"oh\"\nduration = 0.3\n",
+        sample("sample.png"),
+        sample("sample.json")
+    );
+    std::fs::write(&tl, &text).unwrap();
+    let s = StudioProcess::start(&["--timeline", tl.to_str().unwrap()]);
+    let track: serde_json::Value = serde_json::from_slice(&s.get("/api/timeline").1).unwrap();
+    assert_eq!(track["frames"], 10);
+    assert_eq!(track["keys"][1]["label"], "smile");
+    assert_eq!(track["visemes"][0]["label"], "oh");
+    // A frame is the render's frame.
+    let frames = dir.path().join("frames");
+    let o = mien(&["render", tl.to_str().unwrap(), "-o", &format!("{}/", frames.display())]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (code, png, _) = s.get("/api/frame?i=7");
+    assert_eq!(code, 200);
+    let studio_frame = image::load_from_memory(&png).unwrap().to_rgba8();
+    let mut names: Vec<_> = std::fs::read_dir(&frames).unwrap().map(|e| e.unwrap().path()).collect();
+    names.sort();
+    let rendered = image::open(&names[7]).unwrap().to_rgba8();
+    assert!(studio_frame == rendered, "frame 7 differs from mien render's");
+    assert!(s.get("/api/frame?i=10").0 >= 400);
+
+    // An edit on disk is picked up; an error shows with its place.
+    std::fs::write(&tl, text.replace("expression = \"smile\"", "expression = \"smirk\"")).unwrap();
+    let broken: serde_json::Value = serde_json::from_slice(&s.get("/api/timeline").1).unwrap();
+    assert!(broken["version"].as_u64() > track["version"].as_u64());
+    let err = broken["error"].as_str().unwrap();
+    assert!(err.contains("smirk") && err.contains("keys[1]"), "{err}");
+    std::fs::write(&tl, text.replace("duration = 1.0", "duration = 1.5")).unwrap();
+    let fixed: serde_json::Value = serde_json::from_slice(&s.get("/api/timeline").1).unwrap();
+    assert_eq!(fixed["frames"], 15);
+
+    // Export: the same bytes as `mien render` to a GIF.
+    let (code, body, _) = s.post("/api/export", r#"{"format":"gif"}"#);
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
+        if st["done"] == true {
+            assert!(st["error"].is_null(), "{st}");
+            assert_eq!(st["frames"], 15);
+            break;
+        }
+        assert!(Instant::now() < deadline, "export did not finish");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let (code, gif, head) = s.get("/api/export/file");
+    assert_eq!(code, 200);
+    assert!(head.contains("attachment; filename=\"clip.gif\""), "{head}");
+    let out = dir.path().join("clip.gif");
+    let o = mien(&["render", tl.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(gif, std::fs::read(&out).unwrap(), "the export is mien render's GIF");
+    // Nothing was written beside the timeline but what the test made.
+    let mut here: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    here.sort();
+    assert_eq!(here, ["clip.gif", "clip.toml", "frames"]);
+}
+
+#[test]
+fn bad_command_lines_exit_1_before_listening() {
+    let dir = tempfile::tempdir().unwrap();
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let missing = dir.path().join("nope.png");
+    for (args, mention) in [
+        (vec!["studio", "--face", missing.to_str().unwrap(), "--landmarks", &lm], "nope.png"),
+        (
+            vec!["studio", "--face", &face, "--landmarks", &lm, "--save-profiles", missing.to_str().unwrap()],
+            "--save-profiles",
+        ),
+        (
+            vec!["studio", "--face", &face, "--landmarks", &lm, "--save-landmarks", &face],
+            "sample.png",
+        ),
+    ] {
+        let o = mien(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.starts_with("mien: error: ") && err.contains(mention), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "printed an address for a studio that did not start");
+    }
+}
+
+#[test]
+fn ctrl_c_stops_it_cleanly() {
+    use std::io::Read;
+    let mut s = sample_studio(&[]);
+    assert_eq!(s.get("/api/info").0, 200);
+    // A browser's keep-alive connection stays open.
+    let _idle = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    let t = Instant::now();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &s.child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = loop {
+        if let Some(st) = s.child.try_wait().unwrap() {
+            break st;
+        }
+        assert!(t.elapsed() < Duration::from_secs(5), "still running after Ctrl-C");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status:?}");
+    let mut err = String::new();
+    s.child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(err.contains("studio stopped") && !err.contains("panicked"), "{err}");
+    assert!(std::net::TcpStream::connect(("127.0.0.1", s.port)).is_err(), "still listening");
+}
