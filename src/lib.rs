@@ -69,7 +69,9 @@
 //! ```
 //!
 //! `render.rs` drives a timeline through the whole pipeline a window of
-//! frames at a time; `sticker.rs` fits a clip to a messenger's preset; `commands.rs` holds the binary's commands as library
+//! frames at a time; `sticker.rs` fits a clip to a messenger's preset;
+//! `studio/` serves the interactive editor (a local web page that calls
+//! the same functions as the commands); `commands.rs` holds the binary's commands as library
 //! calls and `bench.rs` its benchmark; `sample.rs` draws the built-in sample
 //! face (for examples, tests and benchmarks) and `cartoons.rs` two more in
 //! other styles (for tests). The pictures only the command
@@ -82,7 +84,7 @@
 //! checks this on every file):
 //!
 //! ```text
-//!  top       lib, subject, render, sticker, commands, bench, sample, cartoons
+//!  top       lib, subject, render, sticker, studio, commands, bench, sample, cartoons
 //!              │
 //!  stages    motion     picture     encode      (siblings: none imports another)
 //!              │          │           │

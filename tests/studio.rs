@@ -43,7 +43,12 @@ fn answers_only_with_its_token_and_its_own_host() {
     );
     assert_eq!(code, 403);
     // DNS rebinding: the right token from a page on another name.
-    for host in ["evil.example:{port}", "127.0.0.1:1", "127.0.0.1", "localhost.evil:{port}"] {
+    for host in [
+        "evil.example:{port}",
+        "127.0.0.1:1",
+        "127.0.0.1",
+        "localhost.evil:{port}",
+    ] {
         let (code, _, _) = s.raw(
             &format!("GET /api/info?token={{token}} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"),
             b"",
@@ -85,7 +90,12 @@ fn listens_on_loopback_only() {
     let others: Vec<std::net::IpAddr> = std::fs::read_to_string("/proc/net/fib_trie")
         .unwrap_or_default()
         .lines()
-        .zip(std::fs::read_to_string("/proc/net/fib_trie").unwrap_or_default().lines().skip(1))
+        .zip(
+            std::fs::read_to_string("/proc/net/fib_trie")
+                .unwrap_or_default()
+                .lines()
+                .skip(1),
+        )
         .filter(|(_, next)| next.contains("/32 host LOCAL"))
         .filter_map(|(l, _)| l.trim().trim_start_matches("|-- ").parse().ok())
         .filter(|a: &std::net::IpAddr| !a.is_loopback())
@@ -104,9 +114,21 @@ fn the_preview_is_mien_still_byte_for_byte() {
         (r#"{"profile":"smile"}"#, vec!["--profile", "smile"]),
         (
             r#"{"profile":"laugh","amount":0.6,"set":{"open_jaw":0.35,"close_t_l_eyelid":0.2}}"#,
-            vec!["--profile", "laugh", "--amount", "0.6", "--set", "close_t_l_eyelid=0.2", "--set", "open_jaw=0.35"],
+            vec![
+                "--profile",
+                "laugh",
+                "--amount",
+                "0.6",
+                "--set",
+                "close_t_l_eyelid=0.2",
+                "--set",
+                "open_jaw=0.35",
+            ],
         ),
-        (r#"{"viseme":"oh","amount":1.2}"#, vec!["--viseme", "oh", "--amount", "1.2"]),
+        (
+            r#"{"viseme":"oh","amount":1.2}"#,
+            vec!["--viseme", "oh", "--amount", "1.2"],
+        ),
     ];
     for (i, (json, flags)) in cases.iter().enumerate() {
         let (code, png, head) = s.post("/api/still", json);
@@ -114,11 +136,23 @@ fn the_preview_is_mien_still_byte_for_byte() {
         assert!(head.to_ascii_lowercase().contains("x-mien-faps:"), "{head}");
         let out = dir.path().join(format!("{i}.png"));
         let (face, lm) = (sample("sample.png"), sample("sample.json"));
-        let mut args = vec!["still", "--face", &face, "--landmarks", &lm, "-o", out.to_str().unwrap()];
+        let mut args = vec![
+            "still",
+            "--face",
+            &face,
+            "--landmarks",
+            &lm,
+            "-o",
+            out.to_str().unwrap(),
+        ];
         args.extend(flags.iter().copied());
         let o = mien(&args);
         assert!(o.status.success(), "{}", stderr(&o));
-        assert_eq!(png, std::fs::read(&out).unwrap(), "{json}: the preview differs from mien still");
+        assert_eq!(
+            png,
+            std::fs::read(&out).unwrap(),
+            "{json}: the preview differs from mien still"
+        );
     }
 }
 
@@ -141,7 +175,11 @@ fn bad_requests_get_4xx_and_the_studio_keeps_running() {
     ];
     for (req, body) in &cases {
         let (code, text, _) = s.raw(req, body);
-        assert!((400..500).contains(&code), "{req:?} → {code} {}", String::from_utf8_lossy(&text));
+        assert!(
+            (400..500).contains(&code),
+            "{req:?} → {code} {}",
+            String::from_utf8_lossy(&text)
+        );
     }
     // Names it does not know: 422 with the message `mien still` gives.
     for (json, mention) in [
@@ -244,17 +282,29 @@ fn saved_profiles_and_points_round_trip() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(std::fs::read(&out).unwrap(), preview, "the saved profile renders the preview's pixels");
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        preview,
+        "the saved profile renders the preview's pixels"
+    );
 
     // Points: move the chin down 6 px, save, and the file has it.
     let (_, info, _) = s.get("/api/info");
     let info: serde_json::Value = serde_json::from_slice(&info).unwrap();
     let mut pts: Vec<[f32; 2]> = serde_json::from_value(info["points"]["points"].clone()).unwrap();
     pts[8][1] += 6.0;
-    let (code, body, _) = s.post("/api/points", &serde_json::json!({ "points": pts, "save": true }).to_string());
+    let (code, body, _) = s.post(
+        "/api/points",
+        &serde_json::json!({ "points": pts, "save": true }).to_string(),
+    );
     assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
     let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&points).unwrap()).unwrap();
-    let chin = file["points"].as_array().unwrap().iter().find(|p| p["id"] == 9).unwrap();
+    let chin = file["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == 9)
+        .unwrap();
     assert!((chin["y"].as_f64().unwrap() - pts[8][1] as f64).abs() < 1e-3, "{chin}");
     // The saved file loads as the face's points: a still from it equals the studio's.
     let (_, studio_png, _) = s.post("/api/still", r#"{"profile":"smile"}"#);
@@ -362,9 +412,20 @@ fn bad_command_lines_exit_1_before_listening() {
     let (face, lm) = (sample("sample.png"), sample("sample.json"));
     let missing = dir.path().join("nope.png");
     for (args, mention) in [
-        (vec!["studio", "--face", missing.to_str().unwrap(), "--landmarks", &lm], "nope.png"),
         (
-            vec!["studio", "--face", &face, "--landmarks", &lm, "--save-profiles", missing.to_str().unwrap()],
+            vec!["studio", "--face", missing.to_str().unwrap(), "--landmarks", &lm],
+            "nope.png",
+        ),
+        (
+            vec![
+                "studio",
+                "--face",
+                &face,
+                "--landmarks",
+                &lm,
+                "--save-profiles",
+                missing.to_str().unwrap(),
+            ],
             "--save-profiles",
         ),
         (
@@ -375,8 +436,14 @@ fn bad_command_lines_exit_1_before_listening() {
         let o = mien(&args);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-        assert!(err.starts_with("mien: error: ") && err.contains(mention), "{args:?}: {err}");
-        assert!(o.stdout.is_empty(), "printed an address for a studio that did not start");
+        assert!(
+            err.starts_with("mien: error: ") && err.contains(mention),
+            "{args:?}: {err}"
+        );
+        assert!(
+            o.stdout.is_empty(),
+            "printed an address for a studio that did not start"
+        );
     }
 }
 
@@ -406,5 +473,8 @@ fn ctrl_c_stops_it_cleanly() {
     let mut err = String::new();
     s.child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert!(err.contains("studio stopped") && !err.contains("panicked"), "{err}");
-    assert!(std::net::TcpStream::connect(("127.0.0.1", s.port)).is_err(), "still listening");
+    assert!(
+        std::net::TcpStream::connect(("127.0.0.1", s.port)).is_err(),
+        "still listening"
+    );
 }

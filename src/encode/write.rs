@@ -263,11 +263,12 @@ pub fn write_image(target: &Path, img: &image::RgbaImage) -> Result<()> {
 /// (the studio serves these bytes, so its "Save PNG" is `mien still`'s).
 pub fn png_bytes(img: &image::RgbaImage) -> Result<Vec<u8>> {
     let mut bytes = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut bytes, image::ImageFormat::Png).map_err(|e| Error::Encode {
-        file: "the studio's preview".into(),
-        what: "cannot encode the picture",
-        source: Box::new(e),
-    })?;
+    img.write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(|e| Error::Encode {
+            file: "the studio's preview".into(),
+            what: "cannot encode the picture",
+            source: Box::new(e),
+        })?;
     Ok(bytes.into_inner())
 }
 

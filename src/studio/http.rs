@@ -224,7 +224,11 @@ async fn timeline(Shared(s): Shared<Arc<State>>) -> Response {
     .await;
     match r {
         Ok(Some(v)) => axum::Json(v).into_response(),
-        Ok(None) => (StatusCode::NOT_FOUND, "no timeline: start the studio with --timeline FILE\n").into_response(),
+        Ok(None) => (
+            StatusCode::NOT_FOUND,
+            "no timeline: start the studio with --timeline FILE\n",
+        )
+            .into_response(),
         Err(r) => r,
     }
 }
@@ -257,7 +261,13 @@ async fn export_status(Shared(s): Shared<Arc<State>>) -> Response {
     let result = e.result.lock().unwrap_or_else(|p| p.into_inner());
     let (done, error, name, bytes, line) = match &*result {
         None => (false, None, None, None, None),
-        Some(Ok(x)) => (true, None, Some(x.name.clone()), Some(x.bytes.len()), Some(x.line.clone())),
+        Some(Ok(x)) => (
+            true,
+            None,
+            Some(x.name.clone()),
+            Some(x.bytes.len()),
+            Some(x.line.clone()),
+        ),
         Some(Err(msg)) => (true, Some(msg.clone()), None, None, None),
     };
     axum::Json(serde_json::json!({

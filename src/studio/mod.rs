@@ -45,11 +45,7 @@ impl Studio {
             .local_addr()
             .map_err(|e| Error::io("127.0.0.1", "cannot read the port", e))?
             .port();
-        Ok(Studio {
-            listener,
-            port,
-            state,
-        })
+        Ok(Studio { listener, port, state })
     }
 
     /// The page's address, with the token every request must carry.
@@ -81,7 +77,11 @@ impl Studio {
                     tokio::time::sleep(std::time::Duration::from_millis(50)).await;
                 }
             };
-            let server = tokio::spawn(axum::serve(listener, app).with_graceful_shutdown(stopped()).into_future());
+            let server = tokio::spawn(
+                axum::serve(listener, app)
+                    .with_graceful_shutdown(stopped())
+                    .into_future(),
+            );
             stopped().await;
             // Requests under way finish; a connection that never does
             // (a client stalled mid-request) does not hold the exit.

@@ -176,7 +176,10 @@ impl State {
             }
         };
         let subject = files.load(&o.limits)?;
-        for (flag, target) in [("--save-landmarks", &o.save_landmarks), ("--save-profiles", &o.save_profiles)] {
+        for (flag, target) in [
+            ("--save-landmarks", &o.save_landmarks),
+            ("--save-profiles", &o.save_profiles),
+        ] {
             if let Some(t) = target {
                 check_target(flag, t, flag == "--save-profiles")?;
             }
@@ -331,7 +334,9 @@ impl State {
         let place = Place::new("profile name", name);
         let valid = !name.is_empty()
             && name.len() <= 64
-            && name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
+            && name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
         if !valid {
             return Err(Error::bad(
                 place,
@@ -409,7 +414,9 @@ impl State {
                     ));
                 };
                 let file = slot.lock().unwrap_or_else(|e| e.into_inner()).file.clone();
-                let stem = file.file_stem().map_or("clip".into(), |s| s.to_string_lossy().into_owned());
+                let stem = file
+                    .file_stem()
+                    .map_or("clip".into(), |s| s.to_string_lossy().into_owned());
                 (file, stem)
             }
         };
@@ -435,7 +442,11 @@ impl State {
         let id = self.next_export.fetch_add(1, Ordering::Relaxed);
         let out = self.scratch.path().join(format!("export-{id}.{ext}"));
         let side = preset.as_ref().map(|p| p.side());
-        let tl = timeline::load(&tl_file, &self.profiles, &export_overrides(&out, side, self.limits, None))?;
+        let tl = timeline::load(
+            &tl_file,
+            &self.profiles,
+            &export_overrides(&out, side, self.limits, None),
+        )?;
         let export = Arc::new(Export {
             id,
             done_frames: AtomicU64::new(0),
@@ -443,7 +454,12 @@ impl State {
             cancel: AtomicBool::new(false),
             result: Mutex::new(None),
         });
-        if let Some(old) = self.export.lock().unwrap_or_else(|e| e.into_inner()).replace(export.clone()) {
+        if let Some(old) = self
+            .export
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .replace(export.clone())
+        {
             old.cancel.store(true, Ordering::Relaxed);
         }
         let (state, job) = (self.clone(), export.clone());
@@ -489,10 +505,7 @@ impl State {
         let id = self.next_export.fetch_add(1, Ordering::Relaxed);
         let points = self.scratch.path().join(format!("points-{id}.json"));
         crate::encode::write::write_atomic(&points, self.points_json(&subject).as_bytes())?;
-        let set: Vec<String> = faps
-            .non_neutral()
-            .map(|(f, v)| format!("{} = {v}", f.name()))
-            .collect();
+        let set: Vec<String> = faps.non_neutral().map(|(f, v)| format!("{} = {v}", f.name())).collect();
         let set = format!("{{ {} }}", set.join(", "));
         let text = format!(
             "face = {face:?}\nlandmarks = {points:?}\nmirrored = {mirrored}\nfps = 25\nduration = 2.0\nloop = true\n\

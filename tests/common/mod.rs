@@ -325,20 +325,21 @@ impl StudioProcess {
     /// replaced) and returns the status and the body.
     pub fn raw(&self, request: &str, body: &[u8]) -> (u16, Vec<u8>, String) {
         use std::io::{Read, Write};
-        let text = request.replace("{token}", &self.token).replace("{port}", &self.port.to_string());
+        let text = request
+            .replace("{token}", &self.token)
+            .replace("{port}", &self.port.to_string());
         let mut s = std::net::TcpStream::connect(("127.0.0.1", self.port)).unwrap();
         s.set_read_timeout(Some(std::time::Duration::from_secs(60))).unwrap();
         s.write_all(text.as_bytes()).unwrap();
         s.write_all(body).unwrap();
         let mut all = Vec::new();
         let _ = s.read_to_end(&mut all);
-        let split = all.windows(4).position(|w| w == b"\r\n\r\n").map_or(all.len(), |i| i + 4);
+        let split = all
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .map_or(all.len(), |i| i + 4);
         let head = String::from_utf8_lossy(&all[..split]).into_owned();
-        let status = head
-            .split_whitespace()
-            .nth(1)
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(0);
+        let status = head.split_whitespace().nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
         let mut body = all[split..].to_vec();
         if head.to_ascii_lowercase().contains("transfer-encoding: chunked") {
             body = unchunk(&body);
@@ -350,7 +351,9 @@ impl StudioProcess {
     pub fn get(&self, path: &str) -> (u16, Vec<u8>, String) {
         let sep = if path.contains('?') { '&' } else { '?' };
         self.raw(
-            &format!("GET {path}{sep}token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"),
+            &format!(
+                "GET {path}{sep}token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"
+            ),
             b"",
         )
     }
@@ -383,7 +386,10 @@ fn unchunk(mut b: &[u8]) -> Vec<u8> {
 
 impl Drop for StudioProcess {
     fn drop(&mut self) {
-        let _ = Command::new("kill").arg("-TERM").arg(self.child.id().to_string()).status();
+        let _ = Command::new("kill")
+            .arg("-TERM")
+            .arg(self.child.id().to_string())
+            .status();
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
         while std::time::Instant::now() < deadline {
             if let Ok(Some(_)) = self.child.try_wait() {

@@ -221,7 +221,7 @@ async function saveProfile(overwrite) {
   const name = $('profile-name').value.trim();
   try {
     const j = await postJson('/api/profile', { name, description: $('profile-description').value, pose: poseBody(), overwrite });
-    download(`${name}.toml`, new Blob([j.toml], { type: 'application/toml' }));
+    if (!j.saved) download(`${name}.toml`, new Blob([j.toml], { type: 'application/toml' }));
     status('save-status', j.saved ? `saved ${j.saved}` : `downloaded ${name}.toml (put it in a profiles folder's expressions/)`);
   } catch (e) {
     const msg = String(e.message || e);
@@ -280,9 +280,8 @@ function startDrag(ev, i, c) {
   const up = (e) => {
     c.removeEventListener('pointermove', move);
     c.removeEventListener('pointerup', up);
-    const next = before.map((p) => p.slice());
-    next[i] = toImage(e);
-    applyPoints(next, before);
+    const to = toImage(e);
+    applyPoints((now) => { const next = now.map((p) => p.slice()); next[i] = to; return next; }, true);
   };
   c.addEventListener('pointermove', move);
   c.addEventListener('pointerup', up);
@@ -292,39 +291,58 @@ function nudge(ev, i) {
   const d = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, -step], ArrowDown: [0, step] }[ev.key];
   if (!d) return;
   ev.preventDefault();
-  const before = points.points.map((p) => p.slice());
-  const next = before.map((p) => p.slice());
-  next[i] = [next[i][0] + d[0], next[i][1] + d[1]];
-  applyPoints(next, before);
+  applyPoints((now) => {
+    const next = now.map((p) => p.slice());
+    next[i] = [next[i][0] + d[0], next[i][1] + d[1]];
+    return next;
+  }, true);
 }
-async function applyPoints(next, before, save = false) {
+// Point edits go to the server one at a time, each from the points the
+// one before it left (a burst of arrow keys adds up).
+let pointsQueue = Promise.resolve();
+function applyPoints(makeNext, keepUndo, save = false) {
+  pointsQueue = pointsQueue.then(() => applyPointsNow(makeNext, keepUndo, save));
+  return pointsQueue;
+}
+async function applyPointsNow(makeNext, keepUndo, save) {
+  const before = points.points.map((p) => p.slice());
+  const next = makeNext(before);
   try {
     const j = await postJson('/api/points', { points: next, save });
-    if (before) { undo.push(before); $('undo-points').disabled = false; }
+    if (keepUndo) { undo.push(before); $('undo-points').disabled = false; }
     points = j.points;
     status('points-status', j.saved ? `saved ${j.saved}` : save ? 'downloaded points.json' : 'points taken');
-    if (save) download('points.json', new Blob([points.json], { type: 'application/json' }));
-    drawOverlay();
-    const focus = $('overlay').querySelector(`circle[data-id="${selected + 1}"]`);
-    if (focus && document.activeElement && document.activeElement.tagName === 'circle') focus.focus();
+    if (save && !j.saved) download('points.json', new Blob([points.json], { type: 'application/json' }));
+    redraw();
     if (mode === 'pose') renderPose();
   } catch (e) {
     status('points-status', String(e.message || e), true);
-    drawOverlay(); // back to the points the server holds
+    redraw(); // back to the points the server holds
   }
+}
+// Redraws the overlay, keeping the keyboard on the point it was on.
+function redraw() {
+  const refocus = document.activeElement && document.activeElement.tagName === 'circle';
+  drawOverlay();
+  const focus = $('overlay').querySelector(`circle[data-id="${selected + 1}"]`);
+  if (refocus && focus) focus.focus();
 }
 function buildPoints() {
   points = info.points;
   $('show-points').addEventListener('change', () => { $('overlay').hidden = !$('show-points').checked; drawOverlay(); });
+
   $('undo-points').addEventListener('click', () => {
     const prev = undo.pop();
     $('undo-points').disabled = undo.length === 0;
-    if (prev) applyPoints(prev, null);
+    if (prev) applyPoints(() => prev, false);
   });
-  $('save-points').addEventListener('click', () => applyPoints(points.points, null, true));
+  $('save-points').addEventListener('click', () => applyPoints((now) => now, false, true));
   if (info.save_landmarks) $('save-points').title = `also writes ${info.save_landmarks}`;
+  // The overlay shows while the Points panel is open (and "show" is on).
   $('point-editor').addEventListener('toggle', () => {
-    if ($('point-editor').open && !$('show-points').checked) { $('show-points').checked = true; $('overlay').hidden = false; drawOverlay(); }
+    if ($('point-editor').open && !$('show-points').checked) $('show-points').checked = true;
+    $('overlay').hidden = !($('point-editor').open && $('show-points').checked);
+    if (!$('overlay').hidden) drawOverlay();
   });
 }
 

@@ -1,0 +1,557 @@
+//! `mien studio` in a real browser: Debian's chromium, driven over the
+//! DevTools protocol. It clicks and drags what a user would, and checks the
+//! pixels and files against `mien still` and `mien render`; it measures the
+//! latency from a slider's input event to its frame painted; it looks at
+//! the layout at 1280×800 and at 800 px wide. Screenshots go to
+//! `target/studio/`.
+//!
+//! Needs `/usr/bin/chromium` (`.ci/run` installs it: `apt-get install
+//! chromium`); set MIEN_SKIP_BROWSER=1 to skip on a machine without it.
+
+mod common;
+
+use common::*;
+use headless_chrome::protocol::cdp::{Emulation, Input, Page};
+use headless_chrome::{Browser, LaunchOptions, Tab};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn chromium() -> Option<PathBuf> {
+    if std::env::var_os("MIEN_SKIP_BROWSER").is_some() {
+        return None;
+    }
+    let p = PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
+    assert!(
+        p.exists(),
+        "{} not found: install it (apt-get install chromium) or set MIEN_SKIP_BROWSER=1",
+        p.display()
+    );
+    Some(p)
+}
+
+fn browser(path: &Path, width: u32, height: u32) -> Browser {
+    let args: Vec<&std::ffi::OsStr> = [
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--hide-scrollbars",
+    ]
+    .iter()
+    .map(std::ffi::OsStr::new)
+    .collect();
+    let options = LaunchOptions::default_builder()
+        .path(Some(path.to_path_buf()))
+        .sandbox(false)
+        .window_size(Some((width, height)))
+        .args(args)
+        .idle_browser_timeout(Duration::from_secs(120))
+        .build()
+        .unwrap();
+    Browser::new(options).expect("start chromium")
+}
+
+/// Evaluates `expr` in the page (awaiting a promise) and returns its value
+/// as JSON (`undefined` is null).
+/// A tab whose page (the viewport, not the window) is `width` × `height`.
+fn tab_of(b: &Browser, width: u32, height: u32) -> std::sync::Arc<Tab> {
+    let tab = b.new_tab().unwrap();
+    tab.call_method(Emulation::SetDeviceMetricsOverride {
+        width,
+        height,
+        device_scale_factor: 1.0,
+        mobile: false,
+        scale: None,
+        screen_width: None,
+        screen_height: None,
+        position_x: None,
+        position_y: None,
+        dont_set_visible_size: None,
+        screen_orientation: None,
+        viewport: None,
+        display_feature: None,
+        device_posture: None,
+    })
+    .unwrap();
+    tab
+}
+
+fn js(tab: &Tab, expr: &str) -> serde_json::Value {
+    let wrapped = format!("(async () => JSON.stringify(await ({expr}) ?? null))()");
+    let v = tab
+        .evaluate(&wrapped, true)
+        .unwrap_or_else(|e| panic!("{expr}: {e}"))
+        .value
+        .unwrap_or(serde_json::Value::Null);
+    serde_json::from_str(v.as_str().unwrap_or("null")).unwrap_or(serde_json::Value::Null)
+}
+
+/// Waits until `expr` is true in the page.
+fn wait_for(tab: &Tab, expr: &str, what: &str) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while js(tab, expr) != serde_json::Value::Bool(true) {
+        assert!(Instant::now() < deadline, "timed out waiting for {what} ({expr})");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn renders(tab: &Tab) -> u64 {
+    js(tab, "mienStudio.renders").as_u64().unwrap()
+}
+
+/// Runs `act`, then waits for the next frame painted.
+fn wait_render(tab: &Tab, act: impl FnOnce()) {
+    let before = renders(tab);
+    act();
+    wait_for(tab, &format!("mienStudio.renders > {before}"), "a new frame");
+}
+
+/// [`wait_render`], and the PNG bytes on screen.
+fn after_render(tab: &Tab, act: impl FnOnce()) -> Vec<u8> {
+    wait_render(tab, act);
+    preview(tab)
+}
+
+fn preview(tab: &Tab) -> Vec<u8> {
+    use base64::Engine;
+    let b64 = js(tab, "mienStudio.previewBase64()");
+    base64::engine::general_purpose::STANDARD
+        .decode(b64.as_str().unwrap())
+        .unwrap()
+}
+
+fn mouse(tab: &Tab, kind: Input::DispatchMouseEventTypeOption, x: f64, y: f64) {
+    let pressed = !matches!(kind, Input::DispatchMouseEventTypeOption::MouseReleased);
+    tab.call_method(Input::DispatchMouseEvent {
+        Type: kind,
+        x,
+        y,
+        modifiers: None,
+        timestamp: None,
+        button: Some(Input::MouseButton::Left),
+        buttons: Some(if pressed { 1 } else { 0 }),
+        click_count: Some(1),
+        force: None,
+        tangential_pressure: None,
+        tilt_x: None,
+        tilt_y: None,
+        twist: None,
+        delta_x: None,
+        delta_y: None,
+        pointer_Type: None,
+    })
+    .unwrap();
+}
+
+fn screenshot(tab: &Tab, name: &str) -> PathBuf {
+    let png = tab
+        .capture_screenshot(Page::CaptureScreenshotFormatOption::Png, None, None, true)
+        .unwrap();
+    let dir = root().join("target/studio");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, png).unwrap();
+    path
+}
+
+fn still(dir: &Path, name: &str, extra: &[&str]) -> Vec<u8> {
+    let out = dir.join(name);
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let mut args = vec![
+        "still",
+        "--face",
+        &face,
+        "--landmarks",
+        &lm,
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = mien(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::read(out).unwrap()
+}
+
+/// Overlaps between the page's regions, and whether the four slider
+/// groups are on screen without scrolling.
+const LAYOUT: &str = r#"(() => {
+  const r = (e) => e.getBoundingClientRect();
+  const boxes = ['header', '#left', '#center', '#right'].map((s) => [s, r(document.querySelector(s))]);
+  const overlaps = [];
+  for (let i = 0; i < boxes.length; i++) for (let j = i + 1; j < boxes.length; j++) {
+    const [a, A] = boxes[i], [b, B] = boxes[j];
+    if (A.left < B.right - 0.5 && B.left < A.right - 0.5 && A.top < B.bottom - 0.5 && B.top < A.bottom - 0.5) overlaps.push(a + ' × ' + b);
+  }
+  const groups = [...document.querySelectorAll('#right fieldset')].map((f) => [f.querySelector('legend').textContent, r(f).bottom <= innerHeight && r(f).top >= 0]);
+  const clipped = [...document.querySelectorAll('button, input, label, output, select')]
+    .filter((e) => e.offsetParent && e.scrollWidth > e.clientWidth + 1 && e.tagName !== 'LABEL').map((e) => e.id || e.textContent);
+  return { overlaps, groups, clipped, width: innerWidth, height: innerHeight, scrollWidth: document.documentElement.scrollWidth };
+})()"#;
+
+/// FNV-1a over the RGB of opaque pixels: the same picture in the page's
+/// canvas and in the decoded PNG gives the same number.
+fn opaque_hash(img: &image::RgbaImage) -> u32 {
+    let mut h: u32 = 0x811c9dc5;
+    for p in img.pixels().filter(|p| p[3] == 255) {
+        for c in &p.0[..3] {
+            h = (h ^ *c as u32).wrapping_mul(16777619);
+        }
+    }
+    h
+}
+const CANVAS_HASH: &str = r#"(() => {
+  const img = document.getElementById('preview');
+  const c = document.createElement('canvas'); c.width = img.naturalWidth; c.height = img.naturalHeight;
+  const g = c.getContext('2d'); g.drawImage(img, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  let h = 0x811c9dc5;
+  for (let i = 0; i < d.length; i += 4) {
+    if (d[i + 3] !== 255) continue;
+    for (let k = 0; k < 3; k++) h = Math.imul(h ^ d[i + k], 16777619) >>> 0;
+  }
+  return h;
+})()"#;
+
+#[test]
+fn the_studio_in_a_browser() {
+    let Some(chrome) = chromium() else {
+        eprintln!("skipped: MIEN_SKIP_BROWSER is set");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let profiles = dir.path().join("profiles");
+    copy_dir(&root().join("profiles"), &profiles);
+    let points = dir.path().join("points.json");
+    let tl = dir.path().join("clip.toml");
+    let clip = format!(
+        "face = {:?}\nlandmarks = {:?}\nfps = 10\nduration = 2.0\n\
+         [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 1.0\nexpression = \"laugh\"\n\
+         [[visemes]]\nat = 0.3\nviseme = \"oh\"\nduration = 0.4\n",
+        sample("sample.png"),
+        sample("sample.json")
+    );
+    std::fs::write(&tl, &clip).unwrap();
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let studio = StudioProcess::start(&[
+        "--face",
+        &face,
+        "--landmarks",
+        &lm,
+        "--timeline",
+        tl.to_str().unwrap(),
+        "--save-landmarks",
+        points.to_str().unwrap(),
+        "--save-profiles",
+        profiles.to_str().unwrap(),
+    ]);
+    let b = browser(&chrome, 1280, 800);
+    let tab = tab_of(&b, 1280, 800);
+    tab.navigate_to(&studio.url).unwrap().wait_until_navigated().unwrap();
+    wait_for(
+        &tab,
+        "typeof mienStudio === 'object' && mienStudio.renders >= 1",
+        "the first frame",
+    );
+    wait_for(&tab, "!!document.querySelector('#track rect')", "the timeline track");
+
+    // The buttons: every profile and viseme, by the names `mien profiles` prints.
+    let names = js(
+        &tab,
+        "[...document.querySelectorAll('header nav button')].map(b => b.textContent)",
+    );
+    let names: Vec<String> = serde_json::from_value(names).unwrap();
+    let mut expected: Vec<String> = mien::motion::profile::EXPRESSIONS
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    expected.extend(mien::motion::profile::VISEMES.iter().map(|s| s.to_string()));
+    assert_eq!(names, expected);
+
+    // Layout at 1280×800.
+    let shot = screenshot(&tab, "studio-1280x800.png");
+    let layout = js(&tab, LAYOUT);
+    assert_eq!(
+        (layout["width"].as_u64(), layout["height"].as_u64()),
+        (Some(1280), Some(800))
+    );
+    assert_eq!(layout["overlaps"], serde_json::json!([]), "{layout}");
+    assert_eq!(layout["clipped"], serde_json::json!([]), "{layout}");
+    for g in layout["groups"].as_array().unwrap() {
+        assert_eq!(g[1], true, "group {} not fully on screen at 1280×800: {layout}", g[0]);
+    }
+    assert_eq!(layout["groups"].as_array().unwrap().len(), 4);
+    assert!(layout["scrollWidth"].as_f64() <= layout["width"].as_f64(), "{layout}");
+
+    // Click "smile": the preview is `mien still --profile smile`, byte for byte and pixel for pixel.
+    let smile = after_render(&tab, || {
+        tab.find_element_by_xpath("//nav[@id='expressions']/button[text()='smile']")
+            .unwrap()
+            .click()
+            .unwrap();
+    });
+    let expected_smile = still(dir.path(), "smile.png", &["--profile", "smile"]);
+    assert!(
+        smile == expected_smile,
+        "the preview after clicking smile is not mien still's"
+    );
+    let decoded = image::load_from_memory(&expected_smile).unwrap().to_rgba8();
+    assert_eq!(
+        js(&tab, CANVAS_HASH).as_u64(),
+        Some(opaque_hash(&decoded) as u64),
+        "painted pixels"
+    );
+    assert_eq!(
+        js(
+            &tab,
+            "document.querySelector('button[data-name=smile]').getAttribute('aria-pressed')"
+        ),
+        "true"
+    );
+
+    // The jaw slider, from the keyboard: only the lower face changes; and
+    // the latency from each input event to its frame painted.
+    let jaw = js(
+        &tab,
+        "[...document.querySelectorAll('#right label')].find(l => l.textContent === 'open jaw').htmlFor",
+    );
+    let jaw = jaw.as_str().unwrap().to_string();
+    tab.find_element(&format!("#{jaw}")).unwrap().focus().unwrap();
+    js(&tab, "mienStudio.latencies = []");
+    // Five steps from the keyboard (each DevTools call costs ~0.1 s here),
+    // then 35 input events from the page, each awaiting its frame.
+    for _ in 0..5 {
+        wait_render(&tab, || {
+            tab.press_key("ArrowRight").unwrap();
+        });
+    }
+    let slide = format!(
+        "(async () => {{ const s = document.getElementById('{jaw}');
+           for (let i = 0; i < 35; i++) {{
+             const n = mienStudio.renders;
+             s.stepUp(); s.dispatchEvent(new Event('input'));
+             while (mienStudio.renders === n) await new Promise((ok) => setTimeout(ok, 1));
+           }} }})()"
+    );
+    js(&tab, &slide);
+    let last = preview(&tab);
+    screenshot(&tab, "studio-pose.png");
+    let value = js(&tab, &format!("Number(document.getElementById('{jaw}').value)"));
+    assert!((value.as_f64().unwrap() - 0.4).abs() < 1e-6, "{value}");
+    let moved = image::load_from_memory(&last).unwrap().to_rgba8();
+    let base = image::load_from_memory(&smile).unwrap().to_rgba8();
+    let changed: Vec<u32> = moved
+        .enumerate_pixels()
+        .filter(|(x, y, p)| *p != base.get_pixel(*x, *y))
+        .map(|(_, y, _)| y)
+        .collect();
+    let face_points = mien::Subject::load(Path::new(&face), Path::new(&lm)).unwrap();
+    let l = face_points.face().landmarks();
+    let below_eyes = (27..=38).map(|id| l.get(id).y).fold(0.0f32, f32::max);
+    assert!(changed.len() > 500, "the jaw slider changed {} pixels", changed.len());
+    let top = *changed.iter().min().unwrap();
+    assert!(
+        top as f32 > below_eyes,
+        "the jaw changed row {top}, above the eyes' lowest point {below_eyes}"
+    );
+    assert!(
+        last == still(dir.path(), "jaw.png", &["--profile", "smile", "--set", "open_jaw=0.4"]),
+        "the jaw pose is not mien still's"
+    );
+    let mut lat: Vec<f64> = serde_json::from_value(js(&tab, "mienStudio.latencies")).unwrap();
+    lat.sort_by(f64::total_cmp);
+    let p95 = lat[(lat.len() * 95).div_ceil(100) - 1];
+    let median = lat[lat.len() / 2];
+    eprintln!(
+        "studio latency, slider input → frame painted, 512×512, {} events: median {median:.1} ms, p95 {p95:.1} ms, max {:.1} ms",
+        lat.len(),
+        lat[lat.len() - 1]
+    );
+    assert!(lat.len() >= 40);
+    assert!(p95 <= 50.0, "p95 {p95:.1} ms > 50 ms: {lat:?}");
+
+    // Save as profile, render it with `mien still --profiles`.
+    js(&tab, "document.getElementById('profile-name').value = 'studio-test'");
+    tab.find_element("#save-profile").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "document.getElementById('save-status').textContent.startsWith('saved')",
+        "the profile saved",
+    );
+    let round = still(
+        dir.path(),
+        "round.png",
+        &["--profiles", profiles.to_str().unwrap(), "--profile", "studio-test"],
+    );
+    assert!(round == last, "the saved profile does not render the preview's pixels");
+
+    // The point editor: drag the chin 12 CSS px down, save, undo.
+    tab.find_element("#point-editor summary").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "!document.getElementById('overlay').hidden && !!document.querySelector('#overlay circle')",
+        "the points",
+    );
+    let shown_scale = js(
+        &tab,
+        "512 / document.getElementById('preview').getBoundingClientRect().width",
+    )
+    .as_f64()
+    .unwrap();
+    let chin = tab
+        .find_element("#overlay circle[data-id='9']")
+        .unwrap()
+        .get_midpoint()
+        .unwrap();
+    let (x, y) = (chin.x, chin.y);
+    mouse(&tab, Input::DispatchMouseEventTypeOption::MouseMoved, x, y);
+    mouse(&tab, Input::DispatchMouseEventTypeOption::MousePressed, x, y);
+    for k in 1..=6 {
+        mouse(
+            &tab,
+            Input::DispatchMouseEventTypeOption::MouseMoved,
+            x,
+            y + 2.0 * k as f64,
+        );
+    }
+    mouse(&tab, Input::DispatchMouseEventTypeOption::MouseReleased, x, y + 12.0);
+    wait_for(
+        &tab,
+        "document.getElementById('points-status').textContent === 'points taken'",
+        "the drag taken",
+    );
+    screenshot(&tab, "studio-points.png");
+    tab.find_element("#save-points").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "document.getElementById('points-status').textContent.startsWith('saved')",
+        "the points saved",
+    );
+    let chin_y = |file: &Path| -> f64 {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+        v["points"].as_array().unwrap().iter().find(|p| p["id"] == 9).unwrap()["y"]
+            .as_f64()
+            .unwrap()
+    };
+    let dragged = chin_y(&points) - l.get(9).y as f64;
+    assert!(
+        (dragged - 12.0 * shown_scale).abs() < 1.5,
+        "the chin moved {dragged} px, not {}",
+        12.0 * shown_scale
+    );
+    tab.find_element("#undo-points").unwrap().click().unwrap();
+    wait_for(&tab, "document.getElementById('undo-points').disabled", "undo");
+    wait_for(
+        &tab,
+        "document.getElementById('points-status').textContent === 'points taken'",
+        "the undo taken",
+    );
+    tab.find_element("#save-points").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "document.getElementById('points-status').textContent.startsWith('saved')",
+        "saved again",
+    );
+    assert!(
+        (chin_y(&points) - l.get(9).y as f64).abs() < 1e-3,
+        "undo did not restore the chin"
+    );
+
+    // Points that fail the checks: the page says so.
+    // (the chin raised above the mouth: out of order)
+    js(&tab, "document.querySelector('#overlay circle[data-id=\"9\"]').focus()");
+    for _ in 0..8 {
+        tab.press_key_with_modifiers("ArrowUp", Some(&[headless_chrome::browser::tab::ModifierKey::Shift]))
+            .unwrap();
+    }
+    wait_for(
+        &tab,
+        "document.getElementById('points-status').classList.contains('bad')",
+        "an error on the page",
+    );
+    let msg = js(&tab, "document.getElementById('points-status').textContent");
+    assert!(msg.as_str().unwrap().contains("the point editor"), "{msg}");
+
+    // Timeline: scrub to frame 12; it is the render's frame 12.
+    js(&tab, "document.querySelector('#point-editor summary').click()");
+    let frame = after_render(&tab, || {
+        js(
+            &tab,
+            "(() => { const s = document.getElementById('scrub'); s.value = 12; s.dispatchEvent(new Event('input')); })()",
+        );
+    });
+    assert!(frame == studio.get("/api/frame?i=12").1);
+    let frames = dir.path().join("frames");
+    let o = mien(&["render", tl.to_str().unwrap(), "-o", &format!("{}/", frames.display())]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut files: Vec<_> = std::fs::read_dir(&frames).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert!(
+        image::load_from_memory(&frame).unwrap().to_rgba8() == image::open(&files[12]).unwrap().to_rgba8(),
+        "frame 12 is not the render's"
+    );
+    // Play: frames follow one another; pause: they stop.
+    let shown = renders(&tab);
+    tab.find_element("#play").unwrap().click().unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    tab.find_element("#play").unwrap().click().unwrap();
+    let played = renders(&tab) - shown;
+    assert!(played >= 4, "play showed {played} frames");
+    std::thread::sleep(Duration::from_millis(300));
+    let paused = renders(&tab);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(renders(&tab), paused, "frames kept coming after pause");
+    screenshot(&tab, "studio-timeline.png");
+    // The file changes on disk: an error shows on the page with its place; fixed, it goes.
+    std::fs::write(&tl, clip.replace("\"laugh\"", "\"giggle\"")).unwrap();
+    wait_for(&tab, "!document.getElementById('error').hidden", "the timeline's error");
+    let err = js(&tab, "document.getElementById('error').textContent");
+    assert!(
+        err.as_str().unwrap().contains("keys[1]") && err.as_str().unwrap().contains("giggle"),
+        "{err}"
+    );
+    std::fs::write(&tl, clip.replace("duration = 2.0", "duration = 3.0")).unwrap();
+    wait_for(&tab, "document.getElementById('error').hidden", "the error gone");
+    wait_for(&tab, "document.getElementById('scrub').max === '29'", "the longer clip");
+
+    // Export the timeline as GIF, with progress on the page.
+    js(&tab, "document.getElementById('export-format').value = 'gif'");
+    tab.find_element("#export-go").unwrap().click().unwrap();
+    wait_for(
+        &tab,
+        "document.getElementById('export-status').textContent.includes('downloading clip.gif')",
+        "the export",
+    );
+    let line = js(&tab, "document.getElementById('export-status').textContent");
+    assert!(line.as_str().unwrap().contains("30 frames"), "{line}");
+
+    // Narrow: 800 px wide, nothing overlaps.
+    drop(tab);
+    let narrow = browser(&chrome, 800, 800);
+    let tab = tab_of(&narrow, 800, 800);
+    tab.navigate_to(&studio.url).unwrap().wait_until_navigated().unwrap();
+    wait_for(
+        &tab,
+        "typeof mienStudio === 'object' && mienStudio.renders >= 1",
+        "the first frame",
+    );
+    screenshot(&tab, "studio-800.png");
+    let layout = js(&tab, LAYOUT);
+    assert_eq!(layout["overlaps"], serde_json::json!([]), "{layout}");
+    assert_eq!(layout["clipped"], serde_json::json!([]), "{layout}");
+    assert!(layout["scrollWidth"].as_f64() <= layout["width"].as_f64(), "{layout}");
+    eprintln!("screenshots: {}", shot.parent().unwrap().display());
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.path().is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
