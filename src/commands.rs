@@ -299,11 +299,16 @@ pub fn render_preset(
     reload: &dyn Fn(f64) -> Result<Timeline>,
     check: bool,
 ) -> Result<Option<crate::sticker::Fitted>> {
-    if tl.format() != crate::clip::Format::Webp {
+    let wanted = match preset.format.as_str() {
+        "apng" => crate::clip::Format::Apng,
+        "gif" => crate::clip::Format::Gif,
+        _ => crate::clip::Format::Webp,
+    };
+    if tl.format() != wanted {
         return Err(Error::bad(
             Place::new(tl.output(), ""),
-            format!("the {} preset writes a .{} file", preset.name, preset.format),
-            format!("name the output e.g. out/sticker.{}", preset.format),
+            format!("the {} preset writes a .{} file", preset.name, preset.extension()),
+            format!("name the output e.g. out/sticker.{}", preset.extension()),
         ));
     }
     preset.check_length(tl)?;
@@ -336,8 +341,7 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
         "wrote {} for {}: {}, {} fps, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
         tl.output().display(),
         preset.name,
-        f.quality
-            .map_or("lossless".to_string(), |q| format!("lossy quality {q}")),
+        f.setting,
         f.fps,
         f.side,
         f.side,
@@ -471,7 +475,7 @@ pub fn pack(
         .par_iter()
         .map(|item| -> Result<(PackEntry, String)> {
             crate::cancel::check()?;
-            let file = format!("{}.{}", item.name, preset.format);
+            let file = format!("{}.{}", item.name, preset.extension());
             let target = job.out.join(&file);
             let key = sticker::digest(&[
                 &face_bytes,
@@ -485,6 +489,7 @@ pub fn pack(
                 emoji: item.emoji.clone(),
                 bytes: 0,
                 quality: None,
+                colours: None,
                 fps: 0.0,
                 key,
             };
@@ -507,6 +512,10 @@ pub fn pack(
                 PackEntry {
                     bytes: fitted.bytes.len() as u64,
                     quality: fitted.quality,
+                    colours: match fitted.setting {
+                        crate::sticker::Setting::Colours(n) => Some(n),
+                        _ => None,
+                    },
                     fps: fitted.fps,
                     ..probe
                 },
@@ -578,6 +587,7 @@ fn pack_tray(
         emoji: String::new(),
         bytes: 0,
         quality: None,
+        colours: None,
         fps: 0.0,
         key: crate::sticker::digest(&[face_bytes, landmark_bytes, text.as_bytes(), &max.to_le_bytes()]),
     };

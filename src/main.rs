@@ -293,7 +293,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
             output: Some(
                 a.output
                     .clone()
-                    .unwrap_or_else(|| format!("out/{stem}.{}", preset.format)),
+                    .unwrap_or_else(|| format!("out/{stem}.{}", preset.extension())),
             ),
             fps: fps.or(a.fps),
             size: Some(preset.side()),

@@ -3,8 +3,9 @@
 //! clip into the budget at the best quality (docs/stickers.md).
 //!
 //! Fitting renders the clip's frames once per frame rate tried and encodes
-//! them in memory: the best quality whose file is within the budget, then a
-//! lower frame rate. Nothing over the budget is ever written.
+//! them in memory: the best setting (WebP quality, APNG/GIF palette size)
+//! whose file is within the budget, then a lower frame rate. Nothing over
+//! the budget is ever written.
 
 use std::path::Path;
 
@@ -70,10 +71,19 @@ impl Preset {
         self.width.min(self.height)
     }
 
+    /// The file extension its stickers get (APNG stickers are `.png`, as
+    /// the platforms' upload tools expect).
+    pub fn extension(&self) -> &str {
+        match self.format.as_str() {
+            "apng" => "png",
+            f => f,
+        }
+    }
+
     /// Refuses what mien cannot fit yet, before any work.
     pub fn check_supported(&self) -> Result<()> {
         match self.format.as_str() {
-            "webp" => Ok(()),
+            "webp" | "apng" | "gif" => Ok(()),
             "webm" => Err(Error::Unsupported {
                 place: Place::new(format!("--preset {}", self.name), ""),
                 what: "mien does not write WebM (VP9) yet".into(),
@@ -84,17 +94,8 @@ impl Preset {
             }),
             other => Err(Error::Unsupported {
                 place: Place::new(format!("--preset {}", self.name), ""),
-                what: format!(
-                    "fitting a {} sticker to a byte budget is not built yet (animated WebP is)",
-                    other.to_uppercase()
-                ),
-                hint: format!(
-                    "render it with `-o out/NAME.{ext} --size {}` and check its size against {} bytes; \
-                     --preset whatsapp fits a WebP",
-                    self.side(),
-                    self.bytes_max,
-                    ext = if other == "apng" { "png" } else { other }
-                ),
+                what: format!("mien does not write {other} stickers"),
+                hint: "a preset's format is webp, apng or gif (profiles/presets.toml)".into(),
             }),
         }
     }
@@ -132,58 +133,165 @@ impl Preset {
     }
 }
 
+/// One encoding setting the fit can choose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    /// Exact (WebP lossless, APNG RGBA).
+    Lossless,
+    /// WebP lossy quality 0–100.
+    Quality(u8),
+    /// APNG or GIF with a clip palette of this many colours.
+    Colours(u16),
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Setting::Lossless => write!(f, "lossless"),
+            Setting::Quality(q) => write!(f, "lossy quality {q}"),
+            Setting::Colours(n) => write!(f, "{n} colours"),
+        }
+    }
+}
+
 /// What the fit chose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fitted {
     pub bytes: Vec<u8>,
-    /// None: lossless.
+    pub setting: Setting,
+    /// The WebP quality (None: lossless, or not WebP).
     pub quality: Option<u8>,
     pub fps: f64,
     pub side: u32,
     pub frames: usize,
-    /// Each encode tried: (fps, quality, bytes).
-    pub tried: Vec<(f64, Option<u8>, usize)>,
+    /// Each encode tried: (fps, setting, bytes).
+    pub tried: Vec<(f64, Setting, usize)>,
 }
 
 /// Lossy qualities below this are tried only at the lowest frame rate.
 pub const QUALITY_FLOOR: u8 = 40;
 
-/// The best-quality encoding of `frames` within `budget` bytes: lossless if
-/// it fits, else the highest lossy quality in `lo..=100` that does (a
-/// binary search: file size grows with quality).
-fn best_quality(
+/// The palette sizes an APNG or GIF fit steps through, best first (below
+/// 32 only at the lowest frame rate, as for WebP's quality floor).
+pub const PALETTE_STEPS: [u16; 12] = [255, 224, 192, 160, 128, 96, 64, 48, 32, 24, 16, 8];
+const PALETTE_FLOOR: u16 = 32;
+
+/// Encodes `frames` with `setting` in the preset's format, in memory (a
+/// GIF through a private temporary, as its encoder writes files).
+fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], setting: Setting) -> Result<Vec<u8>> {
+    crate::cancel::check()?;
+    match (format, setting) {
+        ("webp", s) => {
+            let c = ClipInfo {
+                quality: match s {
+                    Setting::Quality(q) => Some(f32::from(q)),
+                    _ => None,
+                },
+                ..clip.clone()
+            };
+            Ok(crate::encode::webp::encode_frames(target, &c, frames)?.0)
+        }
+        ("apng", Setting::Colours(n)) => {
+            crate::encode::apng::encode_fitted(target, clip, frames, crate::encode::apng::Level::Palette(n))
+        }
+        ("apng", _) => crate::encode::apng::encode_fitted(target, clip, frames, crate::encode::apng::Level::Lossless),
+        (_, s) => {
+            use crate::encode::FrameSink;
+            let n = match s {
+                Setting::Colours(n) => n,
+                _ => 255,
+            };
+            let dir = tempfile::Builder::new()
+                .prefix(".mien-fit-")
+                .tempdir()
+                .map_err(|e| Error::io(std::env::temp_dir(), "cannot make a temporary folder", e))?;
+            let file = dir.path().join("fit.gif");
+            let samples: Vec<&RgbaImage> = crate::encode::gif::palette_frames(frames.len())
+                .into_iter()
+                .map(|i| &frames[i])
+                .collect();
+            let palette = crate::encode::gif::clip_palette_of(&samples, n);
+            let has_alpha = frames.iter().any(|f| f.pixels().any(|p| p[3] < 128));
+            let mut sink = Box::new(crate::encode::gif::GifSink::create(&file, clip, palette, has_alpha)?);
+            sink.push(frames.to_vec())?;
+            sink.finish()?;
+            crate::input::read_bytes(&file, "the fitted GIF", u64::MAX, "")
+        }
+    }
+}
+
+/// The best encoding of `frames` within `budget` bytes: lossless if it
+/// fits (WebP, APNG), else the best lossy setting that does — a binary
+/// search, since the file grows with quality and with palette size.
+/// `lowest`: the last frame rate, where settings below the floors are tried.
+fn best_setting(
+    format: &str,
     target: &Path,
     clip: &ClipInfo,
     frames: &[RgbaImage],
     budget: u64,
-    lo: u8,
-    tried: &mut Vec<(f64, Option<u8>, usize)>,
-) -> Result<Option<(Vec<u8>, Option<u8>)>> {
-    let mut attempt = |q: Option<u8>| -> Result<Vec<u8>> {
-        crate::cancel::check()?;
-        let c = ClipInfo {
-            quality: q.map(f32::from),
-            ..clip.clone()
-        };
-        let (bytes, _) = crate::encode::webp::encode_frames(target, &c, frames)?;
-        tried.push((clip.fps.get(), q, bytes.len()));
-        Ok(bytes)
+    lowest: bool,
+    tried: &mut Vec<(f64, Setting, usize)>,
+) -> Result<Option<(Vec<u8>, Setting)>> {
+    let fps = clip.fps.get();
+    // A setting tried at a higher frame rate predicts its size here (a
+    // file grows about with its frame count); one predicted well over the
+    // budget is not tried again.
+    let hopeless = |s: Setting, tried: &[(f64, Setting, usize)]| {
+        tried
+            .iter()
+            .filter(|(f, t, _)| *t == s && *f > fps)
+            .any(|(f, _, b)| *b as f64 * fps / f > budget as f64 * 1.25)
     };
-    let lossless = attempt(None)?;
-    if lossless.len() as u64 <= budget {
-        return Ok(Some((lossless, None)));
+    let mut attempt = |s: Setting| -> Result<Option<Vec<u8>>> {
+        if hopeless(s, tried) {
+            return Ok(None);
+        }
+        let bytes = encode(format, target, clip, frames, s)?;
+        tried.push((fps, s, bytes.len()));
+        Ok(Some(bytes))
+    };
+    let fits = |b: &Option<Vec<u8>>| b.as_ref().is_some_and(|b| b.len() as u64 <= budget);
+    // Best first.
+    let ladder: Vec<Setting> = match format {
+        "webp" => {
+            let lo = if lowest { 0 } else { QUALITY_FLOOR };
+            (lo..=100).rev().map(Setting::Quality).collect()
+        }
+        _ => PALETTE_STEPS
+            .iter()
+            .filter(|&&n| lowest || n >= PALETTE_FLOOR)
+            .map(|&n| Setting::Colours(n))
+            .collect(),
+    };
+    if format != "gif" {
+        let lossless = attempt(Setting::Lossless)?;
+        if fits(&lossless) {
+            return Ok(lossless.map(|b| (b, Setting::Lossless)));
+        }
     }
-    let (mut lo, mut hi, mut best) = (lo, 100u8, None);
-    while lo <= hi {
+    // The best rung first (a small sticker often fits at once), then the
+    // first rung that fits, by binary search over the rest.
+    let top = attempt(ladder[0])?;
+    if fits(&top) {
+        return Ok(top.map(|b| (b, ladder[0])));
+    }
+    // Then the worst allowed: if even that is over, this frame rate is
+    // out, two encodings spent rather than a whole search.
+    let last = ladder.len() - 1;
+    let floor = attempt(ladder[last])?;
+    if !fits(&floor) {
+        return Ok(None);
+    }
+    let (mut lo, mut hi, mut best) = (1usize, last, floor.map(|b| (b, ladder[last])));
+    while lo < hi {
         let mid = lo + (hi - lo) / 2;
-        let bytes = attempt(Some(mid))?;
-        if bytes.len() as u64 <= budget {
-            best = Some((bytes, Some(mid)));
-            lo = mid + 1;
-        } else if mid == 0 {
-            break;
+        let bytes = attempt(ladder[mid])?;
+        if fits(&bytes) {
+            best = bytes.map(|b| (b, ladder[mid]));
+            hi = mid;
         } else {
-            hi = mid - 1;
+            lo = mid + 1;
         }
     }
     Ok(best)
@@ -216,13 +324,26 @@ pub fn fit(
             repeat: t.repeat(),
             quality: None,
         };
-        // The lowest rate may go below the quality floor: a blurrier
-        // sticker beats none.
-        let lo = if k + 1 == rates.len() { 0 } else { QUALITY_FLOOR };
-        if let Some((bytes, quality)) = best_quality(t.output(), &clip, &frames, preset.bytes_max, lo, &mut tried)? {
+        // The lowest rate may go below the floors: a blurrier sticker
+        // beats none.
+        let lowest = k + 1 == rates.len();
+        let found = best_setting(
+            &preset.format,
+            t.output(),
+            &clip,
+            &frames,
+            preset.bytes_max,
+            lowest,
+            &mut tried,
+        )?;
+        if let Some((bytes, setting)) = found {
             return Ok(Fitted {
                 bytes,
-                quality,
+                setting,
+                quality: match setting {
+                    Setting::Quality(q) => Some(q),
+                    _ => None,
+                },
                 fps: t.fps().get(),
                 side: w,
                 frames: frames.len(),
@@ -234,12 +355,12 @@ pub fn fit(
     Err(Error::bad(
         Place::new(tl.file(), ""),
         format!(
-            "no encoding fits the {} preset's {} bytes: tried {} (fps, quality, bytes), the smallest {smallest} bytes",
+            "no encoding fits the {} preset's {} bytes: tried {} (fps, setting, bytes), the smallest {smallest} bytes",
             preset.name,
             preset.bytes_max,
             tried
                 .iter()
-                .map(|(f, q, b)| format!("{f} fps q{} {b}", q.map_or("lossless".into(), |q| q.to_string())))
+                .map(|(f, s, b)| format!("{f} fps {s} {b}"))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -304,6 +425,9 @@ pub struct PackEntry {
     pub emoji: String,
     pub bytes: u64,
     pub quality: Option<u8>,
+    /// APNG and GIF: the palette's size (None: lossless or WebP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colours: Option<u16>,
     pub fps: f64,
     /// A digest of everything it was made from (inputs, preset, mien's
     /// version): a re-run skips it when this is unchanged.
@@ -336,7 +460,7 @@ pub fn digest(parts: &[&[u8]]) -> String {
 pub fn pack_line(file: &str, f: &Fitted, budget: u64) -> String {
     format!(
         "made {file}: {}, {} fps, {} frames, {} of {budget} bytes",
-        f.quality.map_or("lossless".to_string(), |q| format!("quality {q}")),
+        f.setting,
         f.fps,
         f.frames,
         f.bytes.len()

@@ -54,64 +54,7 @@ fn rendered(tl: &Timeline) -> Vec<RgbaImage> {
     frame_faps(tl).iter().map(|v| s.render(&rig, v).0).collect()
 }
 
-/// Decodes a GIF into displayed frames (composited with their disposal) and
-/// their delays, as a browser would show them.
-fn decode_gif(path: &Path) -> (Vec<RgbaImage>, Vec<u16>, gif::Repeat) {
-    let mut opts = gif::DecodeOptions::new();
-    opts.set_color_output(gif::ColorOutput::Indexed);
-    let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
-    let global = d.global_palette().unwrap().to_vec();
-    let (w, h) = (d.width() as u32, d.height() as u32);
-    let mut canvas = RgbaImage::new(w, h);
-    let (mut frames, mut delays) = (Vec::new(), Vec::new());
-    while let Some(f) = d.read_next_frame().unwrap() {
-        let pal = f.palette.clone().unwrap_or_else(|| global.clone());
-        for y in 0..f.height as u32 {
-            for x in 0..f.width as u32 {
-                let i = f.buffer[(y * f.width as u32 + x) as usize];
-                if Some(i) == f.transparent {
-                    continue;
-                }
-                let c = &pal[i as usize * 3..i as usize * 3 + 3];
-                canvas.put_pixel(
-                    f.left as u32 + x,
-                    f.top as u32 + y,
-                    image::Rgba([c[0], c[1], c[2], 255]),
-                );
-            }
-        }
-        frames.push(canvas.clone());
-        delays.push(f.delay);
-        if f.dispose == gif::DisposalMethod::Background {
-            for y in 0..f.height as u32 {
-                for x in 0..f.width as u32 {
-                    canvas.put_pixel(f.left as u32 + x, f.top as u32 + y, image::Rgba([0, 0, 0, 0]));
-                }
-            }
-        }
-    }
-    (frames, delays, d.repeat())
-}
-
-/// PSNR (dB) over the pixels that are opaque in `a`.
-fn psnr(a: &RgbaImage, b: &RgbaImage) -> f64 {
-    let (mut se, mut n) = (0.0f64, 0usize);
-    for (p, q) in a.pixels().zip(b.pixels()) {
-        if p.0[3] >= 128 {
-            for k in 0..3 {
-                let d = p.0[k] as f64 - q.0[k] as f64;
-                se += d * d;
-            }
-            n += 3;
-        }
-    }
-    let mse = se / n.max(1) as f64;
-    if mse == 0.0 {
-        f64::INFINITY
-    } else {
-        10.0 * (255.0f64 * 255.0 / mse).log10()
-    }
-}
+use common::{decode_gif, psnr};
 
 #[test]
 fn gif_decodes_back_to_the_rendered_frames() {

@@ -179,7 +179,7 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("no encoding fits") && e.contains("q0") && e.contains("10 fps"),
+        e.contains("no encoding fits") && e.contains("lossy quality 0") && e.contains("10 fps"),
         "{e}"
     );
     assert!(!out.exists(), "nothing over the budget is written");
@@ -255,4 +255,162 @@ fn a_pack_has_its_stickers_tray_and_listing_and_a_rerun_redoes_only_what_changed
     args.extend(["--expressions", "smirk", "-o", bad.to_str().unwrap()]);
     fails(&args, &bad.join("manifest.json"), &["smirk"]);
     assert!(!bad.exists(), "nothing made for a bad pack");
+}
+
+/// A 3 s clip of `face` (talking, then an expression), `size` unset (the
+/// preset sets it).
+fn three_seconds(dir: &Path, name: &str, face: &Path, landmarks: &Path) -> std::path::PathBuf {
+    let t = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &t,
+        format!(
+            "face = {face:?}\nlandmarks = {landmarks:?}\nfps = 25\nduration = 3.0\nloop = true\n\
+             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 1.0\nexpression = \"laugh\"\n\
+             [[keys]]\nat = 2.0\nexpression = \"surprise\"\n[[keys]]\nat = 2.9\nexpression = \"neutral\"\n\
+             [[visemes]]\nat = 0.2\nviseme = \"oh\"\nduration = 0.3\n[[visemes]]\nat = 0.5\nviseme = \"eh\"\nduration = 0.3\n"
+        ),
+    )
+    .unwrap();
+    t
+}
+
+/// Renders `timeline` with `--preset NAME`, decodes the file and checks it
+/// against the preset: its format, canvas, loop, timing and budget, and
+/// its pixels against the lossless frames at the frame rate chosen. Returns
+/// the summary and the mean PSNR.
+fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
+    let preset = mien::sticker::preset(name).unwrap();
+    let out = dir.join(format!("{name}.{}", preset.extension()));
+    let o = mien(&[
+        "render",
+        timeline.to_str().unwrap(),
+        "--preset",
+        name,
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout).into_owned();
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(
+        bytes.len() as u64 <= preset.bytes_max,
+        "{name}: {} bytes over the budget",
+        bytes.len()
+    );
+    assert!(
+        said.contains(&format!("{} of {} bytes", bytes.len(), preset.bytes_max)),
+        "{said}"
+    );
+    let fps: f64 = said
+        .split(" fps")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no frame rate in {said}"));
+    assert!(fps <= preset.fps_max);
+    let shown: Vec<common::Shown> = match preset.format.as_str() {
+        "apng" => {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+            let (frames, plays, size) = common::decode_apng(&bytes);
+            assert_eq!(size, (preset.side(), preset.side()), "{name}");
+            assert_eq!(plays, 0, "{name}: loops forever");
+            frames
+        }
+        "gif" => {
+            assert_eq!(&bytes[..6], b"GIF89a");
+            let (frames, delays, repeat) = common::decode_gif(&out);
+            assert_eq!(repeat, gif::Repeat::Infinite, "{name}");
+            assert_eq!(frames[0].dimensions(), (preset.side(), preset.side()), "{name}");
+            let mut t = 0i64;
+            frames
+                .into_iter()
+                .zip(delays)
+                .map(|(f, d)| {
+                    let s = t;
+                    t += d as i64 * 10;
+                    (s, t, f)
+                })
+                .collect()
+        }
+        f => panic!("{f}"),
+    };
+    // The whole clip's length, to the GIF's centisecond.
+    let end = shown.last().unwrap().1;
+    assert!((end - 3000).abs() <= 10, "{name}: plays {end} ms");
+    let fastest = 1000.0 / preset.fps_max;
+    assert!(
+        shown.iter().all(|(s, e, _)| (e - s) as f64 >= fastest - 10.0),
+        "{name}: a frame shorter than {fastest} ms"
+    );
+    // Against the lossless frames at that rate and size.
+    let frames_dir = dir.join(format!("{name}-frames"));
+    let o = mien(&[
+        "render",
+        timeline.to_str().unwrap(),
+        "--size",
+        &preset.side().to_string(),
+        "--fps",
+        &fps.to_string(),
+        "-o",
+        &format!("{}/", frames_dir.display()),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut files: Vec<_> = std::fs::read_dir(&frames_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    let mut sum = 0.0;
+    for (i, f) in files.iter().enumerate() {
+        let want = image::open(f).unwrap().to_rgba8();
+        let t = (i as f64 * 1000.0 / fps).round() as i64;
+        let got = &shown
+            .iter()
+            .find(|(s, e, _)| *s <= t && t < *e)
+            .unwrap_or_else(|| panic!("{name}: nothing shown at {t} ms"))
+            .2;
+        sum += common::psnr(&want, got).min(60.0);
+    }
+    (said, sum / files.len() as f64)
+}
+
+#[test]
+fn apng_and_gif_presets_fit_a_cartoon_and_a_photo() {
+    let dir = tempfile::tempdir().unwrap();
+    let cartoon = three_seconds(
+        dir.path(),
+        "cartoon",
+        &root().join("faces/sample.png"),
+        &root().join("faces/sample.json"),
+    );
+    let photo = three_seconds(
+        dir.path(),
+        "photo",
+        &root().join("tests/photos/astronaut.jpg"),
+        &root().join("tests/photos/astronaut.pts"),
+    );
+    let mut report = Vec::new();
+    for (clip, presets, floor) in [
+        (
+            &cartoon,
+            &["signal", "line", "discord", "slack-emoji", "kakao"][..],
+            30.0,
+        ),
+        (&photo, &["signal", "discord-emoji"][..], 25.0),
+    ] {
+        for name in presets {
+            let (said, db) = check_preset(name, clip, dir.path());
+            let line = said.lines().next().unwrap().to_string();
+            report.push(format!(
+                "{:<14} {:<8} {db:5.1} dB  {line}",
+                name,
+                clip.file_stem().unwrap().to_string_lossy()
+            ));
+            assert!(
+                db >= floor,
+                "{name} on {clip:?}: mean PSNR {db:.1} dB < {floor}: {said}"
+            );
+        }
+    }
+    eprintln!("{}", report.join("\n"));
 }

@@ -44,7 +44,7 @@ const DIFFUSION: f32 = 0.25;
 /// dithering through it. (quantette's own dithered mapping searched the
 /// palette per pixel and took three quarters of a render; a 6-bit table
 /// missed exact colours of flat cartoons.)
-struct Mapper {
+pub(crate) struct Mapper {
     palette: Vec<[u8; 3]>,
     memo: Vec<AtomicU8>,
 }
@@ -53,7 +53,7 @@ struct Mapper {
 const UNSET: u8 = TRANSPARENT;
 
 impl Mapper {
-    fn new(palette: Vec<[u8; 3]>) -> Mapper {
+    pub(crate) fn new(palette: Vec<[u8; 3]>) -> Mapper {
         let memo = (0..1usize << 24).map(|_| AtomicU8::new(UNSET)).collect();
         Mapper { palette, memo }
     }
@@ -73,7 +73,16 @@ impl Mapper {
 
     /// Palette indices for the rectangle (x, y, w, h) of `img`, dithered.
     /// Transparent pixels neither take nor pass on error.
-    fn dither(&self, img: &RgbaImage, (x0, y0, w, h): (u32, u32, u32, u32)) -> Vec<u8> {
+    pub(crate) fn palette(&self) -> &[[u8; 3]] {
+        &self.palette
+    }
+
+    pub(crate) fn dither(&self, img: &RgbaImage, rect: (u32, u32, u32, u32)) -> Vec<u8> {
+        self.dither_by(img, rect, DIFFUSION)
+    }
+
+    /// [`Self::dither`] with error diffusion `diffusion` (0: none).
+    pub(crate) fn dither_by(&self, img: &RgbaImage, (x0, y0, w, h): (u32, u32, u32, u32), diffusion: f32) -> Vec<u8> {
         let w_us = w as usize;
         let mut out = Vec::with_capacity(w_us * h as usize);
         let mut err = vec![[0.0f32; 3]; w_us + 2];
@@ -90,7 +99,7 @@ impl Mapper {
                 let idx = self.lookup(want.map(|v| (v + 0.5) as i32));
                 let got = self.palette[idx as usize];
                 for k in 0..3 {
-                    let e = (want[k] - got[k] as f32) * DIFFUSION;
+                    let e = (want[k] - got[k] as f32) * diffusion;
                     err[x + 2][k] += e * 7.0 / 16.0;
                     next[x][k] += e * 3.0 / 16.0;
                     next[x + 1][k] += e * 5.0 / 16.0;
@@ -140,6 +149,13 @@ fn gif_err(file: &Path, e: gif::EncodingError) -> Error {
 /// the sample colours that the palette misses worst, weighted by how often
 /// they occur, until 255.
 pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
+    clip_palette_of(samples, 255)
+}
+
+/// [`clip_palette`] with at most `colours` colours (2 to 255): the lever a
+/// byte budget pulls (fewer colours, smaller LZW and deflate streams).
+pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
+    let wanted = size.clamp(2, 255);
     let mut counts: std::collections::HashMap<[u8; 3], u32> = std::collections::HashMap::new();
     let mut colours: Vec<Srgb<u8>> = Vec::new();
     for img in samples {
@@ -151,7 +167,7 @@ pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
     if colours.is_empty() {
         return vec![[0, 0, 0]];
     }
-    let size = PaletteSize::try_from(255u16).expect("255 is a palette size");
+    let size = PaletteSize::try_from(wanted).expect("2 to 255 is a palette size");
     let mut palette: Vec<[u8; 3]> = Pipeline::new()
         .palette_size(size)
         // Single-threaded (quantette's `threads` feature is off): its parallel
@@ -174,7 +190,7 @@ pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
         .iter()
         .map(|(c, _)| palette.iter().map(|p| dist(*c, *p)).min().unwrap_or(i64::MAX))
         .collect();
-    while palette.len() < 255 {
+    while palette.len() < wanted as usize {
         let Some((k, score)) = uniq
             .iter()
             .zip(&miss)

@@ -429,7 +429,7 @@ impl State {
             None => None,
         };
         let ext = match (&preset, req.format.as_str()) {
-            (Some(p), _) => p.format.clone(),
+            (Some(p), _) => p.extension().to_string(),
             (None, f @ ("gif" | "apng" | "webp")) => f.to_string(),
             (None, other) => {
                 return Err(Error::bad(

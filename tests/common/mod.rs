@@ -401,3 +401,119 @@ impl Drop for StudioProcess {
         let _ = self.child.wait();
     }
 }
+
+/// Decodes a GIF into displayed frames (composited with their disposal) and
+/// their delays, as a browser would show them.
+pub fn decode_gif(path: &Path) -> (Vec<image::RgbaImage>, Vec<u16>, gif::Repeat) {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let global = d.global_palette().unwrap().to_vec();
+    let (w, h) = (d.width() as u32, d.height() as u32);
+    let mut canvas = image::RgbaImage::new(w, h);
+    let (mut frames, mut delays) = (Vec::new(), Vec::new());
+    while let Some(f) = d.read_next_frame().unwrap() {
+        let pal = f.palette.clone().unwrap_or_else(|| global.clone());
+        for y in 0..f.height as u32 {
+            for x in 0..f.width as u32 {
+                let i = f.buffer[(y * f.width as u32 + x) as usize];
+                if Some(i) == f.transparent {
+                    continue;
+                }
+                let c = &pal[i as usize * 3..i as usize * 3 + 3];
+                canvas.put_pixel(
+                    f.left as u32 + x,
+                    f.top as u32 + y,
+                    image::Rgba([c[0], c[1], c[2], 255]),
+                );
+            }
+        }
+        frames.push(canvas.clone());
+        delays.push(f.delay);
+        if f.dispose == gif::DisposalMethod::Background {
+            for y in 0..f.height as u32 {
+                for x in 0..f.width as u32 {
+                    canvas.put_pixel(f.left as u32 + x, f.top as u32 + y, image::Rgba([0, 0, 0, 0]));
+                }
+            }
+        }
+    }
+    (frames, delays, d.repeat())
+}
+
+/// PSNR (dB) over the pixels that are opaque in `a`.
+pub fn psnr(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let (mut se, mut n) = (0.0f64, 0usize);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        if p.0[3] >= 128 {
+            for k in 0..3 {
+                let d = p.0[k] as f64 - q.0[k] as f64;
+                se += d * d;
+            }
+            n += 3;
+        }
+    }
+    let mse = se / n.max(1) as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
+}
+
+/// Decodes an APNG into the frames a browser shows (each composited onto
+/// the canvas with its blend and dispose ops), their start and end in ms,
+/// the play count and the canvas size.
+pub fn decode_apng(bytes: &[u8]) -> (Vec<Shown>, u32, (u32, u32)) {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::ALPHA | png::Transformations::EXPAND);
+    let mut dec = decoder.read_info().unwrap();
+    let info = dec.info();
+    let (w, h) = (info.width, info.height);
+    let actl = info.animation_control.expect("an acTL chunk: an animated PNG");
+    let mut canvas = image::RgbaImage::new(w, h);
+    let mut buf = vec![0; dec.output_buffer_size().unwrap()];
+    let (mut frames, mut t) = (Vec::new(), 0f64);
+    for _ in 0..actl.num_frames {
+        let out = dec.next_frame(&mut buf).unwrap();
+        let fc = dec.info().frame_control.expect("an fcTL a frame");
+        assert_eq!(out.color_type, png::ColorType::Rgba, "expanded to RGBA");
+        let data = &buf[..out.buffer_size()];
+        let before = canvas.clone();
+        for y in 0..fc.height {
+            for x in 0..fc.width {
+                let k = ((y * fc.width + x) * 4) as usize;
+                let src = image::Rgba([data[k], data[k + 1], data[k + 2], data[k + 3]]);
+                let (cx, cy) = (fc.x_offset + x, fc.y_offset + y);
+                let px = match fc.blend_op {
+                    png::BlendOp::Source => src,
+                    png::BlendOp::Over => {
+                        let dst = *canvas.get_pixel(cx, cy);
+                        match src[3] {
+                            255 => src,
+                            0 => dst,
+                            a => panic!("a translucent pixel ({a}) drawn over: not expected from mien"),
+                        }
+                    }
+                };
+                canvas.put_pixel(cx, cy, px);
+            }
+        }
+        let d = fc.delay_num as f64 / if fc.delay_den == 0 { 100.0 } else { fc.delay_den as f64 };
+        let start = (t * 1000.0).round() as i64;
+        t += d;
+        frames.push((start, (t * 1000.0).round() as i64, canvas.clone()));
+        match fc.dispose_op {
+            png::DisposeOp::None => {}
+            png::DisposeOp::Background => {
+                for y in 0..fc.height {
+                    for x in 0..fc.width {
+                        canvas.put_pixel(fc.x_offset + x, fc.y_offset + y, image::Rgba([0; 4]));
+                    }
+                }
+            }
+            png::DisposeOp::Previous => canvas = before,
+        }
+    }
+    (frames, actl.num_plays, (w, h))
+}
