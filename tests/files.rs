@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{mien, root, sample, snapshot, stderr};
+use common::{copy_dir, mien, root, sample, snapshot, stderr};
 
 fn s(p: &Path) -> String {
     p.to_string_lossy().into_owned()
@@ -227,19 +227,6 @@ fn gif_width(path: &Path) -> u16 {
     let mut dec = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
     assert!(dec.read_next_frame().unwrap().is_some(), "a frame");
     dec.width()
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let p = e.unwrap().path();
-        let dest = to.join(p.file_name().unwrap());
-        if p.is_dir() {
-            copy_dir(&p, &dest);
-        } else {
-            std::fs::copy(&p, &dest).unwrap();
-        }
-    }
 }
 
 // ---------------------------------------------------------------------------

@@ -28,7 +28,9 @@ fn answers_only_with_its_token_and_its_own_host() {
         );
         assert_eq!(code, 403, "{path} without a token");
     }
-    let wrong = format!("{}0", &s.token[..s.token.len() - 1]);
+    // The right token with its last digit changed.
+    let last = if s.token.ends_with('0') { '1' } else { '0' };
+    let wrong = format!("{}{last}", &s.token[..s.token.len() - 1]);
     let (code, _, _) = s.raw(
         &format!("GET /api/info?token={wrong} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\r\n"),
         b"",
@@ -131,27 +133,19 @@ fn the_preview_is_mien_still_byte_for_byte() {
         ),
     ];
     for (i, (json, flags)) in cases.iter().enumerate() {
-        let (code, png, head) = s.post("/api/still", json);
+        let (code, png, head) = s.post("/api/still?exact=1", json);
         assert_eq!(code, 200, "{json}: {}", String::from_utf8_lossy(&png));
         assert!(head.to_ascii_lowercase().contains("x-mien-faps:"), "{head}");
-        let out = dir.path().join(format!("{i}.png"));
-        let (face, lm) = (sample("sample.png"), sample("sample.json"));
-        let mut args = vec![
-            "still",
-            "--face",
-            &face,
-            "--landmarks",
-            &lm,
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend(flags.iter().copied());
-        let o = mien(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        assert_eq!(
-            png,
-            std::fs::read(&out).unwrap(),
-            "{json}: the preview differs from mien still"
+        let want = sample_still(dir.path(), &format!("{i}.png"), flags);
+        assert!(png == want, "{json}: the saved PNG differs from mien still's");
+        // The live preview is encoded for speed: other bytes, the same pixels.
+        let (code, fast, _) = s.post("/api/still", json);
+        assert_eq!(code, 200);
+        assert!(fast != want, "the preview is not the fast encoding");
+        let decode = |b: &[u8]| image::load_from_memory(b).unwrap().to_rgba8();
+        assert!(
+            decode(&fast) == decode(&want),
+            "{json}: the preview's pixels differ from mien still's"
         );
     }
 }
@@ -265,7 +259,7 @@ fn saved_profiles_and_points_round_trip() {
         assert_eq!(code, 422, "{bad:?}");
     }
     assert!(!dir.path().join("escape.toml").exists());
-    let (_, preview, _) = s.post("/api/still", pose);
+    let (_, preview, _) = s.post("/api/still?exact=1", pose);
     let out = dir.path().join("round.png");
     let (face, lm) = (sample("sample.png"), sample("sample.json"));
     let o = mien(&[
@@ -307,7 +301,7 @@ fn saved_profiles_and_points_round_trip() {
         .unwrap();
     assert!((chin["y"].as_f64().unwrap() - pts[8][1] as f64).abs() < 1e-3, "{chin}");
     // The saved file loads as the face's points: a still from it equals the studio's.
-    let (_, studio_png, _) = s.post("/api/still", r#"{"profile":"smile"}"#);
+    let (_, studio_png, _) = s.post("/api/still?exact=1", r#"{"profile":"smile"}"#);
     let out2 = dir.path().join("moved.png");
     let o = mien(&[
         "still",
@@ -322,18 +316,6 @@ fn saved_profiles_and_points_round_trip() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(&out2).unwrap(), studio_png);
-}
-
-fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        if e.path().is_dir() {
-            copy_dir(&e.path(), &to.join(e.file_name()));
-        } else {
-            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
-    }
 }
 
 #[test]

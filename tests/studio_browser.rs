@@ -114,6 +114,19 @@ fn after_render(tab: &Tab, act: impl FnOnce()) -> Vec<u8> {
     preview(tab)
 }
 
+fn pixels(png: &[u8]) -> image::RgbaImage {
+    image::load_from_memory(png).unwrap().to_rgba8()
+}
+
+/// The PNG "Save PNG" last gave.
+fn saved(tab: &Tab) -> Vec<u8> {
+    use base64::Engine;
+    let b64 = js(tab, "mienStudio.savedBase64()");
+    base64::engine::general_purpose::STANDARD
+        .decode(b64.as_str().unwrap())
+        .unwrap()
+}
+
 fn preview(tab: &Tab) -> Vec<u8> {
     use base64::Engine;
     let b64 = js(tab, "mienStudio.previewBase64()");
@@ -154,24 +167,6 @@ fn screenshot(tab: &Tab, name: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, png).unwrap();
     path
-}
-
-fn still(dir: &Path, name: &str, extra: &[&str]) -> Vec<u8> {
-    let out = dir.join(name);
-    let (face, lm) = (sample("sample.png"), sample("sample.json"));
-    let mut args = vec![
-        "still",
-        "--face",
-        &face,
-        "--landmarks",
-        &lm,
-        "-o",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    let o = mien(&args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    std::fs::read(out).unwrap()
 }
 
 /// Overlaps between the page's regions, and whether the four slider
@@ -291,12 +286,19 @@ fn the_studio_in_a_browser() {
             .click()
             .unwrap();
     });
-    let expected_smile = still(dir.path(), "smile.png", &["--profile", "smile"]);
+    let expected_smile = sample_still(dir.path(), "smile.png", &["--profile", "smile"]);
+    let decoded = image::load_from_memory(&expected_smile).unwrap().to_rgba8();
     assert!(
-        smile == expected_smile,
+        pixels(&smile) == decoded,
         "the preview after clicking smile is not mien still's"
     );
-    let decoded = image::load_from_memory(&expected_smile).unwrap().to_rgba8();
+    // Save PNG: `mien still`'s bytes exactly.
+    tab.find_element("#save-png").unwrap().click().unwrap();
+    wait_for(&tab, "mienStudio.savedPng !== null", "Save PNG");
+    assert!(
+        saved(&tab) == expected_smile,
+        "Save PNG did not give mien still's bytes"
+    );
     assert_eq!(
         js(&tab, CANVAS_HASH).as_u64(),
         Some(opaque_hash(&decoded) as u64),
@@ -355,10 +357,8 @@ fn the_studio_in_a_browser() {
         top as f32 > below_eyes,
         "the jaw changed row {top}, above the eyes' lowest point {below_eyes}"
     );
-    assert!(
-        last == still(dir.path(), "jaw.png", &["--profile", "smile", "--set", "open_jaw=0.4"]),
-        "the jaw pose is not mien still's"
-    );
+    let jaw_still = sample_still(dir.path(), "jaw.png", &["--profile", "smile", "--set", "open_jaw=0.4"]);
+    assert!(pixels(&last) == pixels(&jaw_still), "the jaw pose is not mien still's");
     let mut lat: Vec<f64> = serde_json::from_value(js(&tab, "mienStudio.latencies")).unwrap();
     lat.sort_by(f64::total_cmp);
     let p95 = lat[(lat.len() * 95).div_ceil(100) - 1];
@@ -379,12 +379,15 @@ fn the_studio_in_a_browser() {
         "document.getElementById('save-status').textContent.startsWith('saved')",
         "the profile saved",
     );
-    let round = still(
+    let round = sample_still(
         dir.path(),
         "round.png",
         &["--profiles", profiles.to_str().unwrap(), "--profile", "studio-test"],
     );
-    assert!(round == last, "the saved profile does not render the preview's pixels");
+    assert!(
+        pixels(&round) == pixels(&last),
+        "the saved profile does not render the preview's pixels"
+    );
 
     // The point editor: drag the chin 12 CSS px down, save, undo.
     tab.find_element("#point-editor summary").unwrap().click().unwrap();
@@ -542,16 +545,4 @@ fn the_studio_in_a_browser() {
     assert_eq!(layout["clipped"], serde_json::json!([]), "{layout}");
     assert!(layout["scrollWidth"].as_f64() <= layout["width"].as_f64(), "{layout}");
     eprintln!("screenshots: {}", shot.parent().unwrap().display());
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        if e.path().is_dir() {
-            copy_dir(&e.path(), &to.join(e.file_name()));
-        } else {
-            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
-    }
 }

@@ -137,12 +137,23 @@ async fn info(Shared(s): Shared<Arc<State>>) -> Response {
     }
 }
 
+/// `?exact=1`: the PNG bytes `mien still` writes, not the fast preview's.
+#[derive(Deserialize)]
+struct Exact {
+    #[serde(default)]
+    exact: u8,
+}
+
 /// The still for a pose; `X-Mien-Faps` carries its 31 values and
 /// `X-Mien-Held` the share the fold guard let through.
-async fn still(Shared(s): Shared<Arc<State>>, axum::Json(pose): axum::Json<PoseRequest>) -> Response {
+async fn still(
+    Shared(s): Shared<Arc<State>>,
+    Query(q): Query<Exact>,
+    axum::Json(pose): axum::Json<PoseRequest>,
+) -> Response {
     let r = blocking(move || {
         let faps = s.faps(&pose)?;
-        let (bytes, held) = s.still_png(&pose)?;
+        let (bytes, held) = s.still_png(&pose, q.exact == 1)?;
         Ok::<_, crate::Error>((faps, bytes, held))
     })
     .await;
@@ -236,10 +247,12 @@ async fn timeline(Shared(s): Shared<Arc<State>>) -> Response {
 #[derive(Deserialize)]
 struct FrameQuery {
     i: usize,
+    #[serde(default)]
+    exact: u8,
 }
 
 async fn frame(Shared(s): Shared<Arc<State>>, Query(q): Query<FrameQuery>) -> Response {
-    match blocking(move || s.frame_png(q.i)).await {
+    match blocking(move || s.frame_png(q.i, q.exact == 1)).await {
         Ok(Ok(bytes)) => png(bytes),
         Ok(Err(e)) => failed(e),
         Err(r) => r,

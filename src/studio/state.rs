@@ -220,13 +220,14 @@ impl State {
         pose.pose().faps(&self.profiles)
     }
 
-    /// The still for `pose`: exactly the PNG bytes `mien still` writes, and
-    /// the share of the pose the fold guard let through.
-    pub fn still_png(&self, pose: &PoseRequest) -> Result<(Vec<u8>, f32)> {
+    /// The still for `pose` and the share of the pose the fold guard let
+    /// through. `exact`: the PNG bytes `mien still` writes (Save PNG);
+    /// otherwise the same pixels, encoded for speed (the live preview).
+    pub fn still_png(&self, pose: &PoseRequest, exact: bool) -> Result<(Vec<u8>, f32)> {
         let faps = self.faps(pose)?;
         let subject = self.subject();
         let (img, limited) = commands::still(&subject, &self.profiles, &faps)?;
-        Ok((crate::encode::write::png_bytes(&img)?, limited.scale))
+        Ok((png_of(&img, exact)?, limited.scale))
     }
 
     /// What the page needs to draw itself.
@@ -370,8 +371,9 @@ impl State {
         Some((s.version, s.loaded.clone()))
     }
 
-    /// Frame `index` of the timeline, as PNG.
-    pub fn frame_png(&self, index: usize) -> Result<Vec<u8>> {
+    /// Frame `index` of the timeline, as PNG (`exact`: as `mien still`
+    /// encodes a picture).
+    pub fn frame_png(&self, index: usize, exact: bool) -> Result<Vec<u8>> {
         let loaded = match self.timeline() {
             Some((_, Ok(t))) => t,
             Some((_, Err(e))) => return Err(Error::bad(Place::new("the timeline", ""), e, "fix the file")),
@@ -391,7 +393,7 @@ impl State {
             )
         })?;
         let (img, _) = loaded.subject.render(&self.profiles.rig, faps);
-        crate::encode::write::png_bytes(&img)
+        png_of(&img, exact)
     }
 
     /// The export running or last finished.
@@ -519,6 +521,14 @@ impl State {
         let file = self.scratch.path().join(format!("expression-{id}.toml"));
         crate::encode::write::write_atomic(&file, text.as_bytes())?;
         Ok(file)
+    }
+}
+
+fn png_of(img: &image::RgbaImage, exact: bool) -> Result<Vec<u8>> {
+    if exact {
+        crate::encode::write::png_bytes(img)
+    } else {
+        crate::encode::write::png_fast_bytes(img)
     }
 }
 

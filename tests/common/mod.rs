@@ -360,9 +360,10 @@ impl StudioProcess {
 
     /// POST JSON to `path` (with the token).
     pub fn post(&self, path: &str, json: &str) -> (u16, Vec<u8>, String) {
+        let sep = if path.contains('?') { '&' } else { '?' };
         self.raw(
             &format!(
-                "POST {path}?token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\
+                "POST {path}{sep}token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nConnection: close\r\n\
                  Content-Type: application/json\r\nContent-Length: {}\r\n\r\n",
                 json.len()
             ),
@@ -386,9 +387,13 @@ fn unchunk(mut b: &[u8]) -> Vec<u8> {
 
 impl Drop for StudioProcess {
     fn drop(&mut self) {
+        if let Ok(Some(_)) = self.child.try_wait() {
+            return;
+        }
         let _ = Command::new("kill")
             .arg("-TERM")
             .arg(self.child.id().to_string())
+            .stderr(std::process::Stdio::null())
             .status();
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
         while std::time::Instant::now() < deadline {
@@ -516,4 +521,38 @@ pub fn decode_apng(bytes: &[u8]) -> (Vec<Shown>, u32, (u32, u32)) {
         }
     }
     (frames, actl.num_plays, (w, h))
+}
+
+/// Copies the folder `from` to `to`, recursively.
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+/// `mien still` of the sample face with `extra` options, written to
+/// `dir/name`; its bytes.
+pub fn sample_still(dir: &Path, name: &str, extra: &[&str]) -> Vec<u8> {
+    let out = dir.join(name);
+    let (face, lm) = (sample("sample.png"), sample("sample.json"));
+    let mut args = vec![
+        "still",
+        "--face",
+        &face,
+        "--landmarks",
+        &lm,
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = mien(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::read(out).unwrap()
 }

@@ -30,13 +30,16 @@ const studio = window.mienStudio = {
   lastBlob: null,    // the PNG on screen
   errors: 0,
   pose: null,
-  async previewBase64() {
-    const b = new Uint8Array(await studio.lastBlob.arrayBuffer());
-    let s = '';
-    for (let i = 0; i < b.length; i += 0x8000) s += String.fromCharCode.apply(null, b.subarray(i, i + 0x8000));
-    return btoa(s);
-  },
+  savedPng: null,    // the PNG "Save PNG" last downloaded
+  previewBase64() { return base64Of(studio.lastBlob); },
+  savedBase64() { return base64Of(studio.savedPng); },
 };
+async function base64Of(blob) {
+  const b = new Uint8Array(await blob.arrayBuffer());
+  let s = '';
+  for (let i = 0; i < b.length; i += 0x8000) s += String.fromCharCode.apply(null, b.subarray(i, i + 0x8000));
+  return btoa(s);
+}
 
 let info = null;
 const pose = studio.pose = { profile: 'neutral', viseme: null, amount: 1, set: {} };
@@ -230,8 +233,19 @@ async function saveProfile(overwrite) {
   }
 }
 function buildSave() {
-  $('save-png').addEventListener('click', () => {
-    if (studio.lastBlob) download(`${mode === 'timeline' ? 'frame' : poseName()}.png`, studio.lastBlob);
+  // The preview is encoded for speed; the saved file is `mien still`'s own
+  // bytes for the same pose (or frame), asked for anew.
+  $('save-png').addEventListener('click', async () => {
+    const name = `${mode === 'timeline' ? `frame-${$('scrub').value}` : poseName()}.png`;
+    try {
+      const r = mode === 'timeline'
+        ? await fetch(api(`/api/frame?i=${$('scrub').value}&exact=1`))
+        : await fetch(api('/api/still?exact=1'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(poseBody()) });
+      if (!r.ok) throw new Error(await failure(r));
+      studio.savedPng = await r.blob();
+      download(name, studio.savedPng);
+      status('save-status', `downloaded ${name}`);
+    } catch (e) { status('save-status', String(e.message || e), true); }
   });
   $('save-profile').addEventListener('click', () => saveProfile(false));
   if (info.save_profiles) $('save-profile').title = `also writes ${info.save_profiles}/expressions/NAME.toml`;
