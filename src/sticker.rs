@@ -406,13 +406,20 @@ pub fn expression_timeline(face: &Path, landmarks: &Path, expression: &str) -> S
     } else {
         landmarks.to_string_lossy().into_owned()
     };
+    let head = format!("face = {:?}\nlandmarks = {lm:?}\n", face.to_string_lossy());
+    loop_timeline(&head, &format!("expression = {expression:?}"))
+}
+
+/// A sticker's 2 s loop as timeline text: `head` (its face and points),
+/// then neutral, into the pose that `held` writes (a key's lines after
+/// `at`), held for a second, and back to neutral.
+pub fn loop_timeline(head: &str, held: &str) -> String {
     format!(
-        "face = {face:?}\nlandmarks = {lm:?}\nfps = 25\nduration = 2.0\nloop = true\n\
+        "{head}fps = 25\nduration = 2.0\nloop = true\n\
          [[keys]]\nat = 0.0\nexpression = \"neutral\"\n\
-         [[keys]]\nat = 0.45\nexpression = {expression:?}\nease = \"cubic-in-out\"\n\
-         [[keys]]\nat = 1.45\nexpression = {expression:?}\n\
-         [[keys]]\nat = 1.9\nexpression = \"neutral\"\nease = \"cubic-in-out\"\n",
-        face = face.to_string_lossy()
+         [[keys]]\nat = 0.45\n{held}\nease = \"cubic-in-out\"\n\
+         [[keys]]\nat = 1.45\n{held}\n\
+         [[keys]]\nat = 1.9\nexpression = \"neutral\"\nease = \"cubic-in-out\"\n"
     )
 }
 

@@ -509,15 +509,13 @@ impl State {
         crate::encode::write::write_atomic(&points, self.points_json(&subject).as_bytes())?;
         let set: Vec<String> = faps.non_neutral().map(|(f, v)| format!("{} = {v}", f.name())).collect();
         let set = format!("{{ {} }}", set.join(", "));
-        let text = format!(
-            "face = {face:?}\nlandmarks = {points:?}\nmirrored = {mirrored}\nfps = 25\nduration = 2.0\nloop = true\n\
-             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n\
-             [[keys]]\nat = 0.45\nexpression = \"neutral\"\nset = {set}\nease = \"cubic-in-out\"\n\
-             [[keys]]\nat = 1.45\nexpression = \"neutral\"\nset = {set}\n\
-             [[keys]]\nat = 1.9\nexpression = \"neutral\"\nease = \"cubic-in-out\"\n",
+        let head = format!(
+            "face = {face:?}\nlandmarks = {points:?}\nmirrored = {mirrored}\n",
             face = std::path::absolute(&self.face_file).unwrap_or_else(|_| self.face_file.clone()),
             mirrored = self.mirrored,
         );
+        // The pack's loop, into this pose (neutral with its FAPs set).
+        let text = crate::sticker::loop_timeline(&head, &format!("expression = \"neutral\"\nset = {set}"));
         let file = self.scratch.path().join(format!("expression-{id}.toml"));
         crate::encode::write::write_atomic(&file, text.as_bytes())?;
         Ok(file)
