@@ -56,6 +56,8 @@ pub enum Format {
     Apng,
     /// Animated WebP, lossless or lossy.
     Webp,
+    /// WebM VP9, with alpha as a second stream.
+    Webm,
     /// A folder of `frame_0001.png` …
     PngSequence,
 }
@@ -71,6 +73,7 @@ impl Format {
             "gif" => Some(Format::Gif),
             "png" | "apng" => Some(Format::Apng),
             "webp" => Some(Format::Webp),
+            "webm" => Some(Format::Webm),
             _ => None,
         }
     }

@@ -302,6 +302,7 @@ pub fn render_preset(
     let wanted = match preset.format.as_str() {
         "apng" => crate::clip::Format::Apng,
         "gif" => crate::clip::Format::Gif,
+        "webm" => crate::clip::Format::Webm,
         _ => crate::clip::Format::Webp,
     };
     if tl.format() != wanted {

@@ -99,7 +99,7 @@
 //! on a signal (`cancel`). Folders group a stage's files so that adding to a
 //! stage (a landmark finder in `face/`, an encoder in `encode/`) touches one
 //! folder.
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 
 pub mod bench;
 pub mod cancel;

@@ -180,7 +180,8 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
             Box::new(GifSink::for_clip(&tl.output, &clip, &samples, subject.image())?)
         }
         Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
-        Format::Webp => Box::new(crate::encode::webp::WebpSink::create(&tl.output, &clip)?),
+        Format::Webp => Box::new(crate::encode::webp::sink(&tl.output, &clip)?),
+        Format::Webm => Box::new(crate::encode::webm::sink(&tl.output, &clip)?),
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
     };
     let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);

@@ -84,18 +84,15 @@ impl Preset {
     pub fn check_supported(&self) -> Result<()> {
         match self.format.as_str() {
             "webp" | "apng" | "gif" => Ok(()),
-            "webm" => Err(Error::Unsupported {
-                place: Place::new(format!("--preset {}", self.name), ""),
-                what: "mien does not write WebM (VP9) yet".into(),
-                hint: format!(
-                    "render a .webp or .gif at --size {} and convert it; --preset whatsapp fits a WebP",
-                    self.side()
-                ),
-            }),
+            "webm" if crate::encode::webm::SUPPORTED => Ok(()),
+            "webm" => Err(crate::encode::webm::unsupported(Place::new(
+                format!("--preset {}", self.name),
+                "",
+            ))),
             other => Err(Error::Unsupported {
                 place: Place::new(format!("--preset {}", self.name), ""),
                 what: format!("mien does not write {other} stickers"),
-                hint: "a preset's format is webp, apng or gif (profiles/presets.toml)".into(),
+                hint: "a preset's format is webp, webm, apng or gif (profiles/presets.toml)".into(),
             }),
         }
     }
@@ -138,7 +135,7 @@ impl Preset {
 pub enum Setting {
     /// Exact (WebP lossless, APNG RGBA).
     Lossless,
-    /// WebP lossy quality 0–100.
+    /// WebP lossy quality 0–100, or WebM's (VP9 crf = 63 − 0.63 × quality).
     Quality(u8),
     /// APNG or GIF with a clip palette of this many colours.
     Colours(u16),
@@ -180,17 +177,16 @@ const PALETTE_FLOOR: u16 = 32;
 /// GIF through a private temporary, as its encoder writes files).
 fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], setting: Setting) -> Result<Vec<u8>> {
     crate::cancel::check()?;
+    let lossy = ClipInfo {
+        quality: match setting {
+            Setting::Quality(q) => Some(f32::from(q)),
+            _ => None,
+        },
+        ..clip.clone()
+    };
     match (format, setting) {
-        ("webp", s) => {
-            let c = ClipInfo {
-                quality: match s {
-                    Setting::Quality(q) => Some(f32::from(q)),
-                    _ => None,
-                },
-                ..clip.clone()
-            };
-            Ok(crate::encode::webp::encode_frames(target, &c, frames)?.0)
-        }
+        ("webm", _) => crate::encode::webm::encode_frames(target, &lossy, frames),
+        ("webp", _) => Ok(crate::encode::webp::encode_frames(target, &lossy, frames)?.0),
         ("apng", Setting::Colours(n)) => {
             crate::encode::apng::encode_fitted(target, clip, frames, crate::encode::apng::Level::Palette(n))
         }
@@ -251,6 +247,9 @@ fn best_setting(
         tried.push((fps, s, bytes.len()));
         Ok(Some(bytes))
     };
+    if format == "webm" {
+        return crf_search(target, clip, frames, budget, lowest, tried);
+    }
     let fits = |b: &Option<Vec<u8>>| b.as_ref().is_some_and(|b| b.len() as u64 <= budget);
     // Best first.
     let ladder: Vec<Setting> = match format {
@@ -264,7 +263,7 @@ fn best_setting(
             .map(|&n| Setting::Colours(n))
             .collect(),
     };
-    if format != "gif" {
+    if format == "webp" || format == "apng" {
         let lossless = attempt(Setting::Lossless)?;
         if fits(&lossless) {
             return Ok(lossless.map(|b| (b, Setting::Lossless)));
@@ -295,6 +294,120 @@ fn best_setting(
         }
     }
     Ok(best)
+}
+
+/// WebM's fit: the lowest VP9 crf (best quality) within `budget`. A file's
+/// size falls about exponentially with crf, so each round predicts the
+/// crf that meets the budget from the sizes known so far (a line through
+/// log size; sizes from higher frame rates scaled by frame count help the
+/// first guess) and encodes it and its better neighbour side by side on
+/// two threads, until the best fitting crf is pinned: a fit crf c whose
+/// c − 1 is over the budget, or crf 0. 2–3 rounds, where a binary search
+/// over 64 levels takes 6 encodings one after another.
+fn crf_search(
+    target: &Path,
+    clip: &ClipInfo,
+    frames: &[RgbaImage],
+    budget: u64,
+    lowest: bool,
+    tried: &mut Vec<(f64, Setting, usize)>,
+) -> Result<Option<(Vec<u8>, Setting)>> {
+    use crate::encode::webm::{crf_of, quality_of};
+    let fps = clip.fps.get();
+    let worst: i32 = if lowest {
+        63
+    } else {
+        crf_of(f32::from(QUALITY_FLOOR)) as i32
+    };
+    let setting = |c: i32| Setting::Quality(quality_of(c as u8));
+    // Known sizes at this frame rate: crf → bytes; the best fit so far.
+    let mut sizes: std::collections::BTreeMap<i32, usize> = Default::default();
+    let mut best: Option<(i32, Vec<u8>)> = None;
+    // (over, fit): the answer is in over+1 ..= fit.
+    let (mut over, mut fit) = (-1i32, worst + 1);
+    let target_bytes = budget as f64 * 0.97;
+    for _round in 0..6 {
+        if fit == over + 1 {
+            break;
+        }
+        // log size is close to a line in log(crf + 1) (a power law,
+        // exponent about −0.9): predict from the known points at this
+        // rate that bracket the budget, else the nearest two, else those
+        // from higher rates scaled by frame count.
+        let x = |c: f64| (c + 1.0).ln();
+        let mut points: Vec<(f64, f64)> = sizes.iter().map(|(&c, &b)| (x(c as f64), (b as f64).ln())).collect();
+        if points.is_empty() {
+            points = tried
+                .iter()
+                .filter(|(f, _, _)| *f > fps)
+                .filter_map(|(f, s, b)| match s {
+                    Setting::Quality(q) => Some((x(crf_of(f32::from(*q)) as f64), (*b as f64 * fps / f).ln())),
+                    _ => None,
+                })
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            points.dedup_by(|a, b| a.0 == b.0);
+        }
+        let goal = target_bytes.ln();
+        let round: Vec<i32> = if points.is_empty() {
+            // First round: two probes well apart.
+            vec![8.min(worst), 24.min(worst)]
+        } else {
+            let guess = match points.len() {
+                1 => points[0].0 + (points[0].1 - goal) / 0.9,
+                _ => {
+                    let i = points
+                        .iter()
+                        .position(|p| p.1 <= goal)
+                        .unwrap_or(points.len() - 1)
+                        .max(1);
+                    let (a, b) = (points[i - 1], points[i]);
+                    let slope = ((b.1 - a.1) / (b.0 - a.0)).min(-0.05);
+                    a.0 + (goal - a.1) / slope
+                }
+            };
+            let c = ((guess.exp() - 1.0).ceil().clamp(-1.0, 64.0) as i32).clamp(over + 1, fit.min(worst));
+            // The predicted crf and its better neighbour: if the one fits
+            // and the other is over, that is the answer.
+            [c, c - 1, c + 1]
+                .into_iter()
+                .filter(|&x| x > over && x < fit && x <= worst && !sizes.contains_key(&x))
+                .take(2)
+                .collect()
+        };
+        if round.is_empty() {
+            // Everything between is known (cannot happen, but end cleanly).
+            break;
+        }
+        let encoded: Vec<Result<Vec<u8>>> = round
+            .par_iter()
+            .map(|&x| {
+                let c = ClipInfo {
+                    quality: Some(f32::from(quality_of(x as u8))),
+                    ..clip.clone()
+                };
+                crate::encode::webm::encode_frames(target, &c, frames)
+            })
+            .collect();
+        for (&x, bytes) in round.iter().zip(encoded) {
+            let bytes = bytes?;
+            tried.push((fps, setting(x), bytes.len()));
+            sizes.insert(x, bytes.len());
+            if bytes.len() as u64 <= budget {
+                if x < fit {
+                    fit = x;
+                    best = Some((x, bytes));
+                }
+            } else {
+                over = over.max(x);
+            }
+        }
+        if over >= worst {
+            // Even the worst allowed is over: this frame rate is out.
+            return Ok(None);
+        }
+    }
+    Ok(best.map(|(c, b)| (b, setting(c))))
 }
 
 /// Renders `tl` (already at the preset's size) at each frame rate the

@@ -122,7 +122,8 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
         &out,
         &["10 s", "duration"],
     );
-    // A format mien cannot fit yet, and an unknown preset.
+    // Telegram's 3 s (hello is 3.1 s), and an unknown preset.
+    let webm = dir.path().join("x.webm");
     fails(
         &[
             "render",
@@ -130,10 +131,10 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
             "--preset",
             "telegram",
             "-o",
-            out.to_str().unwrap(),
+            webm.to_str().unwrap(),
         ],
-        &out,
-        &["WebM"],
+        &webm,
+        &["telegram preset allows 3 s", "duration"],
     );
     fails(
         &[
@@ -332,6 +333,7 @@ fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
                 })
                 .collect()
         }
+        "webm" => check_webm(name, &bytes, fps, preset.side(), timeline),
         f => panic!("{f}"),
     };
     // The whole clip's length, to the GIF's centisecond.
@@ -372,6 +374,116 @@ fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
         sum += common::psnr(&want, got).min(60.0);
     }
     (said, sum / files.len() as f64)
+}
+
+/// A WebM read by a demuxer that is not mien's: one VP9 video track, no
+/// audio, the canvas, AlphaMode 1 exactly when the face has transparency,
+/// every frame starting on the frame-rate grid (round(i × 1000 / fps) ms)
+/// and the clip 3 s long. Then decoded (libvpx, colour and alpha).
+fn check_webm(name: &str, bytes: &[u8], fps: f64, side: u32, timeline: &Path) -> Vec<common::Shown> {
+    use matroska_demuxer::{Frame, MatroskaFile, TrackType};
+    assert_eq!(&bytes[..4], b"\x1a\x45\xdf\xa3", "{name}: an EBML file");
+    let mut mkv = MatroskaFile::open(std::io::Cursor::new(bytes)).unwrap();
+    assert_eq!(mkv.ebml_header().doc_type(), "webm", "{name}");
+    let tracks = mkv.tracks().to_vec();
+    assert_eq!(tracks.len(), 1, "{name}: one track");
+    assert_eq!(tracks[0].track_type(), TrackType::Video, "{name}: no audio");
+    assert_eq!(tracks[0].codec_id(), "V_VP9", "{name}");
+    let video = tracks[0].video().unwrap();
+    assert_eq!(
+        (video.pixel_width().get(), video.pixel_height().get()),
+        (side as u64, side as u64),
+        "{name}"
+    );
+    let toml = std::fs::read_to_string(timeline).unwrap();
+    let face = if toml.contains("sample.png") {
+        "sample.png"
+    } else {
+        "astronaut.jpg"
+    };
+    let transparent = face == "sample.png";
+    assert_eq!(video.alpha_mode() == Some(1), transparent, "{name} on {face}: alpha");
+    let scale = mkv.info().timestamp_scale().get();
+    assert_eq!(scale, 1_000_000, "{name}: ms timestamps");
+    let length = mkv.info().duration().unwrap();
+    assert!((length - 3000.0).abs() < 1e-6, "{name}: {length} ms");
+    let mut starts = Vec::new();
+    let mut frame = Frame::default();
+    while mkv.next_frame(&mut frame).unwrap() {
+        starts.push(frame.timestamp);
+    }
+    let grid: Vec<u64> = (0..(3.0 * fps).round() as usize)
+        .map(|i| (i as f64 * 1000.0 / fps).round() as u64)
+        .collect();
+    assert!(
+        starts.iter().all(|s| grid.contains(s)),
+        "{name}: {starts:?} off the grid"
+    );
+    assert!(
+        starts.windows(2).all(|w| w[0] < w[1]) && starts[0] == 0,
+        "{name}: {starts:?}"
+    );
+    let decoded = mien::encode::webm::decode(bytes).unwrap();
+    assert_eq!(decoded.len(), starts.len(), "{name}");
+    decoded
+        .into_iter()
+        .zip(&starts)
+        .map(|(d, &s)| {
+            assert_eq!(d.start_ms, s);
+            assert_eq!(d.image.dimensions(), (side, side));
+            (d.start_ms as i64, d.end_ms as i64, d.image)
+        })
+        .collect()
+}
+
+#[cfg(feature = "webm")]
+#[test]
+fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cartoon = three_seconds(
+        dir.path(),
+        "cartoon",
+        &root().join("faces/sample.png"),
+        &root().join("faces/sample.json"),
+    );
+    let photo = three_seconds(
+        dir.path(),
+        "photo",
+        &root().join("tests/photos/astronaut.jpg"),
+        &root().join("tests/photos/astronaut.pts"),
+    );
+    let mut report = Vec::new();
+    for (clip, name, floor) in [
+        (&cartoon, "telegram", 38.0),
+        (&photo, "telegram", 35.0),
+        (&cartoon, "telegram-emoji", 38.0),
+    ] {
+        let (said, db) = check_preset(name, clip, dir.path());
+        report.push(format!("{name:<14} {db:5.1} dB  {}", said.lines().next().unwrap()));
+        assert!(
+            db >= floor,
+            "{name} on {clip:?}: mean PSNR {db:.1} dB < {floor}: {said}"
+        );
+        if clip == &cartoon {
+            // The decoded alpha follows the lossless render's.
+            let side = mien::sticker::preset(name).unwrap().side();
+            let bytes = std::fs::read(dir.path().join(format!("{name}.webm"))).unwrap();
+            let first = &mien::encode::webm::decode(&bytes).unwrap()[0].image;
+            let want = image::open(dir.path().join(format!("{name}-frames/frame_0001.png")))
+                .unwrap()
+                .to_rgba8();
+            assert_eq!(first.dimensions(), (side, side));
+            let off: f64 = first
+                .pixels()
+                .zip(want.pixels())
+                .map(|(a, b)| (a[3] as f64 - b[3] as f64).abs())
+                .sum::<f64>()
+                / (side * side) as f64;
+            assert!(off < 1.5, "{name}: alpha off by {off:.2} on average");
+            assert!(first.pixels().any(|p| p[3] == 0) && first.pixels().any(|p| p[3] == 255));
+        }
+    }
+    eprintln!("{}", report.join("\n"));
 }
 
 #[test]

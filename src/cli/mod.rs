@@ -164,7 +164,7 @@ pub struct RenderArgs {
     /// Open the jaw by the loudness of a WAV recording (lip-flap).
     #[arg(long, value_name = "WAV")]
     pub audio: Option<PathBuf>,
-    /// Lossy quality 0–100 for a .webp output (default: lossless).
+    /// Lossy quality 0–100 for a .webp (default: lossless) or .webm output (default: 75, VP9 crf 16).
     #[arg(long, value_name = "Q", allow_negative_numbers = true)]
     pub quality: Option<f32>,
     /// Fit a messenger's limits (profiles/presets.toml): its format and

@@ -1,5 +1,5 @@
 //! Encoders behind one [`FrameSink`] trait: animated GIF, APNG, animated
-//! WebP and a folder of PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
+//! WebP, WebM VP9 and a folder of PNG frames, chosen by the output's name (docs/timeline.md). Each writes to a
 //! temporary beside the target ([`crate::encode::write::Output`]) and moves it into
 //! place only when the whole clip is written, so a failed or stopped run
 //! leaves what was there.
@@ -7,6 +7,8 @@
 pub mod apng;
 pub mod gif;
 pub mod png_seq;
+pub mod threaded;
+pub mod webm;
 pub mod webp;
 pub mod write;
 
@@ -46,8 +48,8 @@ pub struct ClipInfo {
     pub frames: usize,
     pub fps: Fps,
     pub repeat: Repeat,
-    /// Lossy quality 0–100 for the formats that have one (WebP); None is
-    /// lossless.
+    /// Lossy quality 0–100 for the formats that have one (WebP, WebM);
+    /// None is lossless (WebP) or the default (WebM).
     pub quality: Option<f32>,
 }
 

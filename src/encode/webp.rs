@@ -8,30 +8,10 @@
 use image::RgbaImage;
 use webp_animation::{AnimParams, Encoder, EncoderOptions, EncodingConfig, EncodingType};
 
-use super::{ClipInfo, Finished, FrameSink};
+use super::ClipInfo;
+use super::threaded::{Encoded, ThreadedSink};
 use crate::clip::{Fps, Repeat};
-use crate::encode::write as output;
 use crate::error::{Error, Place, Result};
-
-/// The encoder runs on a thread of its own (libwebp's encoder may not move
-/// between threads), fed through a bounded channel, so warping the next
-/// frames overlaps with encoding these and memory stays bounded.
-pub struct WebpSink {
-    target: std::path::PathBuf,
-    out: Option<output::Output>,
-    frames: Option<std::sync::mpsc::SyncSender<RgbaImage>>,
-    worker: Option<std::thread::JoinHandle<Result<Encoded>>>,
-}
-
-/// What the encoder thread made.
-struct Encoded {
-    data: Vec<u8>,
-    pushed: usize,
-    stored: usize,
-}
-
-/// Frames in flight between the renderer and the encoder thread.
-const IN_FLIGHT: usize = 8;
 
 fn webp_err(file: &std::path::Path, e: webp_animation::Error) -> Error {
     Error::Encode {
@@ -125,70 +105,9 @@ pub fn encode_frames(target: &std::path::Path, clip: &ClipInfo, frames: &[RgbaIm
     Ok((e.data, e.stored))
 }
 
-impl WebpSink {
-    pub fn create(target: &std::path::Path, clip: &ClipInfo) -> Result<WebpSink> {
-        let options = options_for(target, clip)?;
-        let out = output::Output::create(target)?;
-        let (tx, rx) = std::sync::mpsc::sync_channel(IN_FLIGHT);
-        let (t, size, fps) = (target.to_path_buf(), (clip.width, clip.height), clip.fps);
-        let worker = std::thread::Builder::new()
-            .name("mien-webp".into())
-            .spawn(move || encode(&t, size, options, fps, rx))
-            .map_err(|e| Error::io(target, "cannot start the WebP encoder", e))?;
-        Ok(WebpSink {
-            target: target.into(),
-            out: Some(out),
-            frames: Some(tx),
-            worker: Some(worker),
-        })
-    }
-
-    /// The encoder thread's result (it ended early only on an error).
-    fn join(&mut self) -> Result<Encoded> {
-        drop(self.frames.take());
-        let worker = self.worker.take().expect("joined once");
-        worker
-            .join()
-            .unwrap_or_else(|_| Err(Error::Internal("the WebP encoder thread panicked".into())))
-    }
-}
-
-impl FrameSink for WebpSink {
-    fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
-        for f in frames {
-            let sent = self.frames.as_ref().expect("push after finish").send(f);
-            if sent.is_err() {
-                // The encoder stopped: its error says why.
-                return self.join().map(|_| ());
-            }
-        }
-        Ok(())
-    }
-
-    fn finish(mut self: Box<Self>) -> Result<Finished> {
-        let encoded = self.join()?;
-        let out = self.out.take().expect("finish once");
-        {
-            use std::io::Write;
-            let mut w = out.writer()?;
-            w.write_all(&encoded.data).map_err(|e| Error::write(&self.target, e))?;
-        }
-        let bytes = out.commit()?;
-        let merged = encoded.pushed - encoded.stored;
-        Ok(Finished {
-            bytes,
-            note: (merged > 0)
-                .then(|| format!("{merged} frames equal to the one before shown longer, not stored again")),
-        })
-    }
-}
-
-impl Drop for WebpSink {
-    fn drop(&mut self) {
-        // Unfinished (an error or a stop): end the encoder thread; `out`
-        // removes its temporary.
-        if self.worker.is_some() {
-            let _ = self.join();
-        }
-    }
+/// A WebP file, encoded on a thread of its own as the frames arrive.
+pub fn sink(target: &std::path::Path, clip: &ClipInfo) -> Result<ThreadedSink> {
+    let options = options_for(target, clip)?;
+    let (t, size, fps) = (target.to_path_buf(), (clip.width, clip.height), clip.fps);
+    ThreadedSink::create(target, "WebP", move |rx| encode(&t, size, options, fps, rx))
 }

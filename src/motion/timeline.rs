@@ -431,12 +431,12 @@ fn resolve_quality(raw: &RawTimeline, file: &Path, ov: &Overrides, format: Forma
     } else {
         "key `quality`"
     };
-    if format != Format::Webp {
+    if format != Format::Webp && format != Format::Webm {
         return Err(Error::bad_at(
             file,
             at,
-            "only a .webp output has a lossy quality (GIF, APNG and PNG frames are lossless or palette-based)",
-            "drop it, or render to a .webp",
+            "only a .webp or .webm output has a lossy quality (GIF, APNG and PNG frames are lossless or palette-based)",
+            "drop it, or render to a .webp or .webm",
         ));
     }
     if !(0.0..=100.0).contains(&q) {

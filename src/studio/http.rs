@@ -307,6 +307,7 @@ async fn export_file(Shared(s): Shared<Arc<State>>) -> Response {
                 Some("gif") => "image/gif",
                 Some("apng") | Some("png") => "image/apng",
                 Some("webp") => "image/webp",
+                Some("webm") => "video/webm",
                 _ => "application/octet-stream",
             };
             let disposition = format!("attachment; filename=\"{name}\"");

@@ -432,11 +432,11 @@ impl State {
         };
         let ext = match (&preset, req.format.as_str()) {
             (Some(p), _) => p.extension().to_string(),
-            (None, f @ ("gif" | "apng" | "webp")) => f.to_string(),
+            (None, f @ ("gif" | "apng" | "webp" | "webm")) => f.to_string(),
             (None, other) => {
                 return Err(Error::bad(
                     Place::new("export format", other),
-                    "the studio exports gif, apng or webp",
+                    "the studio exports gif, apng, webp or webm",
                     "",
                 ));
             }

@@ -438,7 +438,7 @@ function buildExport() {
   if (info.timeline) src.append(el('option', { value: 'timeline', text: 'the timeline' }));
   src.append(el('option', { value: 'pose', text: 'a loop into this expression' }));
   const fmt = $('export-format');
-  for (const f of ['gif', 'apng', 'webp']) fmt.append(el('option', { value: f, text: f.toUpperCase() }));
+  for (const f of ['gif', 'apng', 'webp', 'webm']) fmt.append(el('option', { value: f, text: f.toUpperCase() }));
   for (const p of info.presets) fmt.append(el('option', { value: `preset:${p}`, text: `${p} sticker` }));
   $('export-go').addEventListener('click', async () => {
     const f = fmt.value;
