@@ -328,6 +328,20 @@ pub fn render_preset(
     Ok(Some(fitted))
 }
 
+/// What `--fit-duration` did, for the summary (empty if nothing).
+pub fn fitted_note(tl: &Timeline) -> String {
+    use crate::motion::timeline::FitDuration;
+    match tl.fitted_from() {
+        Some((from, FitDuration::Speed)) => format!(
+            " (played {:.2}× as fast: {from:.2} s in {:.2} s)",
+            from / tl.duration(),
+            tl.duration()
+        ),
+        Some((from, FitDuration::Cut)) => format!(" (cut at {:.2} s of {from:.2} s)", tl.duration()),
+        None => String::new(),
+    }
+}
+
 /// The line that ends a preset render.
 pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Option<&crate::sticker::Fitted>) -> String {
     let Some(f) = fitted else {
@@ -339,9 +353,10 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
         );
     };
     format!(
-        "wrote {} for {}: {}, {} fps, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
+        "wrote {} for {}{}: {}, {} fps, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
         tl.output().display(),
         preset.name,
+        fitted_note(tl),
         f.setting,
         f.fps,
         f.side,
@@ -364,6 +379,9 @@ pub struct PackJob {
     pub expressions: Vec<String>,
     pub timelines: Option<PathBuf>,
     pub out: PathBuf,
+    /// A timeline longer than the preset allows: sped up or cut (None:
+    /// refused).
+    pub fit_duration: Option<crate::motion::timeline::FitDuration>,
 }
 
 /// A sticker of the pack to make: its name, its timeline's text (or file)
@@ -483,6 +501,7 @@ pub fn pack(
                 &landmark_bytes,
                 item.text.as_bytes(),
                 preset_text.as_bytes(),
+                format!("{:?}", job.fit_duration).as_bytes(),
             ]);
             let probe = PackEntry {
                 file: file.clone(),
@@ -501,6 +520,7 @@ pub fn pack(
                 output: Some(target.to_string_lossy().into_owned()),
                 size: Some(preset.side()),
                 fps,
+                fit_duration: preset.seconds_max.zip(job.fit_duration),
                 limits: *limits,
                 ..Default::default()
             };

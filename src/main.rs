@@ -167,6 +167,7 @@ fn run(cli: Cli) -> Result<()> {
                 expressions,
                 timelines: a.timelines,
                 out: a.output.clone(),
+                fit_duration: a.fit_duration.map(Into::into),
             };
             let t = std::time::Instant::now();
             let m = commands::pack(&job, &profiles, &limits, &mut |line| say!("  {line}"))?;
@@ -300,6 +301,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
             lipsync: a.lipsync.clone(),
             audio: a.audio.clone(),
             quality: None,
+            fit_duration: preset.seconds_max.zip(a.fit_duration.map(Into::into)),
             limits,
         };
         let load = |fps: Option<f64>| mien::motion::timeline::load(&a.timeline, &profiles, &overrides(fps));
@@ -317,6 +319,7 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
         lipsync: a.lipsync,
         audio: a.audio,
         quality: a.quality,
+        fit_duration: None,
         limits,
     };
     let tl = mien::motion::timeline::load(&a.timeline, &profiles, &overrides)?;

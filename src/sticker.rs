@@ -107,7 +107,10 @@ impl Preset {
                     tl.duration(),
                     self.name
                 ),
-                format!("shorten the timeline (e.g. `duration = {max}`)"),
+                format!(
+                    "shorten the timeline (e.g. `duration = {max}`), or let mien play it faster or cut it: \
+                     --fit-duration speed|cut"
+                ),
             )),
             _ => Ok(()),
         }
@@ -350,8 +353,9 @@ fn crf_search(
         }
         let goal = target_bytes.ln();
         let round: Vec<i32> = if points.is_empty() {
-            // First round: two probes well apart.
-            vec![8.min(worst), 24.min(worst)]
+            // First round: crf 0 (a short cartoon often fits at once)
+            // and one well apart.
+            vec![0, 12.min(worst)]
         } else {
             let guess = match points.len() {
                 1 => points[0].0 + (points[0].1 - goal) / 0.9,

@@ -105,6 +105,48 @@ fn whatsapp_fits_a_cartoon_and_a_photo() {
 }
 
 #[test]
+fn fit_duration_plays_a_long_clip_faster_or_cuts_it_to_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let emoticons = root().join("timelines/emoticons.toml");
+    let mut frames = Vec::new();
+    for (how, said) in [
+        ("speed", "(played 2.41× as fast: 12.05 s in 5.00 s)"),
+        ("cut", "(cut at 5.00 s of 12.05 s)"),
+    ] {
+        let out = dir.path().join(format!("{how}.gif"));
+        let o = mien(&[
+            "render",
+            emoticons.to_str().unwrap(),
+            "--preset",
+            "discord-emoji",
+            "--fit-duration",
+            how,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let line = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(line.contains(said), "{line}");
+        let (f, delays, _) = common::decode_gif(&out);
+        let total: u32 = delays.iter().map(|&d| d as u32 * 10).sum();
+        assert_eq!(total, 5000, "{how}");
+        frames.push(f);
+    }
+    // Both start on the same pose (each GIF has its own palette: close,
+    // not equal); the sped-up clip ends on the last of the whole timeline
+    // (neutral, as it began), the cut one mid-way.
+    let (fast, cut) = (&frames[0], &frames[1]);
+    let db = |a: &image::RgbaImage, b: &image::RgbaImage| common::psnr(a, b);
+    assert!(db(&fast[0], &cut[0]) > 30.0, "{:.1} dB", db(&fast[0], &cut[0]));
+    let (fast_end, cut_end) = (db(fast.last().unwrap(), &fast[0]), db(cut.last().unwrap(), &cut[0]));
+    eprintln!("last frame against the first: sped up {fast_end:.1} dB, cut {cut_end:.1} dB");
+    assert!(
+        fast_end > 30.0 && cut_end < fast_end - 5.0,
+        "{fast_end:.1} dB, {cut_end:.1} dB"
+    );
+}
+
+#[test]
 fn what_cannot_fit_is_refused_and_nothing_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.webp");

@@ -64,6 +64,47 @@ fn frame_counts_and_gif_delays_keep_exact_time() {
 }
 
 #[test]
+fn fit_duration_plays_a_long_clip_faster_or_ends_it_and_leaves_a_short_one() {
+    use mien::motion::timeline::FitDuration;
+    let text = format!(
+        "{HEAD}fps = 25\nduration = 4.0\n[[keys]]\nat = 0\nexpression = \"neutral\"\n\
+         [[keys]]\nat = 3.9\nexpression = \"laugh\"\n"
+    );
+    let with = |fit: Option<(f64, FitDuration)>| {
+        timeline::parse(
+            &text,
+            &root().join("timelines/test.toml"),
+            &common::profiles(),
+            &Overrides {
+                fit_duration: fit,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let plain = with(None);
+    let fast = with(Some((3.0, FitDuration::Speed)));
+    let cut = with(Some((3.0, FitDuration::Cut)));
+    let roomy = with(Some((5.0, FitDuration::Speed)));
+    for t in [&fast, &cut] {
+        assert_eq!((t.duration(), t.frame_count()), (3.0, 75));
+    }
+    assert_eq!(plain.frame_count(), 100);
+    assert_eq!(fast.fitted_from(), Some((4.0, FitDuration::Speed)));
+    assert_eq!(cut.fitted_from(), Some((4.0, FitDuration::Cut)));
+    assert_eq!(roomy.fitted_from(), None);
+    // Sped up: the whole clip, 4/3 as fast; the laugh key is reached.
+    // Cut: the same times as the plain clip, up to 3 s.
+    for i in 0..75 {
+        assert!((fast.frame_time(i) - i as f64 / 25.0 * 4.0 / 3.0).abs() < 1e-9);
+        assert_eq!(cut.frame_time(i), plain.frame_time(i));
+        assert_eq!(roomy.frame_time(i), plain.frame_time(i));
+    }
+    let (seq_fast, seq_plain) = (Sequence::new(&fast), Sequence::new(&plain));
+    assert_eq!(seq_fast.at(fast.frame_time(74)), seq_plain.at(plain.frame_time(98)));
+}
+
+#[test]
 fn default_duration_and_output() {
     let tl = parse(&format!(
         "{HEAD}[[keys]]\nat = 0\nexpression = \"smile\"\n[[keys]]\nat = 1.0\nexpression = \"laugh\"\n[[visemes]]\nat = 1.2\nviseme = \"oh\"\nduration = 0.3\n"

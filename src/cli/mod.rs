@@ -172,6 +172,10 @@ pub struct RenderArgs {
     /// within its byte budget. e.g. whatsapp.
     #[arg(long, value_name = "NAME", conflicts_with_all = ["size", "quality"])]
     pub preset: Option<String>,
+    /// A clip longer than the preset allows: play it faster (speed) or end
+    /// it at the limit (cut). Without it, such a clip is refused.
+    #[arg(long, value_name = "HOW", requires = "preset")]
+    pub fit_duration: Option<FitDurationArg>,
     /// Check the timeline and its face, render nothing.
     #[arg(long)]
     pub check: bool,
@@ -277,6 +281,26 @@ pub struct PackArgs {
     /// Read profiles from this folder instead of the built-in ones.
     #[arg(long, value_name = "DIR")]
     pub profiles: Option<PathBuf>,
+    /// A timeline longer than the preset allows: play it faster (speed)
+    /// or end it at the limit (cut). Without it, such a timeline is refused.
+    #[arg(long, value_name = "HOW")]
+    pub fit_duration: Option<FitDurationArg>,
+}
+
+/// `--fit-duration`'s values.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum FitDurationArg {
+    Speed,
+    Cut,
+}
+
+impl From<FitDurationArg> for mien::motion::timeline::FitDuration {
+    fn from(a: FitDurationArg) -> Self {
+        match a {
+            FitDurationArg::Speed => Self::Speed,
+            FitDurationArg::Cut => Self::Cut,
+        }
+    }
 }
 
 #[derive(Args)]

@@ -129,7 +129,9 @@ pub struct Timeline {
     /// The picture is a mirror image (see `face::Face::new`).
     pub(crate) mirrored: bool,
     pub(crate) fps: Fps,
+    /// The length played (after `fitted_from`'s speed-up or cut).
     pub(crate) duration: Seconds,
+    pub(crate) fitted_from: Option<(Seconds, FitDuration)>,
     pub(crate) size: Option<u32>,
     pub(crate) repeat: Repeat,
     pub(crate) output: PathBuf,
@@ -215,7 +217,19 @@ pub struct Overrides {
     pub audio: Option<PathBuf>,
     /// Lossy quality instead of the timeline's.
     pub quality: Option<f32>,
+    /// A longest length (a preset's) and how to meet it: a longer clip is
+    /// played faster or cut (`--fit-duration`); None leaves it as it is.
+    pub fit_duration: Option<(Seconds, FitDuration)>,
     pub limits: crate::limits::Limits,
+}
+
+/// How a clip longer than a preset allows is made to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FitDuration {
+    /// Play it faster: the whole clip in the allowed time.
+    Speed,
+    /// End it at the allowed time.
+    Cut,
 }
 
 impl Timeline {
@@ -224,9 +238,18 @@ impl Timeline {
         // In range: resolve checked it against the frame limit.
         (self.fps.frames_in(self.duration) as usize).max(1)
     }
-    /// Time shown by frame `i`.
+    /// Time shown by frame `i` (in the file's time: faster when the clip
+    /// was sped up to fit).
     pub fn frame_time(&self, i: usize) -> Seconds {
-        self.fps.time_of(i)
+        match self.fitted_from {
+            Some((length, FitDuration::Speed)) => self.fps.time_of(i) * length / self.duration,
+            _ => self.fps.time_of(i),
+        }
+    }
+    /// The file's own length and how it was fitted, if it was longer than
+    /// `Overrides::fit_duration` allows.
+    pub fn fitted_from(&self) -> Option<(Seconds, FitDuration)> {
+        self.fitted_from
     }
 }
 
@@ -294,7 +317,14 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "add at least one key, e.g. [[keys]] at = 0.0 expression = \"smile\"",
         ));
     }
-    let duration = resolve_duration(raw.duration, file, &keys, &visemes, &tracks)?;
+    let mut duration = resolve_duration(raw.duration, file, &keys, &visemes, &tracks)?;
+    let mut fitted_from = None;
+    if let Some((max, how)) = ov.fit_duration
+        && duration > max + 1e-9
+    {
+        fitted_from = Some((duration, how));
+        duration = max;
+    }
     if fps.frames_in(duration) < 1.0 {
         return Err(Error::bad_at(
             file,
@@ -316,6 +346,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         mirrored: raw.mirrored,
         fps,
         duration,
+        fitted_from,
         size,
         repeat,
         output,
