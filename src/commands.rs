@@ -382,6 +382,8 @@ pub struct PackJob {
     /// A timeline longer than the preset allows: sped up or cut (None:
     /// refused).
     pub fit_duration: Option<crate::motion::timeline::FitDuration>,
+    /// A byte budget instead of the preset's.
+    pub budget: Option<u64>,
 }
 
 /// A sticker of the pack to make: its name, its timeline's text (or file)
@@ -403,8 +405,11 @@ pub fn pack(
     report: &mut dyn FnMut(String),
 ) -> Result<crate::sticker::Manifest> {
     use crate::sticker::{self, Manifest, PackEntry};
-    let preset = sticker::preset(&job.preset)?;
+    let mut preset = sticker::preset(&job.preset)?;
     preset.check_supported()?;
+    if let Some(b) = job.budget {
+        preset.bytes_max = b;
+    }
     if job.out.exists() && !job.out.is_dir() {
         return Err(Error::bad(
             Place::new(&job.out, ""),

@@ -168,6 +168,7 @@ fn run(cli: Cli) -> Result<()> {
                 timelines: a.timelines,
                 out: a.output.clone(),
                 fit_duration: a.fit_duration.map(Into::into),
+                budget: a.budget,
             };
             let t = std::time::Instant::now();
             let m = commands::pack(&job, &profiles, &limits, &mut |line| say!("  {line}"))?;
@@ -283,8 +284,11 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     use std::io::IsTerminal;
     let profiles = commands::load_profiles(a.profiles.as_deref(), &limits)?;
     if let Some(name) = &a.preset {
-        let preset = mien::sticker::preset(name)?;
+        let mut preset = mien::sticker::preset(name)?;
         preset.check_supported()?;
+        if let Some(b) = a.budget {
+            preset.bytes_max = b;
+        }
         let stem = a
             .timeline
             .file_stem()

@@ -250,8 +250,10 @@ fn best_setting(
         tried.push((fps, s, bytes.len()));
         Ok(Some(bytes))
     };
-    if format == "webm" {
-        return crf_search(target, clip, frames, budget, lowest, tried);
+    match format {
+        "webm" => return crf_search(target, clip, frames, budget, lowest, tried),
+        "webp" => return webp_search(target, clip, frames, budget, lowest, tried),
+        _ => {}
     }
     let fits = |b: &Option<Vec<u8>>| b.as_ref().is_some_and(|b| b.len() as u64 <= budget);
     // Best first.
@@ -299,62 +301,58 @@ fn best_setting(
     Ok(best)
 }
 
-/// WebM's fit: the lowest VP9 crf (best quality) within `budget`. A file's
-/// size falls about exponentially with crf, so each round predicts the
-/// crf that meets the budget from the sizes known so far (a line through
-/// log size; sizes from higher frame rates scaled by frame count help the
-/// first guess) and encodes it and its better neighbour side by side on
-/// two threads, until the best fitting crf is pinned: a fit crf c whose
-/// c − 1 is over the budget, or crf 0. 2–3 rounds, where a binary search
-/// over 64 levels takes 6 encodings one after another.
-fn crf_search(
-    target: &Path,
-    clip: &ClipInfo,
-    frames: &[RgbaImage],
+/// A lossy format's levels, 0 the best (largest file) to `worst`: VP9's
+/// crf, or 100 − WebP's quality.
+struct Levels<'a> {
+    worst: i32,
+    setting: &'a (dyn Fn(i32) -> Setting + Sync),
+    level: &'a dyn Fn(Setting) -> Option<i32>,
+    encode: &'a (dyn Fn(i32) -> Result<Vec<u8>> + Sync),
+}
+
+/// The best level (lowest) within `budget`. A file's size falls with
+/// the level about as a power law (log size close to a line in
+/// log(level + 1)), so each round predicts the level that meets the budget
+/// from the sizes known so far (sizes from higher frame rates, scaled by
+/// frame count, help the first guess) and encodes it and its better
+/// neighbour side by side on two threads, until the best fitting level is
+/// pinned: a fitting level whose better neighbour is over, or level 0.
+/// 1–3 rounds, where a binary search over 64 levels takes 6 encodings one
+/// after another. `extra`: one more encoding to run beside the first
+/// round (WebP's lossless probe).
+fn level_search(
+    levels: &Levels,
     budget: u64,
-    lowest: bool,
+    fps: f64,
     tried: &mut Vec<(f64, Setting, usize)>,
+    extra: Option<&(dyn Fn() -> Result<()> + Sync)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
-    use crate::encode::webm::{crf_of, quality_of};
-    let fps = clip.fps.get();
-    let worst: i32 = if lowest {
-        63
-    } else {
-        crf_of(f32::from(QUALITY_FLOOR)) as i32
-    };
-    let setting = |c: i32| Setting::Quality(quality_of(c as u8));
-    // Known sizes at this frame rate: crf → bytes; the best fit so far.
+    let worst = levels.worst;
     let mut sizes: std::collections::BTreeMap<i32, usize> = Default::default();
     let mut best: Option<(i32, Vec<u8>)> = None;
     // (over, fit): the answer is in over+1 ..= fit.
     let (mut over, mut fit) = (-1i32, worst + 1);
-    let target_bytes = budget as f64 * 0.97;
-    for _round in 0..6 {
+    let goal = (budget as f64 * 0.97).ln();
+    let x = |c: f64| (c + 1.0).ln();
+    for round_no in 0..6 {
         if fit == over + 1 {
             break;
         }
-        // log size is close to a line in log(crf + 1) (a power law,
-        // exponent about −0.9): predict from the known points at this
-        // rate that bracket the budget, else the nearest two, else those
-        // from higher rates scaled by frame count.
-        let x = |c: f64| (c + 1.0).ln();
+        // Predict from the known points at this rate that bracket the
+        // budget, else the nearest two, else those from higher rates.
         let mut points: Vec<(f64, f64)> = sizes.iter().map(|(&c, &b)| (x(c as f64), (b as f64).ln())).collect();
         if points.is_empty() {
             points = tried
                 .iter()
                 .filter(|(f, _, _)| *f > fps)
-                .filter_map(|(f, s, b)| match s {
-                    Setting::Quality(q) => Some((x(crf_of(f32::from(*q)) as f64), (*b as f64 * fps / f).ln())),
-                    _ => None,
-                })
+                .filter_map(|(f, s, b)| (levels.level)(*s).map(|c| (x(c as f64), (*b as f64 * fps / f).ln())))
                 .collect();
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
             points.dedup_by(|a, b| a.0 == b.0);
         }
-        let goal = target_bytes.ln();
         let round: Vec<i32> = if points.is_empty() {
-            // First round: crf 0 (a short cartoon often fits at once)
-            // and one well apart.
+            // First round: the best level (a small clip often fits at
+            // once) and one well apart.
             vec![0, 12.min(worst)]
         } else {
             let guess = match points.len() {
@@ -370,40 +368,57 @@ fn crf_search(
                     a.0 + (goal - a.1) / slope
                 }
             };
-            let c = ((guess.exp() - 1.0).ceil().clamp(-1.0, 64.0) as i32).clamp(over + 1, fit.min(worst));
-            // The predicted crf and its better neighbour: if the one fits
-            // and the other is over, that is the answer.
-            [c, c - 1, c + 1]
+            let c = ((guess.exp() - 1.0).ceil().clamp(-1.0, 1000.0) as i32).clamp(over + 1, fit.min(worst));
+            // The predicted level and its better neighbour: if the one
+            // fits and the other is over, that is the answer. While the
+            // bracket is wide, the neighbour is its middle instead, so
+            // that a poor prediction (WebP's curve flattens at low
+            // quality) still halves it.
+            let mid = over + (fit.min(worst + 1) - over) / 2;
+            let second = if fit.min(worst + 1) - over > 4 && mid != c {
+                mid
+            } else {
+                c - 1
+            };
+            [c, second, c + 1, c - 1]
                 .into_iter()
                 .filter(|&x| x > over && x < fit && x <= worst && !sizes.contains_key(&x))
-                .take(2)
-                .collect()
+                .fold(Vec::new(), |mut v, x| {
+                    if v.len() < 2 && !v.contains(&x) {
+                        v.push(x);
+                    }
+                    v
+                })
         };
         if round.is_empty() {
-            // Everything between is known (cannot happen, but end cleanly).
             break;
         }
-        let encoded: Vec<Result<Vec<u8>>> = round
+        let run_extra = round_no == 0 && extra.is_some();
+        let jobs: Vec<Option<i32>> = round
+            .iter()
+            .map(|&l| Some(l))
+            .chain(run_extra.then_some(None))
+            .collect();
+        let encoded: Vec<Result<Option<Vec<u8>>>> = jobs
             .par_iter()
-            .map(|&x| {
-                let c = ClipInfo {
-                    quality: Some(f32::from(quality_of(x as u8))),
-                    ..clip.clone()
-                };
-                crate::encode::webm::encode_frames(target, &c, frames)
+            .map(|job| match job {
+                Some(l) => (levels.encode)(*l).map(Some),
+                None => extra.expect("extra")().map(|_| None),
             })
             .collect();
-        for (&x, bytes) in round.iter().zip(encoded) {
-            let bytes = bytes?;
-            tried.push((fps, setting(x), bytes.len()));
-            sizes.insert(x, bytes.len());
+        for (job, bytes) in jobs.iter().zip(encoded) {
+            let (Some(l), Some(bytes)) = (job, bytes?) else {
+                continue;
+            };
+            tried.push((fps, (levels.setting)(*l), bytes.len()));
+            sizes.insert(*l, bytes.len());
             if bytes.len() as u64 <= budget {
-                if x < fit {
-                    fit = x;
-                    best = Some((x, bytes));
+                if *l < fit {
+                    fit = *l;
+                    best = Some((*l, bytes));
                 }
             } else {
-                over = over.max(x);
+                over = over.max(*l);
             }
         }
         if over >= worst {
@@ -411,7 +426,89 @@ fn crf_search(
             return Ok(None);
         }
     }
-    Ok(best.map(|(c, b)| (b, setting(c))))
+    Ok(best.map(|(c, b)| (b, (levels.setting)(c))))
+}
+
+/// WebM's fit: the lowest VP9 crf within the budget.
+fn crf_search(
+    target: &Path,
+    clip: &ClipInfo,
+    frames: &[RgbaImage],
+    budget: u64,
+    lowest: bool,
+    tried: &mut Vec<(f64, Setting, usize)>,
+) -> Result<Option<(Vec<u8>, Setting)>> {
+    use crate::encode::webm::{crf_of, quality_of};
+    let at = |c: i32| ClipInfo {
+        quality: Some(f32::from(quality_of(c as u8))),
+        ..clip.clone()
+    };
+    let levels = Levels {
+        worst: if lowest {
+            63
+        } else {
+            crf_of(f32::from(QUALITY_FLOOR)) as i32
+        },
+        setting: &|c| Setting::Quality(quality_of(c as u8)),
+        level: &|s| match s {
+            Setting::Quality(q) => Some(crf_of(f32::from(q)) as i32),
+            _ => None,
+        },
+        encode: &|c| crate::encode::webm::encode_frames(target, &at(c), frames),
+    };
+    level_search(&levels, budget, clip.fps.get(), tried, None)
+}
+
+/// WebP's fit: lossless if it fits, else the highest quality that does.
+/// Lossless is probed with libwebp's fastest method beside the first
+/// lossy round, and encoded at the usual method only if the probe is
+/// within 15 % of the budget (the usual method saves about that much).
+fn webp_search(
+    target: &Path,
+    clip: &ClipInfo,
+    frames: &[RgbaImage],
+    budget: u64,
+    lowest: bool,
+    tried: &mut Vec<(f64, Setting, usize)>,
+) -> Result<Option<(Vec<u8>, Setting)>> {
+    let fps = clip.fps.get();
+    let lossless = |method: usize| -> Result<Vec<u8>> {
+        Ok(crate::encode::webp::encode_frames_method(target, clip, frames, method)?.0)
+    };
+    let probe: std::sync::Mutex<Option<Vec<u8>>> = Default::default();
+    let run_probe = || -> Result<()> {
+        let bytes = lossless(0)?;
+        *probe.lock().unwrap_or_else(|p| p.into_inner()) = Some(bytes);
+        Ok(())
+    };
+    let at = |l: i32| ClipInfo {
+        quality: Some((100 - l) as f32),
+        ..clip.clone()
+    };
+    let levels = Levels {
+        worst: if lowest { 100 } else { 100 - QUALITY_FLOOR as i32 },
+        setting: &|l| Setting::Quality((100 - l) as u8),
+        level: &|s| match s {
+            Setting::Quality(q) => Some(100 - q as i32),
+            _ => None,
+        },
+        encode: &|l| Ok(crate::encode::webp::encode_frames(target, &at(l), frames)?.0),
+    };
+    let lossy = level_search(&levels, budget, fps, tried, Some(&run_probe))?;
+    if let Some(fast) = probe.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        tried.push((fps, Setting::Lossless, fast.len()));
+        if fast.len() as u64 <= budget {
+            return Ok(Some((fast, Setting::Lossless)));
+        }
+        if fast.len() as f64 <= budget as f64 * 1.15 {
+            let bytes = lossless(crate::encode::webp::METHOD)?;
+            tried.push((fps, Setting::Lossless, bytes.len()));
+            if bytes.len() as u64 <= budget {
+                return Ok(Some((bytes, Setting::Lossless)));
+            }
+        }
+    }
+    Ok(lossy)
 }
 
 /// Renders `tl` (already at the preset's size) at each frame rate the

@@ -101,17 +101,24 @@ fn gif_decodes_back_to_the_rendered_frames() {
 }
 
 #[test]
-fn gif_bytes_do_not_depend_on_the_thread_count() {
+fn gif_and_webm_bytes_do_not_depend_on_the_thread_count() {
     let dir = tempfile::tempdir().unwrap();
-    let bytes = |threads: usize| {
-        let out = dir.path().join(format!("t{threads}.gif"));
-        let tl = clip(&out);
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| render(&tl, &common::profiles(), &Silent).unwrap());
-        std::fs::read(&out).unwrap()
+    let formats: &[&str] = if cfg!(feature = "webm") {
+        &["gif", "webm"]
+    } else {
+        &["gif"]
     };
-    let one = bytes(1);
-    assert!(one == bytes(3), "1 and 3 threads differ");
+    for ext in formats {
+        let bytes = |threads: usize| {
+            let out = dir.path().join(format!("t{threads}.{ext}"));
+            let tl = clip(&out);
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| render(&tl, &common::profiles(), &Silent).unwrap());
+            std::fs::read(&out).unwrap()
+        };
+        let one = bytes(1);
+        assert!(one == bytes(3), "{ext}: 1 and 3 threads differ");
+    }
 }
 
 #[test]

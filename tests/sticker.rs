@@ -478,6 +478,52 @@ fn check_webm(name: &str, bytes: &[u8], fps: f64, side: u32, timeline: &Path) ->
         .collect()
 }
 
+/// A Telegram pack: WebM stickers within the budget, each with its alpha,
+/// listed in the manifest; no tray icon (Telegram asks for none).
+#[cfg(feature = "webm")]
+#[test]
+fn a_telegram_pack_has_webm_stickers_with_alpha_within_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tg");
+    let o = mien(&[
+        "pack",
+        "--face",
+        root().join("faces/sample.png").to_str().unwrap(),
+        "--landmarks",
+        root().join("faces/sample.json").to_str().unwrap(),
+        "--preset",
+        "telegram",
+        "--expressions",
+        "laugh,blink",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["blink.webm", "laugh.webm", "manifest.json"]);
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    let listed = manifest["stickers"].as_array().unwrap();
+    assert_eq!(listed.len(), 2);
+    for entry in listed {
+        let file = entry["file"].as_str().unwrap();
+        let bytes = std::fs::read(out.join(file)).unwrap();
+        assert!(bytes.len() <= 256_000, "{file}: {} bytes", bytes.len());
+        assert_eq!(entry["bytes"].as_u64().unwrap(), bytes.len() as u64, "{file}");
+        let shown = mien::encode::webm::decode(&bytes).unwrap();
+        // A 2 s loop at 25 fps, 512², with the background transparent.
+        assert_eq!(shown.last().unwrap().end_ms, 2000, "{file}");
+        let first = &shown[0].image;
+        assert_eq!(first.dimensions(), (512, 512));
+        assert!(first.get_pixel(2, 2)[3] < 8, "{file}: the corner is transparent");
+        assert!(first.get_pixel(256, 256)[3] > 247, "{file}: the face is opaque");
+    }
+}
+
 #[cfg(feature = "webm")]
 #[test]
 fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # mien's fitted WhatsApp WebP against ffmpeg's libwebp_anim fitted the way
 # converters do it (lower the quality until the file fits), from the same
-# lossless frames: bytes, mean PSNR against those frames, and time.
+# lossless frames: bytes, mean PSNR against those frames, and time. Then
+# mien again with ffmpeg's file size as its budget: the two at the same size.
 # Dev-only. Needs ffmpeg (Debian: apt-get install ffmpeg), Pillow and numpy.
 #   tools/webp-peer.sh [TIMELINE] [BUDGET]
 set -euo pipefail
@@ -25,6 +26,8 @@ for q in 100 95 90 85 80 75 70 65 60 55 50 45 40 35 30 25 20 15 10 5 0; do
   if [ "$(stat -c %s "$work/ffmpeg.webp")" -le "$budget" ]; then break; fi
 done
 t2=$(date +%s.%N)
+same=$(stat -c %s "$work/ffmpeg.webp")
+"$mien" render "$timeline" --preset whatsapp --budget "$same" -o "$work/mien-same.webp" -q
 python3 - "$work" "$fps" "$q" "$tries" "$t0" "$t1" "$t2" <<'PY'
 import sys, glob
 import numpy as np
@@ -59,6 +62,8 @@ def psnr(path):
     return float(np.mean(vals))
 import os
 for name, path, secs, what in [("mien --preset whatsapp", f"{work}/mien.webp", t1 - t0, "render + fit"),
-                               (f"ffmpeg libwebp_anim, q {q} after {tries} tries", f"{work}/ffmpeg.webp", t2 - t1, "fitting loop only")]:
-    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.2f} dB, {secs:.2f} s ({what})")
+                               (f"ffmpeg libwebp_anim, q {q} after {tries} tries", f"{work}/ffmpeg.webp", t2 - t1, "fitting loop only"),
+                               ("mien, budget = ffmpeg's size", f"{work}/mien-same.webp", None, "")]:
+    t = f", {secs:.2f} s ({what})" if secs is not None else ""
+    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.2f} dB{t}")
 PY

@@ -176,6 +176,10 @@ pub struct RenderArgs {
     /// it at the limit (cut). Without it, such a clip is refused.
     #[arg(long, value_name = "HOW", requires = "preset")]
     pub fit_duration: Option<FitDurationArg>,
+    /// A byte budget instead of the preset's (e.g. to leave room, or for
+    /// a platform that changed its limit).
+    #[arg(long, value_name = "BYTES", requires = "preset", value_parser = clap::value_parser!(u64).range(1..))]
+    pub budget: Option<u64>,
     /// Check the timeline and its face, render nothing.
     #[arg(long)]
     pub check: bool,
@@ -285,6 +289,9 @@ pub struct PackArgs {
     /// or end it at the limit (cut). Without it, such a timeline is refused.
     #[arg(long, value_name = "HOW")]
     pub fit_duration: Option<FitDurationArg>,
+    /// A byte budget for each sticker instead of the preset's.
+    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1..))]
+    pub budget: Option<u64>,
 }
 
 /// `--fit-duration`'s values.

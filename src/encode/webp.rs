@@ -58,8 +58,15 @@ fn encode<F: std::borrow::Borrow<RgbaImage>>(
     })
 }
 
+/// libwebp's effort (0 fastest – 6 smallest), as `cwebp -m`.
+pub const METHOD: usize = 4;
+
 /// Checks the clip against WebP's limits and makes the encoder's options.
 fn options_for(target: &std::path::Path, clip: &ClipInfo) -> Result<EncoderOptions> {
+    options_with(target, clip, METHOD)
+}
+
+fn options_with(target: &std::path::Path, clip: &ClipInfo, method: usize) -> Result<EncoderOptions> {
     // WebP's limits: 16383 px a side; timestamps in i32 milliseconds.
     if clip.width > 16383 || clip.height > 16383 {
         return Err(Error::limit(
@@ -91,7 +98,7 @@ fn options_for(target: &std::path::Path, clip: &ClipInfo) -> Result<EncoderOptio
         encoding_config: Some(EncodingConfig {
             encoding_type,
             quality,
-            method: 4,
+            method,
         }),
         ..Default::default()
     })
@@ -100,7 +107,17 @@ fn options_for(target: &std::path::Path, clip: &ClipInfo) -> Result<EncoderOptio
 /// The whole clip encoded in memory (for fitting a byte budget): the bytes
 /// and how many frames were stored.
 pub fn encode_frames(target: &std::path::Path, clip: &ClipInfo, frames: &[RgbaImage]) -> Result<(Vec<u8>, usize)> {
-    let options = options_for(target, clip)?;
+    encode_frames_method(target, clip, frames, METHOD)
+}
+
+/// As [`encode_frames`], at libwebp's `method` (0–6).
+pub fn encode_frames_method(
+    target: &std::path::Path,
+    clip: &ClipInfo,
+    frames: &[RgbaImage],
+    method: usize,
+) -> Result<(Vec<u8>, usize)> {
+    let options = options_with(target, clip, method)?;
     let e = encode(target, (clip.width, clip.height), options, clip.fps, frames)?;
     Ok((e.data, e.stored))
 }
