@@ -318,15 +318,20 @@ struct Levels<'a> {
 /// neighbour side by side on two threads, until the best fitting level is
 /// pinned: a fitting level whose better neighbour is over, or level 0.
 /// 1–3 rounds, where a binary search over 64 levels takes 6 encodings one
-/// after another. `extra`: one more encoding to run beside the first
-/// round (WebP's lossless probe).
+/// after another. `extra` (WebP's lossless probe): one more encoding, run
+/// beside the first round after level 0 is known to be within `ratio` ×
+/// the budget (or after the search, if none came).
 fn level_search(
     levels: &Levels,
     budget: u64,
     fps: f64,
     tried: &mut Vec<(f64, Setting, usize)>,
-    extra: Option<&(dyn Fn() -> Result<()> + Sync)>,
+    extra: Option<(f64, &(dyn Fn() -> Result<()> + Sync))>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
+    let mut extra_done = false;
+    let wants_extra = |sizes: &std::collections::BTreeMap<i32, usize>| {
+        extra.is_some_and(|(ratio, _)| sizes.get(&0).is_some_and(|&b| b as f64 <= ratio * budget as f64))
+    };
     let worst = levels.worst;
     let mut sizes: std::collections::BTreeMap<i32, usize> = Default::default();
     let mut best: Option<(i32, Vec<u8>)> = None;
@@ -334,7 +339,7 @@ fn level_search(
     let (mut over, mut fit) = (-1i32, worst + 1);
     let goal = (budget as f64 * 0.97).ln();
     let x = |c: f64| (c + 1.0).ln();
-    for round_no in 0..6 {
+    for _ in 0..6 {
         if fit == over + 1 {
             break;
         }
@@ -393,7 +398,8 @@ fn level_search(
         if round.is_empty() {
             break;
         }
-        let run_extra = round_no == 0 && extra.is_some();
+        let run_extra = !extra_done && wants_extra(&sizes);
+        extra_done |= run_extra;
         let jobs: Vec<Option<i32>> = round
             .iter()
             .map(|&l| Some(l))
@@ -403,7 +409,7 @@ fn level_search(
             .par_iter()
             .map(|job| match job {
                 Some(l) => (levels.encode)(*l).map(Some),
-                None => extra.expect("extra")().map(|_| None),
+                None => (extra.expect("extra").1)().map(|_| None),
             })
             .collect();
         for (job, bytes) in jobs.iter().zip(encoded) {
@@ -425,6 +431,9 @@ fn level_search(
             // Even the worst allowed is over: this frame rate is out.
             return Ok(None);
         }
+    }
+    if !extra_done && wants_extra(&sizes) {
+        (extra.expect("extra").1)()?;
     }
     Ok(best.map(|(c, b)| (b, (levels.setting)(c))))
 }
@@ -460,9 +469,10 @@ fn crf_search(
 }
 
 /// WebP's fit: lossless if it fits, else the highest quality that does.
-/// Lossless is probed with libwebp's fastest method beside the first
-/// lossy round, and encoded at the usual method only if the probe is
-/// within 15 % of the budget (the usual method saves about that much).
+/// Lossless is probed with libwebp's fastest method, beside a lossy round,
+/// only if lossy quality 100 is within 1.5 × the budget; it is encoded at
+/// the usual method only if the probe is within 15 % of the budget (the
+/// usual method saves about that much).
 fn webp_search(
     target: &Path,
     clip: &ClipInfo,
@@ -494,7 +504,8 @@ fn webp_search(
         },
         encode: &|l| Ok(crate::encode::webp::encode_frames(target, &at(l), frames)?.0),
     };
-    let lossy = level_search(&levels, budget, fps, tried, Some(&run_probe))?;
+    // Lossless is hardly ever under 2/3 of lossy quality 100's size.
+    let lossy = level_search(&levels, budget, fps, tried, Some((1.5, &run_probe)))?;
     if let Some(fast) = probe.into_inner().unwrap_or_else(|p| p.into_inner()) {
         tried.push((fps, Setting::Lossless, fast.len()));
         if fast.len() as u64 <= budget {

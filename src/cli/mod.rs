@@ -87,6 +87,9 @@ pub enum Command {
       mien render timelines/wink.toml -o out/wink-frames/ --fps 30\n  \
       mien render timelines/hello.toml -o out/hello.webp --size 512 --quality 80\n  \
       mien render timelines/hello.toml --preset whatsapp       # → out/hello.webp, ≤ 500 000 bytes\n  \
+      mien render timelines/wink.toml --preset telegram        # → out/wink.webm, VP9 with alpha, ≤ 256 000 bytes\n  \
+      mien render timelines/hello.toml --preset telegram --fit-duration speed   # 3.1 s played in 3 s\n  \
+      mien render timelines/hello.toml -o out/hello.webm --size 512 --quality 60\n  \
       mien render timelines/hello.toml --check\n  \
       mien render timelines/talk.toml --lipsync speech.tsv    # Rhubarb Lip Sync output\n  \
       mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
@@ -112,10 +115,12 @@ pub enum Command {
     #[command(after_help = "Examples:\n  \
       mien pack --face me.jpg --preset whatsapp -o out/pack/                      # all 14 expressions\n  \
       mien pack --face me.jpg --preset whatsapp --expressions smile,laugh,kiss -o out/pack/\n  \
-      mien pack --face me.jpg --preset whatsapp --timelines my-stickers/ -o out/pack/\n\n\
+      mien pack --face me.jpg --preset whatsapp --timelines my-stickers/ -o out/pack/\n  \
+      mien pack --face me.jpg --preset telegram -o out/tg/                        # .webm stickers\n\n\
       Each expression becomes a 2 s loop: neutral, into the expression, held, back. The folder gets \
-      one .webp a sticker, tray.png (WhatsApp's 96×96 tray icon) and manifest.json (file, emoji, \
-      bytes). Run it again and only stickers whose inputs changed are rendered.")]
+      one file a sticker (.webp, .webm, .png or .gif, as the preset says), tray.png where the platform \
+      wants one (WhatsApp's 96×96 tray icon) and manifest.json (file, emoji, bytes). Run it again and \
+      only stickers whose inputs changed are rendered.")]
     Pack(PackArgs),
     /// Edit expressions, points and timelines in the browser (a local page
     /// that re-renders the face as a slider moves).
