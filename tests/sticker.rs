@@ -545,6 +545,7 @@ fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {
         (&cartoon, "telegram", 38.0),
         (&photo, "telegram", 35.0),
         (&cartoon, "telegram-emoji", 38.0),
+        (&photo, "telegram-emoji", 35.0),
     ] {
         let (said, db) = check_preset(name, clip, dir.path());
         report.push(format!("{name:<14} {db:5.1} dB  {}", said.lines().next().unwrap()));
@@ -596,7 +597,11 @@ fn apng_and_gif_presets_fit_a_cartoon_and_a_photo() {
             &["signal", "line", "discord", "slack-emoji", "kakao"][..],
             30.0,
         ),
-        (&photo, &["signal", "discord-emoji"][..], 25.0),
+        (
+            &photo,
+            &["signal", "line", "discord", "discord-emoji", "slack-emoji", "kakao"][..],
+            25.0,
+        ),
     ] {
         for name in presets {
             let (said, db) = check_preset(name, clip, dir.path());
