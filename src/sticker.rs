@@ -469,7 +469,8 @@ fn crf_search(
 }
 
 /// WebP's fit: lossless if it fits, else the highest quality that does.
-/// Lossless is probed with libwebp's fastest method, beside a lossy round,
+/// Lossless is probed with libwebp's fastest method and least effort
+/// (still about 2 s for 78 frames at 512²), beside a lossy round,
 /// only if lossy quality 100 is within 1.5 × the budget; it is encoded at
 /// the usual method only if the probe is within 15 % of the budget (the
 /// usual method saves about that much).

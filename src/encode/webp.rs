@@ -89,8 +89,11 @@ fn options_with(target: &std::path::Path, clip: &ClipInfo, method: usize) -> Res
         Repeat::Once => 1,
         Repeat::Times(n) => n as i32 + 1,
     };
+    // Lossless: libwebp's `quality` is its effort; the fastest method
+    // (a probe) gets the least effort too.
+    let effort = if method == 0 { 0.0 } else { 75.0 };
     let (encoding_type, quality) = match clip.quality {
-        None => (EncodingType::Lossless, 75.0),
+        None => (EncodingType::Lossless, effort),
         Some(q) => (EncodingType::new_lossy(), q),
     };
     Ok(EncoderOptions {
