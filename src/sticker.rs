@@ -221,7 +221,8 @@ fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], se
 
 /// The best encoding of `frames` within `budget` bytes: lossless if it
 /// fits (WebP, APNG), else the best lossy setting that does — a binary
-/// search, since the file grows with quality and with palette size.
+/// search over palette sizes (APNG, GIF), a predictive one over levels
+/// (WebM, WebP: `level_search`), since the file grows with the setting.
 /// `lowest`: the last frame rate, where settings below the floors are tried.
 fn best_setting(
     format: &str,

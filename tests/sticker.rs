@@ -317,6 +317,24 @@ fn three_seconds(dir: &Path, name: &str, face: &Path, landmarks: &Path) -> std::
     t
 }
 
+/// The 3 s clip on the sample cartoon and on the astronaut photo.
+fn cartoon_and_photo(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    (
+        three_seconds(
+            dir,
+            "cartoon",
+            &root().join("faces/sample.png"),
+            &root().join("faces/sample.json"),
+        ),
+        three_seconds(
+            dir,
+            "photo",
+            &root().join("tests/photos/astronaut.jpg"),
+            &root().join("tests/photos/astronaut.pts"),
+        ),
+    )
+}
+
 /// Renders `timeline` with `--preset NAME`, decodes the file and checks it
 /// against the preset: its format, canvas, loop, timing and budget, and
 /// its pixels against the lossless frames at the frame rate chosen. Returns
@@ -528,18 +546,7 @@ fn a_telegram_pack_has_webm_stickers_with_alpha_within_the_budget() {
 #[test]
 fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {
     let dir = tempfile::tempdir().unwrap();
-    let cartoon = three_seconds(
-        dir.path(),
-        "cartoon",
-        &root().join("faces/sample.png"),
-        &root().join("faces/sample.json"),
-    );
-    let photo = three_seconds(
-        dir.path(),
-        "photo",
-        &root().join("tests/photos/astronaut.jpg"),
-        &root().join("tests/photos/astronaut.pts"),
-    );
+    let (cartoon, photo) = cartoon_and_photo(dir.path());
     let mut report = Vec::new();
     for (clip, name, floor) in [
         (&cartoon, "telegram", 38.0),
@@ -578,18 +585,7 @@ fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {
 #[test]
 fn apng_and_gif_presets_fit_a_cartoon_and_a_photo() {
     let dir = tempfile::tempdir().unwrap();
-    let cartoon = three_seconds(
-        dir.path(),
-        "cartoon",
-        &root().join("faces/sample.png"),
-        &root().join("faces/sample.json"),
-    );
-    let photo = three_seconds(
-        dir.path(),
-        "photo",
-        &root().join("tests/photos/astronaut.jpg"),
-        &root().join("tests/photos/astronaut.pts"),
-    );
+    let (cartoon, photo) = cartoon_and_photo(dir.path());
     let mut report = Vec::new();
     for (clip, presets, floor) in [
         (
