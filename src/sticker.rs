@@ -233,6 +233,11 @@ fn best_setting(
     lowest: bool,
     tried: &mut Vec<(f64, Setting, usize)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
+    match format {
+        "webm" => return crf_search(target, clip, frames, budget, lowest, tried),
+        "webp" => return webp_search(target, clip, frames, budget, lowest, tried),
+        _ => {}
+    }
     let fps = clip.fps.get();
     // A setting tried at a higher frame rate predicts its size here (a
     // file grows about with its frame count); one predicted well over the
@@ -251,25 +256,14 @@ fn best_setting(
         tried.push((fps, s, bytes.len()));
         Ok(Some(bytes))
     };
-    match format {
-        "webm" => return crf_search(target, clip, frames, budget, lowest, tried),
-        "webp" => return webp_search(target, clip, frames, budget, lowest, tried),
-        _ => {}
-    }
     let fits = |b: &Option<Vec<u8>>| b.as_ref().is_some_and(|b| b.len() as u64 <= budget);
     // Best first.
-    let ladder: Vec<Setting> = match format {
-        "webp" => {
-            let lo = if lowest { 0 } else { QUALITY_FLOOR };
-            (lo..=100).rev().map(Setting::Quality).collect()
-        }
-        _ => PALETTE_STEPS
-            .iter()
-            .filter(|&&n| lowest || n >= PALETTE_FLOOR)
-            .map(|&n| Setting::Colours(n))
-            .collect(),
-    };
-    if format == "webp" || format == "apng" {
+    let ladder: Vec<Setting> = PALETTE_STEPS
+        .iter()
+        .filter(|&&n| lowest || n >= PALETTE_FLOOR)
+        .map(|&n| Setting::Colours(n))
+        .collect();
+    if format == "apng" {
         let lossless = attempt(Setting::Lossless)?;
         if fits(&lossless) {
             return Ok(lossless.map(|b| (b, Setting::Lossless)));
@@ -449,22 +443,19 @@ fn crf_search(
     tried: &mut Vec<(f64, Setting, usize)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
     use crate::encode::webm::{crf_of, quality_of};
-    let at = |c: i32| ClipInfo {
-        quality: Some(f32::from(quality_of(c as u8))),
-        ..clip.clone()
-    };
+    let setting = |c: i32| Setting::Quality(quality_of(c as u8));
     let levels = Levels {
         worst: if lowest {
             63
         } else {
             crf_of(f32::from(QUALITY_FLOOR)) as i32
         },
-        setting: &|c| Setting::Quality(quality_of(c as u8)),
+        setting: &setting,
         level: &|s| match s {
             Setting::Quality(q) => Some(crf_of(f32::from(q)) as i32),
             _ => None,
         },
-        encode: &|c| crate::encode::webm::encode_frames(target, &at(c), frames),
+        encode: &|c| encode("webm", target, clip, frames, setting(c)),
     };
     level_search(&levels, budget, clip.fps.get(), tried, None)
 }
@@ -484,27 +475,22 @@ fn webp_search(
     tried: &mut Vec<(f64, Setting, usize)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
     let fps = clip.fps.get();
-    let lossless = |method: usize| -> Result<Vec<u8>> {
-        Ok(crate::encode::webp::encode_frames_method(target, clip, frames, method)?.0)
-    };
     let probe: std::sync::Mutex<Option<Vec<u8>>> = Default::default();
     let run_probe = || -> Result<()> {
-        let bytes = lossless(0)?;
+        crate::cancel::check()?;
+        let (bytes, _) = crate::encode::webp::encode_frames_method(target, clip, frames, 0)?;
         *probe.lock().unwrap_or_else(|p| p.into_inner()) = Some(bytes);
         Ok(())
     };
-    let at = |l: i32| ClipInfo {
-        quality: Some((100 - l) as f32),
-        ..clip.clone()
-    };
+    let setting = |l: i32| Setting::Quality((100 - l) as u8);
     let levels = Levels {
         worst: if lowest { 100 } else { 100 - QUALITY_FLOOR as i32 },
-        setting: &|l| Setting::Quality((100 - l) as u8),
+        setting: &setting,
         level: &|s| match s {
             Setting::Quality(q) => Some(100 - q as i32),
             _ => None,
         },
-        encode: &|l| Ok(crate::encode::webp::encode_frames(target, &at(l), frames)?.0),
+        encode: &|l| encode("webp", target, clip, frames, setting(l)),
     };
     // Lossless is hardly ever under 2/3 of lossy quality 100's size.
     let lossy = level_search(&levels, budget, fps, tried, Some((1.5, &run_probe)))?;
@@ -514,7 +500,7 @@ fn webp_search(
             return Ok(Some((fast, Setting::Lossless)));
         }
         if fast.len() as f64 <= budget as f64 * 1.15 {
-            let bytes = lossless(crate::encode::webp::METHOD)?;
+            let bytes = encode("webp", target, clip, frames, Setting::Lossless)?;
             tried.push((fps, Setting::Lossless, bytes.len()));
             if bytes.len() as u64 <= budget {
                 return Ok(Some((bytes, Setting::Lossless)));

@@ -59,7 +59,7 @@ fn encode<F: std::borrow::Borrow<RgbaImage>>(
 }
 
 /// libwebp's effort (0 fastest – 6 smallest), as `cwebp -m`.
-pub const METHOD: usize = 4;
+const METHOD: usize = 4;
 
 /// Checks the clip against WebP's limits and makes the encoder's options.
 fn options_for(target: &std::path::Path, clip: &ClipInfo) -> Result<EncoderOptions> {

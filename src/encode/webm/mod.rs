@@ -142,7 +142,8 @@ fn encode<F: std::borrow::Borrow<RgbaImage>>(
                 if let Some((h, s)) = held.take() {
                     submit(h.borrow(), s, start, &mut packets)?;
                 }
-                transparent |= f.borrow().pixels().any(|p| p[3] < 255);
+                // Scanned only until one transparent pixel is seen.
+                transparent = transparent || (maybe_alpha && f.borrow().pixels().any(|p| p[3] < 255));
                 held = Some((f, start));
                 stored += 1;
             }
