@@ -303,44 +303,59 @@ struct Levels<'a> {
     setting: &'a (dyn Fn(i32) -> Setting + Sync),
     level: &'a dyn Fn(Setting) -> Option<i32>,
     encode: &'a (dyn Fn(i32) -> Result<Vec<u8>> + Sync),
+    /// What a file's size at a level is multiplied by before it is held
+    /// against the budget (1 but for WebP's half-size search).
+    scale: &'a dyn Fn(i32) -> f64,
 }
 
-/// The best level (lowest) within `budget`. A file's size falls with
-/// the level about as a power law (log size close to a line in
-/// log(level + 1)), so each round predicts the level that meets the budget
-/// from the sizes known so far (sizes from higher frame rates, scaled by
-/// frame count, help the first guess) and encodes it and its better
-/// neighbour side by side on two threads, until the best fitting level is
-/// pinned: a fitting level whose better neighbour is over, or level 0.
-/// 1–3 rounds, where a binary search over 64 levels takes 6 encodings one
-/// after another. `extra` (WebP's lossless probe): one more encoding, run
-/// beside the first round after level 0 is known to be within `ratio` ×
-/// the budget (or after the search, if none came).
+/// The level at which a file's size meets `goal` (a log size), predicted
+/// from known (x, log size) points, x = log(level + 1): a file's size
+/// falls with the level about as a power law, so log size is close to a
+/// line in x. The points that bracket the goal are used, else the nearest
+/// two; one point alone gets a typical slope.
+fn predict(points: &[(f64, f64)], goal: f64) -> f64 {
+    let x = match points.len() {
+        0 => 0.0,
+        1 => points[0].0 + (points[0].1 - goal) / 0.9,
+        _ => {
+            let i = points
+                .iter()
+                .position(|p| p.1 <= goal)
+                .unwrap_or(points.len() - 1)
+                .max(1);
+            let (a, b) = (points[i - 1], points[i]);
+            let slope = ((b.1 - a.1) / (b.0 - a.0)).min(-0.05);
+            a.0 + (goal - a.1) / slope
+        }
+    };
+    x.exp() - 1.0
+}
+
+/// The best level (lowest) within `budget`. Each round predicts the level
+/// that meets the budget from the sizes known so far ([`predict`]; sizes
+/// from higher frame rates, scaled by frame count, help the first guess)
+/// and encodes it and its better neighbour side by side on two threads,
+/// until the best fitting level is pinned: a fitting level whose better
+/// neighbour is over, or level 0. 1–3 rounds, where a binary search over
+/// 64 levels takes 6 encodings one after another. `b`: what is known
+/// already (WebP's first rounds, [`webp_search`]).
 fn level_search(
     levels: &Levels,
     budget: u64,
     fps: f64,
     tried: &mut Vec<(f64, Setting, usize)>,
-    extra: Option<(f64, &(dyn Fn() -> Result<()> + Sync))>,
+    mut b: Bracket,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
-    let mut extra_done = false;
-    let wants_extra = |sizes: &std::collections::BTreeMap<i32, usize>| {
-        extra.is_some_and(|(ratio, _)| sizes.get(&0).is_some_and(|&b| b as f64 <= ratio * budget as f64))
-    };
     let worst = levels.worst;
-    let mut sizes: std::collections::BTreeMap<i32, usize> = Default::default();
-    let mut best: Option<(i32, Vec<u8>)> = None;
-    // (over, fit): the answer is in over+1 ..= fit.
-    let (mut over, mut fit) = (-1i32, worst + 1);
     let goal = (budget as f64 * 0.97).ln();
     let x = |c: f64| (c + 1.0).ln();
     for _ in 0..6 {
-        if fit == over + 1 {
+        if b.pinned() || b.over >= worst {
             break;
         }
-        // Predict from the known points at this rate that bracket the
-        // budget, else the nearest two, else those from higher rates.
-        let mut points: Vec<(f64, f64)> = sizes.iter().map(|(&c, &b)| (x(c as f64), (b as f64).ln())).collect();
+        // Predict from the known points at this rate, else from those at
+        // higher rates.
+        let mut points: Vec<(f64, f64)> = b.sizes.iter().map(|(&c, &b)| (x(c as f64), (b as f64).ln())).collect();
         if points.is_empty() {
             points = tried
                 .iter()
@@ -355,34 +370,25 @@ fn level_search(
             // once) and one well apart.
             vec![0, 12.min(worst)]
         } else {
-            let guess = match points.len() {
-                1 => points[0].0 + (points[0].1 - goal) / 0.9,
-                _ => {
-                    let i = points
-                        .iter()
-                        .position(|p| p.1 <= goal)
-                        .unwrap_or(points.len() - 1)
-                        .max(1);
-                    let (a, b) = (points[i - 1], points[i]);
-                    let slope = ((b.1 - a.1) / (b.0 - a.0)).min(-0.05);
-                    a.0 + (goal - a.1) / slope
-                }
-            };
-            let c = ((guess.exp() - 1.0).ceil().clamp(-1.0, 1000.0) as i32).clamp(over + 1, fit.min(worst));
+            let guess = predict(&points, goal);
+            let c = (guess.ceil().clamp(-1.0, 1000.0) as i32).clamp(b.over + 1, b.fit.min(worst));
             // The predicted level and its better neighbour: if the one
             // fits and the other is over, that is the answer. While the
             // bracket is wide, the neighbour is its middle instead, so
             // that a poor prediction (WebP's curve flattens at low
-            // quality) still halves it.
-            let mid = over + (fit.min(worst + 1) - over) / 2;
-            let second = if fit.min(worst + 1) - over > 4 && mid != c {
+            // quality) still halves it, unless a known level is near.
+            let mid = b.over + (b.fit.min(worst + 1) - b.over) / 2;
+            let near = b.sizes.keys().any(|&k| (k - c).abs() <= 2);
+            let second = if b.fit.min(worst + 1) - b.over > 4 && mid != c && !near {
                 mid
             } else {
                 c - 1
             };
-            [c, second, c + 1, c - 1]
+            // When the best fitting level is the one predicted, the two
+            // better ones (the better neighbour over pins it).
+            [c, second, c + 1, c - 1, b.fit - 1, b.fit - 2]
                 .into_iter()
-                .filter(|&x| x > over && x < fit && x <= worst && !sizes.contains_key(&x))
+                .filter(|&x| x > b.over && x < b.fit && x <= worst && !b.sizes.contains_key(&x))
                 .fold(Vec::new(), |mut v, x| {
                     if v.len() < 2 && !v.contains(&x) {
                         v.push(x);
@@ -393,44 +399,69 @@ fn level_search(
         if round.is_empty() {
             break;
         }
-        let run_extra = !extra_done && wants_extra(&sizes);
-        extra_done |= run_extra;
-        let jobs: Vec<Option<i32>> = round
-            .iter()
-            .map(|&l| Some(l))
-            .chain(run_extra.then_some(None))
-            .collect();
-        let encoded: Vec<Result<Option<Vec<u8>>>> = jobs
-            .par_iter()
-            .map(|job| match job {
-                Some(l) => (levels.encode)(*l).map(Some),
-                None => (extra.expect("extra").1)().map(|_| None),
-            })
-            .collect();
-        for (job, bytes) in jobs.iter().zip(encoded) {
-            let (Some(l), Some(bytes)) = (job, bytes?) else {
-                continue;
-            };
-            tried.push((fps, (levels.setting)(*l), bytes.len()));
-            sizes.insert(*l, bytes.len());
-            if bytes.len() as u64 <= budget {
-                if *l < fit {
-                    fit = *l;
-                    best = Some((*l, bytes));
-                }
-            } else {
-                over = over.max(*l);
+        b.run(levels, &round, budget, fps, tried)?;
+    }
+    if b.over >= worst {
+        // Even the worst allowed is over: this frame rate is out.
+        return Ok(None);
+    }
+    Ok(b.best.map(|(c, bytes)| (bytes, (levels.setting)(c))))
+}
+
+/// What a search knows: each level's size, the best fitting level so far
+/// and its bytes, and the bracket: the answer is in over+1 ..= fit.
+struct Bracket {
+    sizes: std::collections::BTreeMap<i32, usize>,
+    best: Option<(i32, Vec<u8>)>,
+    over: i32,
+    fit: i32,
+}
+
+impl Bracket {
+    fn new(worst: i32) -> Bracket {
+        Bracket {
+            sizes: Default::default(),
+            best: None,
+            over: -1,
+            fit: worst + 1,
+        }
+    }
+
+    /// The answer is known: a fitting level whose better one is over.
+    fn pinned(&self) -> bool {
+        self.fit == self.over + 1
+    }
+
+    /// Encodes `round`'s levels side by side and learns their sizes.
+    fn run(
+        &mut self,
+        levels: &Levels,
+        round: &[i32],
+        budget: u64,
+        fps: f64,
+        tried: &mut Vec<(f64, Setting, usize)>,
+    ) -> Result<()> {
+        let encoded: Vec<Result<Vec<u8>>> = round.par_iter().map(|&l| (levels.encode)(l)).collect();
+        for (&l, bytes) in round.iter().zip(encoded) {
+            let bytes = bytes?;
+            let size = (bytes.len() as f64 * (levels.scale)(l)) as usize;
+            tried.push((fps, (levels.setting)(l), size));
+            self.learn(l, size, bytes, budget);
+        }
+        Ok(())
+    }
+
+    fn learn(&mut self, l: i32, size: usize, bytes: Vec<u8>, budget: u64) {
+        self.sizes.insert(l, size);
+        if size as u64 <= budget {
+            if l < self.fit {
+                self.fit = l;
+                self.best = Some((l, bytes));
             }
-        }
-        if over >= worst {
-            // Even the worst allowed is over: this frame rate is out.
-            return Ok(None);
+        } else {
+            self.over = self.over.max(l);
         }
     }
-    if !extra_done && wants_extra(&sizes) {
-        (extra.expect("extra").1)()?;
-    }
-    Ok(best.map(|(c, b)| (b, (levels.setting)(c))))
 }
 
 /// WebM's fit: the lowest VP9 crf within the budget.
@@ -456,16 +487,21 @@ fn crf_search(
             _ => None,
         },
         encode: &|c| encode("webm", target, clip, frames, setting(c)),
+        scale: &|_| 1.0,
     };
-    level_search(&levels, budget, clip.fps.get(), tried, None)
+    level_search(&levels, budget, clip.fps.get(), tried, Bracket::new(levels.worst))
 }
 
-/// WebP's fit: lossless if it fits, else the highest quality that does.
-/// Lossless is probed with libwebp's fastest method and least effort
-/// (still about 2 s for 78 frames at 512²), beside a lossy round,
-/// only if lossy quality 100 is within 1.5 × the budget; it is encoded at
-/// the usual method only if the probe is within 15 % of the budget (the
-/// usual method saves about that much).
+/// WebP's fit: the highest lossy quality within the budget, or lossless
+/// when quality 100 fits and lossless does too (lossless costs about six
+/// lossy encodings, and is hardly ever under 0.86 × quality 100's size).
+///
+/// A clip of 128 pixels or more a side is first fitted at half size (a
+/// quarter of the pixels), its sizes scaled by [`half_size_ratio`]: a half
+/// size file's size is a near constant fraction of the full one's, so that
+/// level and a neighbour are the full size search's first round, which
+/// pins the answer unless the ratio was off; then [`level_search`] goes on
+/// from the levels known.
 fn webp_search(
     target: &Path,
     clip: &ClipInfo,
@@ -475,40 +511,135 @@ fn webp_search(
     tried: &mut Vec<(f64, Setting, usize)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
     let fps = clip.fps.get();
-    let probe: std::sync::Mutex<Option<Vec<u8>>> = Default::default();
-    let run_probe = || -> Result<()> {
-        crate::cancel::check()?;
-        let (bytes, _) = crate::encode::webp::encode_frames_method(target, clip, frames, 0)?;
-        *probe.lock().unwrap_or_else(|p| p.into_inner()) = Some(bytes);
-        Ok(())
-    };
     let setting = |l: i32| Setting::Quality((100 - l) as u8);
-    let levels = Levels {
-        worst: if lowest { 100 } else { 100 - QUALITY_FLOOR as i32 },
-        setting: &setting,
-        level: &|s| match s {
-            Setting::Quality(q) => Some(100 - q as i32),
-            _ => None,
-        },
-        encode: &|l| encode("webp", target, clip, frames, setting(l)),
+    let level = |s: Setting| match s {
+        Setting::Quality(q) => Some(100 - q as i32),
+        _ => None,
     };
-    // Lossless is hardly ever under 2/3 of lossy quality 100's size.
-    let lossy = level_search(&levels, budget, fps, tried, Some((1.5, &run_probe)))?;
-    if let Some(fast) = probe.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        tried.push((fps, Setting::Lossless, fast.len()));
-        if fast.len() as u64 <= budget {
-            return Ok(Some((fast, Setting::Lossless)));
-        }
-        if fast.len() as f64 <= budget as f64 * 1.15 {
-            let bytes = encode("webp", target, clip, frames, Setting::Lossless)?;
-            tried.push((fps, Setting::Lossless, bytes.len()));
-            if bytes.len() as u64 <= budget {
-                return Ok(Some((bytes, Setting::Lossless)));
+    let worst = if lowest { 100 } else { 100 - QUALITY_FLOOR as i32 };
+    let levels = Levels {
+        worst,
+        setting: &setting,
+        level: &level,
+        encode: &|l| encode("webp", target, clip, frames, setting(l)),
+        scale: &|_| 1.0,
+    };
+    let mut b = Bracket::new(worst);
+    if clip.width >= 128 && clip.height >= 128 {
+        let (w, h) = (clip.width / 2, clip.height / 2);
+        let half: Vec<RgbaImage> = frames.par_iter().map(|f| image::imageops::thumbnail(f, w, h)).collect();
+        let small = ClipInfo {
+            width: w,
+            height: h,
+            ..clip.clone()
+        };
+        // The half-size clip fitted into the budget with its sizes scaled
+        // by `ratio`, starting from the half-size sizes known: log sizes
+        // by level.
+        let mut curve: std::collections::BTreeMap<i32, f64> = Default::default();
+        let half_search = |ratio: f64, curve: &mut std::collections::BTreeMap<i32, f64>| -> Result<()> {
+            let half_levels = Levels {
+                worst,
+                setting: &setting,
+                level: &level,
+                encode: &|l| encode("webp", target, &small, &half, setting(l)),
+                scale: &|_| ratio,
+            };
+            let mut known = Bracket::new(worst);
+            for (&l, &ln) in curve.iter() {
+                known.learn(l, (ln.exp() * ratio) as usize, Vec::new(), budget);
+            }
+            let mut half_tried = Vec::new();
+            level_search(&half_levels, budget, fps, &mut half_tried, known)?;
+            for (_, s, n) in half_tried {
+                if let Some(l) = level(s) {
+                    curve.insert(l, (n as f64 / ratio).ln());
+                }
+            }
+            Ok(())
+        };
+        half_search(HALF_SIZE_RATIO, &mut curve)?;
+        let mut ratio = HALF_SIZE_RATIO;
+        // Rounds guided by the half-size curve × the ratio (measured on the
+        // levels encoded last; when that is more than 3 % off, the
+        // half-size search runs again): the first level predicted to fit, and a
+        // neighbour: the next worse one if that level is predicted within
+        // 3 % of the budget (it may be over), else the better one (which
+        // may fit); once the best fitting level is the one predicted, the
+        // two better ones.
+        for _ in 0..3 {
+            if b.pinned() || b.over >= worst {
+                break;
+            }
+            let estimate = |l: i32| (log_interpolate(&curve, l)).exp() * ratio;
+            let c = ((b.over + 1)..=b.fit.min(worst))
+                .find(|&l| estimate(l) <= budget as f64)
+                .unwrap_or(worst);
+            let pair = if c >= b.fit {
+                [b.fit - 1, b.fit - 2]
+            } else if estimate(c) > budget as f64 * 0.97 {
+                [c, c + 1]
+            } else {
+                [c - 1, c]
+            };
+            let round: Vec<i32> = pair
+                .into_iter()
+                .filter(|&l| l > b.over && l < b.fit && l <= worst && !b.sizes.contains_key(&l))
+                .collect();
+            if round.is_empty() {
+                break;
+            }
+            b.run(&levels, &round, budget, fps, tried)?;
+            let measured: Vec<f64> = round
+                .iter()
+                .map(|&l| b.sizes[&l] as f64 / log_interpolate(&curve, l).exp())
+                .collect();
+            let was = ratio;
+            ratio = measured.iter().sum::<f64>() / measured.len() as f64;
+            if (ratio / was - 1.0).abs() > 0.03 && !b.pinned() {
+                // Far off: the half-size curve near the budget again.
+                half_search(ratio, &mut curve)?;
             }
         }
+    } else {
+        b.run(&levels, &[0], budget, fps, tried)?;
     }
-    Ok(lossy)
+    if b.fit == 0 {
+        let lossless = encode("webp", target, clip, frames, Setting::Lossless)?;
+        tried.push((fps, Setting::Lossless, lossless.len()));
+        if lossless.len() as u64 <= budget {
+            return Ok(Some((lossless, Setting::Lossless)));
+        }
+    }
+    level_search(&levels, budget, fps, tried, b)
 }
+
+/// The log size at `l` from a curve of log sizes by level: interpolated
+/// between the nearest known levels, or extrapolated from the two nearest
+/// on one side.
+fn log_interpolate(curve: &std::collections::BTreeMap<i32, f64>, l: i32) -> f64 {
+    let below: Vec<(i32, f64)> = curve.range(..=l).rev().take(2).map(|(&k, &v)| (k, v)).collect();
+    let above: Vec<(i32, f64)> = curve.range(l..).take(2).map(|(&k, &v)| (k, v)).collect();
+    let line = |(a, va): (i32, f64), (b, vb): (i32, f64)| {
+        if a == b {
+            va
+        } else {
+            va + (vb - va) * (l - a) as f64 / (b - a) as f64
+        }
+    };
+    match (below.first(), above.first()) {
+        (Some(&a), Some(&b)) => line(a, b),
+        (Some(&a), None) => below.get(1).map_or(a.1, |&z| line(z, a)),
+        (None, Some(&b)) => above.get(1).map_or(b.1, |&z| line(b, z)),
+        (None, None) => f64::INFINITY,
+    }
+}
+
+/// About how many times bigger a WebP is than the same clip at half size,
+/// at the same quality: measured 1.84–1.91 on the sample cartoon, 2.15–2.24
+/// on it with its background and on a photo at qualities 100–96, 2.09 on
+/// the photo at 80. The search measures the clip's own as it goes.
+const HALF_SIZE_RATIO: f64 = 2.2;
 
 /// Renders `tl` (already at the preset's size) at each frame rate the
 /// preset allows and fits it into the budget.
@@ -685,4 +816,60 @@ pub fn pack_line(file: &str, f: &Fitted, budget: u64) -> String {
         f.frames,
         f.bytes.len()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A size curve like libwebp's: flat at the top, a step, then a power
+    /// law with a wobble.
+    fn size_at(l: i32) -> usize {
+        let base = 1.0e6 * ((l as f64) + 1.0).powf(-0.45);
+        let step = if l >= 4 { 0.86 } else { 1.0 - 0.01 * l as f64 };
+        (base * step * (1.0 + 0.003 * (l as f64 * 1.7).sin())) as usize
+    }
+
+    #[test]
+    fn the_level_search_finds_the_best_fitting_level_for_any_budget() {
+        let setting = |l: i32| Setting::Quality((100 - l) as u8);
+        let level = |s: Setting| match s {
+            Setting::Quality(q) => Some(100 - q as i32),
+            _ => None,
+        };
+        let levels = Levels {
+            worst: 60,
+            setting: &setting,
+            level: &level,
+            encode: &|l| Ok(vec![0; size_at(l)]),
+            scale: &|_| 1.0,
+        };
+        assert!(
+            (0..60).all(|l| size_at(l + 1) < size_at(l)),
+            "sizes fall with the level"
+        );
+        let mut rounds = Vec::new();
+        for budget in (150_000..1_100_000).step_by(7_919) {
+            let mut tried = Vec::new();
+            let found = level_search(&levels, budget, 25.0, &mut tried, Bracket::new(60)).unwrap();
+            let truth = (0..=60).find(|&l| size_at(l) as u64 <= budget);
+            assert_eq!(found.as_ref().and_then(|f| level(f.1)), truth, "budget {budget}");
+            if let Some((bytes, _)) = found {
+                assert_eq!(bytes.len(), size_at(truth.unwrap()));
+            }
+            rounds.push(tried.len());
+        }
+        let mean = rounds.iter().sum::<usize>() as f64 / rounds.len() as f64;
+        assert!(mean <= 6.0, "{mean} encodings on average");
+    }
+
+    #[test]
+    fn a_curve_between_known_levels_is_interpolated_and_beyond_them_extrapolated() {
+        let curve: std::collections::BTreeMap<i32, f64> = [(0, 10.0), (4, 8.0), (6, 7.0)].into_iter().collect();
+        assert_eq!(log_interpolate(&curve, 2), 9.0);
+        assert_eq!(log_interpolate(&curve, 4), 8.0);
+        assert_eq!(log_interpolate(&curve, 8), 6.0);
+        assert_eq!(log_interpolate(&curve, -2), 11.0);
+        assert_eq!(log_interpolate(&Default::default(), 3), f64::INFINITY);
+    }
 }

@@ -97,11 +97,37 @@ fn whatsapp_fits_a_cartoon_and_a_photo() {
         ),
     )
     .unwrap();
-    let said = check_whatsapp(&photo, &dir.path().join("photo.webp"));
+    let fitted = dir.path().join("photo.webp");
+    let said = check_whatsapp(&photo, &fitted);
+    let q: u8 = said
+        .split("lossy quality ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|q| q.parse().ok())
+        .unwrap_or_else(|| panic!("a photo at 512² is over 500 kB lossless: {said}"));
+    // The best quality that fits: the file is what a plain render at that
+    // quality writes, and one better is over the budget.
+    let at = |q: u8| {
+        let out = dir.path().join(format!("q{q}.webp"));
+        let o = mien(&[
+            "render",
+            photo.to_str().unwrap(),
+            "--size",
+            "512",
+            "--quality",
+            &q.to_string(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(out).unwrap()
+    };
     assert!(
-        said.contains("lossy quality"),
-        "a photo at 512² is over 500 kB lossless: {said}"
+        at(q) == std::fs::read(&fitted).unwrap(),
+        "quality {q} rendered plainly differs"
     );
+    let better = at(q + 1).len();
+    assert!(better > 500_000, "quality {} is {better} bytes and fits", q + 1);
 }
 
 #[test]

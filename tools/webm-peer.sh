@@ -63,5 +63,5 @@ for name, path, secs, what in [("mien --preset telegram", f"{work}/mien.webm", t
                                (f"ffmpeg libvpx-vp9, crf {crf} after {tries} tries", f"{work}/ffmpeg.webm", t2 - t1, "fitting loop only"),
                                ("mien, budget = ffmpeg's size", f"{work}/mien-same.webm", None, "")]:
     t = f", {secs:.2f} s ({what})" if secs is not None else ""
-    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.2f} dB{t}")
+    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.3f} dB{t}")
 PY

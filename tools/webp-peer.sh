@@ -65,5 +65,5 @@ for name, path, secs, what in [("mien --preset whatsapp", f"{work}/mien.webp", t
                                (f"ffmpeg libwebp_anim, q {q} after {tries} tries", f"{work}/ffmpeg.webp", t2 - t1, "fitting loop only"),
                                ("mien, budget = ffmpeg's size", f"{work}/mien-same.webp", None, "")]:
     t = f", {secs:.2f} s ({what})" if secs is not None else ""
-    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.2f} dB{t}")
+    print(f"{name}: {os.path.getsize(path)} bytes, mean PSNR {psnr(path):.3f} dB{t}")
 PY
