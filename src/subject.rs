@@ -15,7 +15,7 @@ use crate::limits;
 use crate::motion::fap::FapVector;
 use crate::motion::rig::{self, RigParams};
 use crate::picture::mesh::{self, Limited, Mesh};
-use crate::picture::{mouth, warp};
+use crate::picture::{eyes, mouth, warp};
 
 /// A face ready to animate: the input picture, its validated neutral face and
 /// the mesh built on it.
@@ -218,6 +218,7 @@ impl Subject {
     /// Draws `pose` into `out` (same size as the input image).
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
+        eyes::paint(&self.source, &self.mesh, &pose.vertices, out);
         mouth::paint(&self.face, &self.mesh, &pose.points, &pose.vertices, out);
     }
 

@@ -229,9 +229,67 @@ fn shut_eyes_close_without_smearing_the_eye() {
         white_or_blue <= 3,
         "{white_or_blue} eye pixels left showing in a shut eye"
     );
+    // A lash line where the lids meet: dark in the middle of the lid.
+    let pose = s.pose(&profiles.rig, &blink);
+    let (upper, _) = &s.mesh().eyes()[0];
+    let mid = pose.vertices()[upper[upper.len() / 2] as usize];
+    let p = out.get_pixel(mid.x as u32, mid.y as u32).0;
+    assert!(luma(p) < 110.0, "the shut lid's middle is {p:?}, not a lash line");
     // The left eye stays open.
     let open = out.get_pixel(346, 240).0;
     assert!(open[0] > 235 && open[1] > 235, "left eye white at {open:?}");
+}
+
+#[test]
+fn a_half_closed_eye_is_covered_by_its_lid_not_squashed() {
+    use mien::motion::fap::Fap;
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let mut faps = FapVector::neutral();
+    for name in ["close_t_l_eyelid", "close_t_r_eyelid"] {
+        faps.set(Fap::from_name(name).unwrap(), 0.5);
+    }
+    let pose = s.pose(&rig, &faps);
+    let mut out = RgbaImage::new(s.image().width(), s.image().height());
+    s.render_pose(&pose, &mut out);
+    let v = pose.vertices();
+    let neutral = s.mesh().vertices();
+    for (upper, lower) in s.mesh().eyes() {
+        let open: Vec<Vec2> = upper
+            .iter()
+            .chain(&lower[1..lower.len() - 1])
+            .map(|&i| v[i as usize])
+            .collect();
+        let was: Vec<Vec2> = upper
+            .iter()
+            .chain(&lower[1..lower.len() - 1])
+            .map(|&i| neutral[i as usize])
+            .collect();
+        let area = |p: &[Vec2]| {
+            (0..p.len())
+                .map(|i| p[i].perp_dot(p[(i + 1) % p.len()]))
+                .sum::<f32>()
+                .abs()
+        };
+        let share = area(&open) / area(&was);
+        assert!((0.3..0.8).contains(&share), "the eye is {share} open");
+        // What is still open shows the eye as it was, pixel for pixel: the
+        // iris clipped by the lid, not squashed under it.
+        let (mut inner, mut worst) = (0, 0u8);
+        for y in 0..out.height() {
+            for x in 0..out.width() {
+                let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                if mien::picture::draw::signed_distance(c, &open) > -1.5 {
+                    continue;
+                }
+                inner += 1;
+                let (a, b) = (out.get_pixel(x, y).0, s.image().get_pixel(x, y).0);
+                worst = worst.max((0..4).map(|k| a[k].abs_diff(b[k])).max().unwrap());
+            }
+        }
+        assert!(inner > 200, "only {inner} pixels inside the open part");
+        assert!(worst <= 1, "the open part differs from the neutral eye by {worst}");
+    }
 }
 
 // --- golden images -------------------------------------------------------

@@ -44,7 +44,9 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
     for (v, kind) in m.vertices().iter().zip(m.kinds()) {
         match kind {
             VertexKind::Anchor => fill_polygon(&mut img, &ellipse((*v - origin) * s, 3.0, 3.0), ANCHOR),
-            VertexKind::Curve(..) => fill_polygon(&mut img, &ellipse((*v - origin) * s, 1.5, 1.5), MESH),
+            VertexKind::Curve(..) | VertexKind::Follows { .. } => {
+                fill_polygon(&mut img, &ellipse((*v - origin) * s, 1.5, 1.5), MESH)
+            }
             VertexKind::Feature(_) => {}
         }
     }

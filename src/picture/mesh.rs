@@ -42,6 +42,10 @@ pub enum VertexKind {
     /// feature points `[p0, p1, p2, p3]` (p0 or p3 may repeat an end: see
     /// [`curve_point`]).
     Curve([u8; 4], f32),
+    /// The lash band above an upper lid: `offset` from lid vertex `of`,
+    /// moving with it (translated, not stretched), and squeezed toward it
+    /// only as far as the brow point `brow` comes closer than it was.
+    Follows { of: u32, brow: u8, offset: Vec2 },
     /// Fixed: image border or the ring around the face.
     Anchor,
 }
@@ -57,6 +61,9 @@ pub struct Mesh {
     /// to 55, lower from 59 to 63. The mouth cavity lies between them.
     pub(crate) upper_inner: Vec<u32>,
     pub(crate) lower_inner: Vec<u32>,
+    /// Per eye, the vertex chains of its upper and lower lid line, corner
+    /// to corner (the upper first to last, the lower back).
+    pub(crate) eyes: [(Vec<u32>, Vec<u32>); 2],
     /// Triangles as vertex indices, ordered so that [`signed_area`] is
     /// positive on the neutral mesh.
     pub(crate) triangles: Vec<[u32; 3]>,
@@ -80,6 +87,11 @@ impl Mesh {
     /// Vertex chains of the inner lip lines (upper 51→55, lower 59→63).
     pub fn inner_lips(&self) -> (&[u32], &[u32]) {
         (&self.upper_inner, &self.lower_inner)
+    }
+    /// Per eye, the vertex chains of its upper lid line (corner to corner)
+    /// and its lower one (back).
+    pub fn eyes(&self) -> &[(Vec<u32>, Vec<u32>); 2] {
+        &self.eyes
     }
 }
 
@@ -150,7 +162,23 @@ impl Mesh {
     pub fn build(face: &Face) -> Mesh {
         let neutral = *face.landmarks.positions();
         let placed = nudged_seams(face);
-        let (mut vertices, mut kinds, chains) = with_curves(&placed);
+        let (mut vertices, mut kinds, mut chains) = with_curves(&placed);
+        // Chains 2–5: each eye's two lid lines; the upper one is the one
+        // higher up the face.
+        let height =
+            |c: &[u32]| c.iter().map(|&i| vertices[i as usize].dot(face.axes.up)).sum::<f32>() / c.len() as f32;
+        let eye = |a: usize, b: usize| {
+            let (ca, cb) = (&chains[a], &chains[b]);
+            if height(ca) >= height(cb) {
+                (ca.clone(), cb.clone())
+            } else {
+                (cb.iter().rev().copied().collect(), ca.iter().rev().copied().collect())
+            }
+        };
+        let eyes = [eye(2, 3), eye(4, 5)];
+        for (upper, _) in &eyes {
+            chains.push(lash_band(face, upper, &mut vertices, &mut kinds));
+        }
         add_anchors(face, &mut vertices, &mut kinds);
         let triangles = triangulate(&vertices, &chains);
         Mesh {
@@ -159,6 +187,7 @@ impl Mesh {
             neutral,
             upper_inner: chains[0].clone(),
             lower_inner: chains[1].clone(),
+            eyes,
             triangles,
         }
     }
@@ -166,15 +195,27 @@ impl Mesh {
     /// Vertex positions for posed feature points: each vertex moves by the
     /// displacement of what it follows; anchors stay put.
     pub fn posed_vertices(&self, points: &[Vec2; N_POINTS]) -> Vec<Vec2> {
-        self.vertices
+        let mut posed: Vec<Vec2> = self
+            .vertices
             .iter()
             .zip(&self.kinds)
             .map(|(v, kind)| match *kind {
                 VertexKind::Feature(id) => *v + (points[id as usize - 1] - self.neutral[id as usize - 1]),
                 VertexKind::Curve(ids, t) => *v + (curve_point(points, ids, t) - curve_point(&self.neutral, ids, t)),
-                VertexKind::Anchor => *v,
+                VertexKind::Follows { .. } | VertexKind::Anchor => *v,
             })
-            .collect()
+            .collect();
+        // Followers come after what they follow.
+        for (i, kind) in self.kinds.iter().enumerate() {
+            if let VertexKind::Follows { of, brow, offset } = *kind {
+                let (lid, lid0) = (posed[of as usize], self.vertices[of as usize]);
+                let (b, b0) = (points[brow as usize - 1], self.neutral[brow as usize - 1]);
+                let dir = offset.normalize_or_zero();
+                let room = (b - lid).dot(dir) / (b0 - lid0).dot(dir).max(1e-3);
+                posed[i] = lid + offset * room.clamp(0.0, 1.0);
+            }
+        }
+        posed
     }
 
     /// The mouth cavity outline for posed vertices: the upper inner lip line
@@ -258,6 +299,33 @@ fn with_curves(placed: &[Vec2; N_POINTS]) -> (Vec<Vec2>, Vec<VertexKind>, Vec<Ve
         chains.push(chain);
     }
     (vertices, kinds, chains)
+}
+
+/// Share of the eye's width (corner to corner) that the lash band above an
+/// upper lid spans: the lashes and the lid's edge, which move with the lid
+/// as one piece when it closes.
+pub const LASH_BAND: f32 = 0.14;
+
+/// Adds the lash band above the upper lid chain `upper` (corner to corner):
+/// a vertex above each inner lid vertex, [`LASH_BAND`] × the eye's width up
+/// the face (less where the brow comes close), following that lid vertex.
+/// Returns the band's chain, corner to corner, to constrain.
+fn lash_band(face: &Face, upper: &[u32], vertices: &mut Vec<Vec2>, kinds: &mut Vec<VertexKind>) -> Vec<u32> {
+    let (first, last) = (upper[0], upper[upper.len() - 1]);
+    let width = vertices[first as usize].distance(vertices[last as usize]);
+    let mut chain = vec![first];
+    for &i in &upper[1..upper.len() - 1] {
+        let at = vertices[i as usize];
+        let (brow, room) = (17..=26u8)
+            .map(|id| (id, face.landmarks.get(id).distance(at)))
+            .fold((17, f32::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let offset = face.axes.up * (LASH_BAND * width).min(0.35 * room);
+        chain.push(vertices.len() as u32);
+        vertices.push(at + offset);
+        kinds.push(VertexKind::Follows { of: i, brow, offset });
+    }
+    chain.push(last);
+    chain
 }
 
 /// The fixed anchors: a ring around the face and the picture's border.

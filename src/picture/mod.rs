@@ -7,6 +7,7 @@
 /// overlay can draw; not part of the library's API.
 #[doc(hidden)]
 pub mod draw;
+pub mod eyes;
 pub mod mesh;
 pub mod mouth;
 pub mod warp;

@@ -140,6 +140,16 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
         });
 }
 
+/// The source's colour at `p` (image coordinates: pixel i's centre is at
+/// i + 0.5), sampled as the warp samples: bilinear, clamped to the image.
+pub fn sample(source: &Source, p: Vec2) -> [u8; 4] {
+    let (w, h) = source.image.dimensions();
+    const ONE: f32 = 65536.0;
+    let u = ((p.x - 0.5) * ONE).clamp(0.0, ((w - 1) as f32) * ONE) as i32;
+    let v = ((p.y - 0.5) * ONE).clamp(0.0, ((h - 1) as f32) * ONE) as i32;
+    bilinear::<false>(&source.packed, w as usize, u, v)
+}
+
 fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
     let (e1, e2) = (d[1] - d[0], d[2] - d[0]);
     let det = e1.perp_dot(e2);

@@ -1,0 +1,182 @@
+//! Closing eyes cover the eyeball instead of squashing it
+//! (docs/rendering.md, "Eyelids"). mien has one picture, not an eyeball
+//! layer under a lid layer, so it emulates the two: after the warp, the
+//! part of each eye's opening that is still open is drawn again from the
+//! neutral picture as it was, moved only as the eye's corners move (the
+//! iris and the eye whites keep their shape and are clipped by the lids);
+//! what the lid has covered shows the warped lid, whose lash band
+//! (mesh::LASH_BAND) slides down with it. An eye that opens wider than
+//! neutral keeps the warp (the eyeball stretched), and an eye whose lids
+//! have not moved is left as the warp drew it, so neutral stays exact.
+//! From half closed on, a lash line is drawn along the lid's edge, tapered
+//! to the corners, in the lashes' colour (the darkest along the neutral
+//! lid line), fully at full closure.
+
+use glam::Vec2;
+use image::RgbaImage;
+
+use super::draw::{bbox, blend, signed_distance, smooth_open};
+use super::mesh::Mesh;
+use super::warp::{Source, sample};
+
+/// The eye's opening for vertex positions `v`: the upper lid line corner to
+/// corner, then the lower one back.
+fn opening(chains: &(Vec<u32>, Vec<u32>), v: &[Vec2]) -> Vec<Vec2> {
+    chains
+        .0
+        .iter()
+        .chain(chains.1.iter().skip(1).take(chains.1.len().saturating_sub(2)))
+        .map(|&i| v[i as usize])
+        .collect()
+}
+
+/// Twice the area of a polygon (positive either way round).
+fn area(poly: &[Vec2]) -> f32 {
+    (0..poly.len())
+        .map(|i| poly[i].perp_dot(poly[(i + 1) % poly.len()]))
+        .sum::<f32>()
+        .abs()
+}
+
+/// The similarity (rotation, scale, shift) that takes `a0`, `b0` to `a1`,
+/// `b1`, as a function; its inverse too.
+fn similarity(a0: Vec2, b0: Vec2, a1: Vec2, b1: Vec2) -> (Vec2, Vec2, Vec2) {
+    let (d0, d1) = (b0 - a0, b1 - a1);
+    let l = d0.length_squared().max(1e-6);
+    // d1 = R d0 with R = [[c, -s], [s, c]].
+    let c = d0.dot(d1) / l;
+    let s = d0.perp_dot(d1) / l;
+    (Vec2::new(c, s), a0, a1)
+}
+
+/// Draws, in `out`, each closing eye's still open part from the neutral
+/// picture (see the module's comment). `posed`: the posed mesh vertices.
+pub fn paint(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
+    let neutral = mesh.vertices();
+    for chains in mesh.eyes() {
+        let moved = chains
+            .0
+            .iter()
+            .chain(&chains.1)
+            .any(|&i| posed[i as usize] != neutral[i as usize]);
+        if !moved {
+            continue;
+        }
+        let (was, now) = (opening(chains, neutral), opening(chains, posed));
+        if area(&now) >= area(&was) * 0.98 {
+            // Opening wider (or barely closing): the warp's stretch.
+            continue;
+        }
+        let (first, last) = (chains.0[0] as usize, chains.0[chains.0.len() - 1] as usize);
+        let (rot, from, to) = similarity(neutral[first], neutral[last], posed[first], posed[last]);
+        // Posed → neutral: p0 = from + R⁻¹ (p − to), R⁻¹ = Rᵀ / |R|².
+        let k = rot.length_squared().max(1e-6);
+        let back = |p: Vec2| {
+            let d = p - to;
+            from + Vec2::new(rot.x * d.x + rot.y * d.y, -rot.y * d.x + rot.x * d.y) / k
+        };
+        let closed = 1.0 - area(&now) / area(&was).max(1e-3);
+        let lid: Vec<Vec2> = chains.0.iter().map(|&i| posed[i as usize]).collect();
+        let (x0, y0, x1, y1) = bbox(out, &now, 1.0);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                // Antialiased edge: a pixel's share inside the opening, and
+                // inside where the eyeball was (a lid that moved out shows
+                // the warp there).
+                let q = back(p);
+                let cover =
+                    (0.5 - signed_distance(p, &now)).clamp(0.0, 1.0) * (0.5 - signed_distance(q, &was)).clamp(0.0, 1.0);
+                if cover <= 0.0 {
+                    continue;
+                }
+                let c = sample(source, q);
+                let px = &mut out.get_pixel_mut(x, y).0;
+                for (o, n) in px.iter_mut().zip(c) {
+                    *o = (*o as f32 + (n as f32 - *o as f32) * cover).round() as u8;
+                }
+            }
+        }
+        let strength = ((closed - 0.5) / 0.45).clamp(0.0, 1.0);
+        if strength > 0.0 {
+            let neutral_lid: Vec<Vec2> = chains.0.iter().map(|&i| neutral[i as usize]).collect();
+            let width = neutral[first].distance(neutral[last]);
+            lash_line(out, &lid, lash_colour(source, &neutral_lid), width, strength);
+        }
+    }
+}
+
+/// The lashes' colour: the darkest of the neutral picture's pixels along
+/// the lid line `lid` and a little above it.
+fn lash_colour(source: &Source, lid: &[Vec2]) -> [u8; 4] {
+    let curve = smooth_open(lid, 6);
+    let width = lid[0].distance(lid[lid.len() - 1]);
+    let up = (lid[lid.len() / 2] - (lid[0] + lid[lid.len() - 1]) * 0.5).normalize_or_zero();
+    let mut samples: Vec<[u8; 4]> = curve[1..curve.len() - 1]
+        .iter()
+        .flat_map(|&p| (0..4).map(move |k| p + up * (k as f32 * 0.03 * width)))
+        .map(|p| sample(source, p))
+        .filter(|c| c[3] > 0)
+        .collect();
+    samples.sort_by_key(|c| c[0] as u32 * 299 + c[1] as u32 * 587 + c[2] as u32 * 114);
+    // The 10th percentile, not the very darkest (a stray pixel).
+    let mut c = samples.get(samples.len() / 10).copied().unwrap_or([40, 30, 30, 255]);
+    c[3] = 255;
+    c
+}
+
+/// A tapered, antialiased line along `lid` (its ends at the eye's corners):
+/// `strength` × full opacity, up to 6 % of the eye's `width` thick in the
+/// middle, thinning to nothing at the corners.
+fn lash_line(out: &mut RgbaImage, lid: &[Vec2], colour: [u8; 4], width: f32, strength: f32) {
+    let curve = smooth_open(lid, 6);
+    let thick = (0.06 * width).max(1.2);
+    let mut length = vec![0.0f32];
+    for w in curve.windows(2) {
+        length.push(length[length.len() - 1] + w[0].distance(w[1]));
+    }
+    let total = length[length.len() - 1].max(1e-3);
+    let (x0, y0, x1, y1) = bbox(out, &curve, thick + 1.0);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let mut best = (f32::INFINITY, 0.0);
+            for (k, w) in curve.windows(2).enumerate() {
+                let ab = w[1] - w[0];
+                let t = ((p - w[0]).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
+                let d = p.distance(w[0] + ab * t);
+                if d < best.0 {
+                    best = (d, (length[k] + t * (length[k + 1] - length[k])) / total);
+                }
+            }
+            let (d, along) = best;
+            let half = 0.5 * thick * (std::f32::consts::PI * along).sin().sqrt();
+            let cover = (half - d + 0.5).clamp(0.0, 1.0) * strength;
+            if cover > 0.0 {
+                blend(&mut out.get_pixel_mut(x, y).0, colour, cover);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_similarity_maps_the_corners() {
+        let (a0, b0, a1, b1) = (
+            Vec2::new(10.0, 10.0),
+            Vec2::new(30.0, 12.0),
+            Vec2::new(11.0, 9.0),
+            Vec2::new(31.0, 14.0),
+        );
+        let (rot, from, to) = similarity(a0, b0, a1, b1);
+        let fwd = |p: Vec2| {
+            let d = p - from;
+            to + Vec2::new(rot.x * d.x - rot.y * d.y, rot.y * d.x + rot.x * d.y)
+        };
+        assert!(fwd(a0).distance(a1) < 1e-4 && fwd(b0).distance(b1) < 1e-4);
+        assert!((area(&[a0, b0, Vec2::new(10.0, 20.0)]) - 200.0).abs() < 1e-3);
+    }
+}
