@@ -11,7 +11,7 @@ use crate::{Subject, sample};
 
 /// The expressions timed: an open mouth, a dropped jaw, a wide smile, a
 /// frown with a sneer.
-pub const EXPRESSIONS: [&str; 4] = ["happiness", "surprise", "laugh", "angry"];
+pub const EXPRESSIONS: [&str; 5] = ["happiness", "surprise", "laugh", "angry", "kiss"];
 
 /// One thread count's figures: seconds per frame per expression.
 #[derive(Debug, Clone)]

@@ -77,16 +77,24 @@ pub fn paint(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) 
         };
         let closed = 1.0 - area(&now) / area(&was).max(1e-3);
         let lid: Vec<Vec2> = chains.0.iter().map(|&i| posed[i as usize]).collect();
-        let (x0, y0, x1, y1) = bbox(out, &now, 1.0);
+        // A shut eye has no open part to draw.
+        let (x0, y0, x1, y1) = if area(&now) < 0.5 {
+            (0, 0, 0, 0)
+        } else {
+            bbox(out, &now, 1.0)
+        };
         for y in y0..y1 {
             for x in x0..x1 {
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 // Antialiased edge: a pixel's share inside the opening, and
                 // inside where the eyeball was (a lid that moved out shows
                 // the warp there).
+                let open = (0.5 - signed_distance(p, &now)).clamp(0.0, 1.0);
+                if open <= 0.0 {
+                    continue;
+                }
                 let q = back(p);
-                let cover =
-                    (0.5 - signed_distance(p, &now)).clamp(0.0, 1.0) * (0.5 - signed_distance(q, &was)).clamp(0.0, 1.0);
+                let cover = open * (0.5 - signed_distance(q, &was)).clamp(0.0, 1.0);
                 if cover <= 0.0 {
                     continue;
                 }
@@ -129,7 +137,8 @@ fn lash_colour(source: &Source, lid: &[Vec2]) -> [u8; 4] {
 /// `strength` × full opacity, up to 6 % of the eye's `width` thick in the
 /// middle, thinning to nothing at the corners.
 fn lash_line(out: &mut RgbaImage, lid: &[Vec2], colour: [u8; 4], width: f32, strength: f32) {
-    let curve = smooth_open(lid, 6);
+    // The lid's vertices are curve points already: a little smoothing.
+    let curve = smooth_open(lid, 2);
     let thick = (0.06 * width).max(1.2);
     let mut length = vec![0.0f32];
     for w in curve.windows(2) {
