@@ -66,7 +66,14 @@ fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let mut out = subject.image().clone();
     bencher.bench_local(|| {
-        mien::picture::mouth::paint(subject.face(), subject.mesh(), pose.points(), pose.vertices(), &mut out)
+        mien::picture::mouth::paint(
+            subject.face(),
+            subject.mesh(),
+            subject.palette(),
+            pose.points(),
+            pose.vertices(),
+            &mut out,
+        )
     });
 }
 

@@ -26,6 +26,8 @@ pub struct Subject {
     source: warp::Source,
     face: Face,
     mesh: Mesh,
+    /// The mouth interior's colours, taken from the picture.
+    palette: mouth::Palette,
     image_file: PathBuf,
     landmarks_file: PathBuf,
 }
@@ -169,10 +171,12 @@ impl Subject {
         }
         let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
         let mesh = Mesh::build(&face);
+        let palette = mouth::Palette::of(&face, &mesh, &image);
         Ok(Subject {
             source: warp::Source::new(image, &mesh),
             face,
             mesh,
+            palette,
             image_file: image_file.into(),
             landmarks_file: landmarks_file.into(),
         })
@@ -198,6 +202,11 @@ impl Subject {
         &self.mesh
     }
 
+    /// The mouth interior's colours, taken from the picture.
+    pub fn palette(&self) -> &mouth::Palette {
+        &self.palette
+    }
+
     /// The files it was loaded from (or the names it was given).
     pub fn files(&self) -> (&Path, &Path) {
         (&self.image_file, &self.landmarks_file)
@@ -219,7 +228,7 @@ impl Subject {
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
         eyes::paint(&self.source, &self.mesh, &pose.vertices, out);
-        mouth::paint(&self.face, &self.mesh, &pose.points, &pose.vertices, out);
+        mouth::paint(&self.face, &self.mesh, &self.palette, &pose.points, &pose.vertices, out);
     }
 
     /// Renders `faps` as a new frame.

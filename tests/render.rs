@@ -292,6 +292,88 @@ fn a_half_closed_eye_is_covered_by_its_lid_not_squashed() {
     }
 }
 
+#[test]
+fn the_mouth_interior_takes_its_colours_from_the_face() {
+    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
+    // The cartoon: white eye whites, red lips, no teeth drawn.
+    let s = common::sample_subject();
+    let p = *s.palette();
+    assert!(p.teeth[..3].iter().all(|&c| c >= 215), "teeth {:?}", p.teeth);
+    assert!(
+        p.cavity[0] > p.cavity[1] + 10 && p.cavity[0] > p.cavity[2] + 10,
+        "cavity {:?}",
+        p.cavity
+    );
+    assert!(luma(p.cavity) < 60.0 && luma(p.tongue) > 2.0 * luma(p.cavity));
+    // A smiling photo showing its teeth: the teeth are its own (the
+    // brightest half of the closed mouth's inside), not a stock white.
+    let root = common::root();
+    let photo = mien::Subject::load(
+        &root.join("tests/photos/astronaut.jpg"),
+        &root.join("tests/photos/astronaut.pts"),
+    )
+    .unwrap();
+    let p = *photo.palette();
+    let cavity = photo.mesh().cavity(photo.mesh().vertices());
+    let mut shown: Vec<[u8; 4]> = Vec::new();
+    for y in 0..photo.image().height() {
+        for x in 0..photo.image().width() {
+            if common::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &cavity) {
+                shown.push(photo.image().get_pixel(x, y).0);
+            }
+        }
+    }
+    shown.sort_by(|a, b| luma(*b).total_cmp(&luma(*a)));
+    let bright = &shown[..shown.len() / 2];
+    let mean: Vec<f32> = (0..3)
+        .map(|k| bright.iter().map(|c| c[k] as f32).sum::<f32>() / bright.len() as f32)
+        .collect();
+    for (k, m) in mean.iter().enumerate() {
+        let want = m * 0.94;
+        assert!(
+            (p.teeth[k] as f32 - want).abs() <= 2.0,
+            "teeth {:?}, the picture's own teeth × 0.94 {want} in channel {k}",
+            p.teeth
+        );
+    }
+    assert!(luma(p.cavity) < 0.4 * luma(p.tongue));
+}
+
+#[test]
+fn an_open_jaw_rounds_the_lower_lip_into_a_u() {
+    use mien::motion::fap::Fap;
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    let mut faps = FapVector::neutral();
+    faps.set(Fap::from_name("open_jaw").unwrap(), 0.8);
+    let pose = s.pose(&rig, &faps);
+    let (v, n) = (pose.vertices(), s.mesh().vertices());
+    let (_, lower) = s.mesh().inner_lips();
+    let up = s.face().axes().up;
+    let drop = |i: u32| (n[i as usize] - v[i as usize]).dot(up);
+    let (a, b) = (lower[0], lower[lower.len() - 1]);
+    let mid = 64; // point 65, the middle of the lower inner line
+    let d = drop(mid) - (drop(a) + drop(b)) * 0.5;
+    assert!(d > 5.0, "the jaw opened the mouth by {d} px");
+    // Every vertex of the line drops at least along the ellipse from
+    // corner to corner through the middle (a U, not a V).
+    let (na, nb) = (n[a as usize], n[b as usize]);
+    let across = (nb - na).normalize();
+    let span = (nb - na).dot(across);
+    let tm = (n[mid as usize] - na).dot(across) / span;
+    for &i in &lower[1..lower.len() - 1] {
+        let t = (n[i as usize] - na).dot(across) / span;
+        let s = if t < tm { (tm - t) / tm } else { (t - tm) / (1.0 - tm) };
+        let base = drop(a) + (drop(b) - drop(a)) * t;
+        let want = d * (1.0 - s * s).max(0.0).sqrt();
+        assert!(
+            drop(i) - base >= want - 0.05,
+            "vertex {i} at {t:.2} across drops {:.2}, the ellipse {want:.2}",
+            drop(i) - base
+        );
+    }
+}
+
 // --- golden images -------------------------------------------------------
 
 /// Per-channel difference allowed on any pixel, and the share of pixels

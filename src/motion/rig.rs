@@ -29,7 +29,9 @@ pub struct RigParams {
     pub jaw_chin: f32,
     pub jaw_contour_near: f32,
     pub jaw_contour_far: f32,
-    /// Lower lip on the jaw: mid points 61, 65; 60, 62, 64, 66; corners 59, 63.
+    /// Lower lip on the jaw: mid points 61, 65; corners 59, 63; the side
+    /// points 60, 62, 64, 66 along an ellipse between them, at least
+    /// `jaw_lip_side`.
     pub jaw_lip_mid: f32,
     pub jaw_lip_side: f32,
     pub jaw_lip_corner: f32,
@@ -171,7 +173,47 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
     for (i, p) in out.iter_mut().enumerate() {
         *p += own.0[i] + jaw.0[i];
     }
+    round_lower_lip(&r, &mut out);
     out
+}
+
+/// The lower lip lines (outer 59–63 through 61, inner 59–63 through 65)
+/// never drop into a V under their mid point: where the mid point has
+/// dropped below the corners' line by more than it was drawn, each side
+/// point drops at least along an ellipse from corner to corner through
+/// it (docs/faps.md, "A round lower lip").
+fn round_lower_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
+    let Rig { l, up, .. } = *r;
+    let down = -up;
+    let (a, b) = (59u8, 63u8);
+    let (na, nb) = (l.get(a), l.get(b));
+    let across = (nb - na).normalize_or_zero();
+    let span = (nb - na).dot(across).max(1e-3);
+    let t_of = |id: u8| ((l.get(id) - na).dot(across) / span).clamp(0.0, 1.0);
+    for (mid, sides) in [(61u8, [60u8, 62]), (65, [66, 64])] {
+        // How far `id` lies below the corners' line, posed minus neutral.
+        let drop = |id: u8, out: &[Vec2; N_POINTS]| {
+            let t = t_of(id);
+            let (pa, pb) = (out[a as usize - 1], out[b as usize - 1]);
+            let posed = (out[id as usize - 1] - (pa + (pb - pa) * t)).dot(down);
+            let neutral = (l.get(id) - (na + (nb - na) * t)).dot(down);
+            posed - neutral
+        };
+        let d = drop(mid, out);
+        if d <= 0.0 {
+            continue;
+        }
+        let tm = t_of(mid).clamp(0.05, 0.95);
+        for id in sides {
+            let t = t_of(id);
+            let s = if t < tm { (tm - t) / tm } else { (t - tm) / (1.0 - tm) };
+            let want = d * (1.0 - s * s).max(0.0).sqrt();
+            let have = drop(id, out);
+            if have < want {
+                out[id as usize - 1] += down * (want - have);
+            }
+        }
+    }
 }
 
 fn brow_raise(r: &Rig, own: &mut Moves) {
@@ -349,20 +391,33 @@ fn unnamed_lip_points(r: &Rig, own: &mut Moves) {
 }
 
 fn open_jaw(r: &Rig, jaw: &mut Moves) {
-    let Rig { params, v, u, up, .. } = *r;
+    let Rig {
+        params, v, u, up, l, ..
+    } = *r;
     // Jaw: the chin drops by v × MNS; the contour and the lower lip ride on it.
     let drop = -up * (v.delta(Fap::OpenJaw) * u.mns);
-    let weights: [(&[u8], f32); 6] = [
+    let weights: [(&[u8], f32); 5] = [
         (&[8, 9, 10], params.jaw_chin),
         (&[7, 11], params.jaw_contour_near),
         (&[6, 12], params.jaw_contour_far),
         (&[61, 65], params.jaw_lip_mid),
-        (&[60, 62, 64, 66], params.jaw_lip_side),
         (&[59, 63], params.jaw_lip_corner),
     ];
     for (ids, w) in weights {
         for &id in ids {
             jaw.add(id, drop * w);
         }
+    }
+    // The lower lip's side points drop along a rounded profile (an
+    // ellipse from corner to corner over the across position s, −1 at one
+    // corner, 1 at the other), so an open mouth is a U, never a V; at least
+    // `jaw_lip_side`.
+    let (a, b) = (l.get(59), l.get(63));
+    let (mid, half) = ((a + b) * 0.5, (b - a).length().max(1e-3) * 0.5);
+    let along = (b - a) / (2.0 * half);
+    for id in [60, 62, 64, 66] {
+        let s = ((l.get(id) - mid).dot(along) / half).clamp(-1.0, 1.0);
+        let round = params.jaw_lip_corner + (params.jaw_lip_mid - params.jaw_lip_corner) * (1.0 - s * s).sqrt();
+        jaw.add(id, drop * round.max(params.jaw_lip_side));
     }
 }

@@ -30,7 +30,7 @@ fn seam(face: &Face) -> f32 {
 }
 
 /// Intermediate curve points per span between two feature points.
-const LIP_SUBDIV: usize = 3;
+const LIP_SUBDIV: usize = 5;
 const LID_SUBDIV: usize = 2;
 
 /// What a mesh vertex follows.
@@ -64,6 +64,10 @@ pub struct Mesh {
     /// Per eye, the vertex chains of its upper and lower lid line, corner
     /// to corner (the upper first to last, the lower back).
     pub(crate) eyes: [(Vec<u32>, Vec<u32>); 2],
+    /// The outer lower lip line's vertex chain, corner to corner.
+    outer_lower: Vec<u32>,
+    /// The face's up axis (a unit vector).
+    up: Vec2,
     /// Triangles as vertex indices, ordered so that [`signed_area`] is
     /// positive on the neutral mesh.
     pub(crate) triangles: Vec<[u32; 3]>,
@@ -135,20 +139,20 @@ pub fn curve_point(points: &[Vec2; N_POINTS], ids: [u8; 4], t: f32) -> Vec2 {
 
 /// Lines densified with curve points, as feature-point chains, and how many
 /// points each span gets. The lip chains run corner to corner.
-const CURVES: [(&[u8], usize); 6] = [
+const CURVES: [(&[u8], usize); 7] = [
     (&[51, 58, 57, 56, 55], LIP_SUBDIV),
     (&[59, 66, 65, 64, 63], LIP_SUBDIV),
     (&[27, 28, 29, 30], LID_SUBDIV),
     (&[30, 31, 32, 27], LID_SUBDIV),
     (&[33, 34, 35, 36], LID_SUBDIV),
     (&[36, 37, 38, 33], LID_SUBDIV),
+    (&[59, 60, 61, 62, 63], LIP_SUBDIV),
 ];
 
-/// Outer lip lines, closed brow outlines and the open face contour,
+/// The outer upper lip line, closed brow outlines and the open face contour,
 /// constrained as drawn.
-const PLAIN_OUTLINES: [(&[u8], bool); 5] = [
+const PLAIN_OUTLINES: [(&[u8], bool); 4] = [
     (&[51, 52, 53, 54, 55], false),
-    (&[59, 60, 61, 62, 63], false),
     (&[17, 18, 19, 20, 21], true),
     (&[22, 23, 24, 25, 26], true),
     (&[2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16], false),
@@ -188,6 +192,8 @@ impl Mesh {
             upper_inner: chains[0].clone(),
             lower_inner: chains[1].clone(),
             eyes,
+            outer_lower: chains[6].clone(),
+            up: face.axes.up,
             triangles,
         }
     }
@@ -205,6 +211,7 @@ impl Mesh {
                 VertexKind::Follows { .. } | VertexKind::Anchor => *v,
             })
             .collect();
+        self.round_lower_lip(&mut posed);
         // Followers come after what they follow.
         for (i, kind) in self.kinds.iter().enumerate() {
             if let VertexKind::Follows { of, brow, offset } = *kind {
@@ -216,6 +223,51 @@ impl Mesh {
             }
         }
         posed
+    }
+
+    /// The lower lip lines' vertices between their corners drop at least
+    /// along an ellipse through their mid point (65, 61), as rig::round_lower_lip
+    /// does for the feature points, so that an open mouth is a U: the
+    /// curve through the few feature points alone runs straight from each
+    /// corner to the point beside it.
+    fn round_lower_lip(&self, posed: &mut [Vec2]) {
+        self.round_line(&self.lower_inner, 65, posed);
+        self.round_line(&self.outer_lower, 61, posed);
+    }
+
+    /// Rounds `chain` (corner to corner) through the feature point `mid`.
+    fn round_line(&self, chain: &[u32], mid: usize, posed: &mut [Vec2]) {
+        let (a, b) = (chain[0] as usize, chain[chain.len() - 1] as usize);
+        let (na, nb) = (self.vertices[a], self.vertices[b]);
+        let down = -self.up;
+        let across = (nb - na).normalize_or_zero();
+        let span = (nb - na).dot(across).max(1e-3);
+        let t_of = |i: usize| ((self.vertices[i] - na).dot(across) / span).clamp(0.0, 1.0);
+        let drop = |i: usize, posed: &[Vec2]| {
+            let t = t_of(i);
+            let now = (posed[i] - (posed[a] + (posed[b] - posed[a]) * t)).dot(down);
+            let was = (self.vertices[i] - (na + (nb - na) * t)).dot(down);
+            now - was
+        };
+        let mid = mid - 1;
+        let d = drop(mid, posed);
+        if d <= 0.0 {
+            return;
+        }
+        let tm = t_of(mid).clamp(0.05, 0.95);
+        for &i in &chain[1..chain.len() - 1] {
+            let i = i as usize;
+            if !matches!(self.kinds[i], VertexKind::Curve(..)) {
+                continue;
+            }
+            let t = t_of(i);
+            let s = if t < tm { (tm - t) / tm } else { (t - tm) / (1.0 - tm) };
+            let want = d * (1.0 - s * s).max(0.0).sqrt();
+            let have = drop(i, posed);
+            if have < want {
+                posed[i] += down * (want - have);
+            }
+        }
     }
 
     /// The mouth cavity outline for posed vertices: the upper inner lip line

@@ -1,7 +1,10 @@
 //! The mouth interior (docs/rendering.md): when a pose opens the mouth, the cavity between
 //! the inner lip lines is painted as a dark mouth with a band of upper teeth and
 //! a hint of tongue, with an antialiased edge, instead of showing the lip pixels
-//! that the warp stretched across the gap.
+//! that the warp stretched across the gap. The colours come from the face
+//! ([`Palette`]): the cavity and tongue from its lips, the teeth from its
+//! eye whites; all darken toward the corners, and the upper lip casts a
+//! contact shadow on the teeth.
 //!
 //! Takes the posed points and the neutral face; paints into the warped frame.
 //! Nothing is painted while the mouth is no more open than as drawn, so neutral
@@ -14,10 +17,119 @@ use crate::face::{Face, N_POINTS};
 use crate::picture::draw::{bbox, blend};
 use crate::picture::mesh::Mesh;
 
-/// Cavity colour: a dark, warm red-brown, as cartoon mouths are drawn.
-const CAVITY_COLOUR: [u8; 4] = [62, 18, 24, 255];
-const TEETH_COLOUR: [u8; 4] = [240, 236, 228, 255];
-const TONGUE_COLOUR: [u8; 4] = [178, 72, 84, 255];
+/// The interior's colours, taken from the face once (Palette::of).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Palette {
+    /// The cavity: the lips' colour, more saturated, darkened to a quarter.
+    pub cavity: [u8; 4],
+    /// The tongue: the lips' colour, more saturated, a little darker.
+    pub tongue: [u8; 4],
+    /// The teeth: the teeth the picture shows (the brightest half of the
+    /// closed mouth's inside) or else the eye whites' colour (their
+    /// brightest quarter), a little darker: lit and white-balanced as the
+    /// face is.
+    pub teeth: [u8; 4],
+}
+
+impl Palette {
+    /// Fallbacks where the face has no lip or eye pixels to sample.
+    const LIP: [f32; 3] = [178.0, 72.0, 84.0];
+    const WHITE: [f32; 3] = [240.0, 236.0, 228.0];
+
+    /// Samples the neutral picture: the lower lip between its outer and
+    /// inner lines (the median of 15 points), the eye openings (the mean
+    /// of their brightest quarter of pixels).
+    pub fn of(face: &Face, mesh: &Mesh, image: &RgbaImage) -> Palette {
+        let l = &face.landmarks;
+        let at = |p: Vec2| {
+            let (x, y) = (p.x.max(0.0) as u32, p.y.max(0.0) as u32);
+            (x < image.width() && y < image.height()).then(|| image.get_pixel(x, y).0)
+        };
+        let luma = |c: &[u8; 4]| c[0] as u32 * 299 + c[1] as u32 * 587 + c[2] as u32 * 114;
+        let mut lip: Vec<[u8; 4]> = [(60, 66), (61, 65), (62, 64)]
+            .iter()
+            .flat_map(|&(o, i)| (1..=5).map(move |k| (o, i, k as f32 / 6.0)))
+            .filter_map(|(o, i, t)| at(l.get(o) + (l.get(i) - l.get(o)) * t))
+            .filter(|c| c[3] > 200)
+            .collect();
+        lip.sort_by_key(luma);
+        let lip = lip
+            .get(lip.len() / 2)
+            .map_or(Self::LIP, |c| [c[0] as f32, c[1] as f32, c[2] as f32]);
+        let lip_u8 = [lip[0] as u8, lip[1] as u8, lip[2] as u8];
+        // Inside, the lips' hue runs deeper: saturation × 1.6.
+        let grey = (lip[0] + lip[1] + lip[2]) / 3.0;
+        let deep = lip.map(|c| (grey + (c - grey) * 1.6).clamp(0.0, 255.0));
+        let mut white: Vec<[u8; 4]> = Vec::new();
+        for (upper, lower) in mesh.eyes() {
+            let poly: Vec<Vec2> = upper
+                .iter()
+                .chain(&lower[1..lower.len() - 1])
+                .map(|&i| mesh.vertices()[i as usize])
+                .collect();
+            let (x0, y0, x1, y1) = bbox(image, &poly, 0.0);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    if crate::picture::draw::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &poly) {
+                        white.push(image.get_pixel(x, y).0);
+                    }
+                }
+            }
+        }
+        white.retain(|c| c[3] > 200);
+        white.sort_by_key(|c| std::cmp::Reverse(luma(c)));
+        let mut top = &white[..white.len() / 4];
+        // Teeth the picture shows already (a smile) are the best sample:
+        // the brightest half of the closed mouth's inside.
+        let cavity: Vec<Vec2> = mesh.cavity(mesh.vertices());
+        let (x0, y0, x1, y1) = bbox(image, &cavity, 0.0);
+        let mut shown: Vec<[u8; 4]> = Vec::new();
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if crate::picture::draw::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &cavity) {
+                    shown.push(image.get_pixel(x, y).0);
+                }
+            }
+        }
+        shown.retain(|c| c[3] > 200);
+        shown.sort_by_key(|c| std::cmp::Reverse(luma(c)));
+        let teeth_shown = &shown[..shown.len() / 2];
+        let mean_luma = |v: &[[u8; 4]]| (v.iter().map(|c| luma(c) as u64).sum::<u64>() / v.len().max(1) as u64) as u32;
+        // Bright enough to be teeth: as bright as the eye whites' brightest
+        // quarter, give or take a fifth, and brighter than the lips.
+        if teeth_shown.len() >= 12
+            && mean_luma(teeth_shown) * 5 >= mean_luma(top) * 4
+            && mean_luma(teeth_shown) > luma(&[lip_u8[0], lip_u8[1], lip_u8[2], 255])
+        {
+            top = teeth_shown;
+        }
+        let white = if top.is_empty() {
+            Self::WHITE
+        } else {
+            let n = top.len() as f32;
+            let sum = top.iter().fold([0.0f32; 3], |a, c| {
+                [a[0] + c[0] as f32, a[1] + c[1] as f32, a[2] + c[2] as f32]
+            });
+            [sum[0] / n, sum[1] / n, sum[2] / n]
+        };
+        let scaled = |c: [f32; 3], k: f32| [(c[0] * k) as u8, (c[1] * k) as u8, (c[2] * k).min(255.0) as u8, 255];
+        Palette {
+            cavity: scaled(deep, 0.25),
+            tongue: scaled(deep, 0.8),
+            teeth: scaled(white, 0.94),
+        }
+    }
+}
+
+/// A colour darkened to `k` (shading).
+fn shade(c: [u8; 4], k: f32) -> [u8; 4] {
+    [
+        (c[0] as f32 * k) as u8,
+        (c[1] as f32 * k) as u8,
+        (c[2] as f32 * k) as u8,
+        c[3],
+    ]
+}
 /// Opening (px beyond the drawn gap) over which the interior fades in.
 const FADE_IN_PX: f32 = 2.0;
 
@@ -37,7 +149,14 @@ pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
 
 /// Paints the interior into `frame` for posed `points` (and the mesh
 /// vertices posed from them, whose inner lip lines outline the cavity).
-pub fn paint(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Vec2], frame: &mut RgbaImage) {
+pub fn paint(
+    face: &Face,
+    mesh: &Mesh,
+    palette: &Palette,
+    points: &[Vec2; N_POINTS],
+    vertices: &[Vec2],
+    frame: &mut RgbaImage,
+) {
     let open = opening(face, points);
     let fade = (open / FADE_IN_PX).clamp(0.0, 1.0);
     if fade <= 0.0 {
@@ -79,17 +198,21 @@ pub fn paint(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Ve
             // both taper toward the corners, with 1 px ramps.
             let across = (q.x / half_width.max(1.0)).clamp(-1.0, 1.0);
             let taper = (1.0 - across * across).sqrt();
-            let mut colour = CAVITY_COLOUR;
+            // Darker toward the corners, where less light gets in.
+            let light = 0.55 + 0.45 * taper;
+            let mut colour = shade(palette.cavity, light);
             let above_lower = q.y - lower.at(q.x);
             mix(
                 &mut colour,
-                TONGUE_COLOUR,
+                shade(palette.tongue, light),
                 0.7 * (tongue * taper - above_lower + 0.5).clamp(0.0, 1.0),
             );
             let below_upper = upper.at(q.x) - q.y;
+            // The upper lip's contact shadow on the teeth: a pixel's worth.
+            let contact = 0.8 + 0.2 * below_upper.clamp(0.0, 1.0);
             mix(
                 &mut colour,
-                TEETH_COLOUR,
+                shade(palette.teeth, light.sqrt() * contact),
                 (teeth * taper - below_upper + 0.5).clamp(0.0, 1.0),
             );
             let px = &mut frame.get_pixel_mut(x, y).0;
