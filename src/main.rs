@@ -57,9 +57,21 @@ fn main() -> ExitCode {
 fn note_held(limited: mien::picture::mesh::Limited) {
     if limited.scale < 1.0 {
         eprintln!(
-            "mien: note: this pose would fold the mesh; it was held to {:.0}% of its displacement",
-            limited.scale * 100.0
+            "mien: note: this pose would fold the mesh; {} held to {:.0}% of {} displacement",
+            held_points(&limited),
+            limited.scale * 100.0,
+            if limited.ids().len() == 1 { "its" } else { "their" }
         );
+    }
+}
+
+/// "point 44" or "points 44, 45 and 46".
+fn held_points(limited: &mien::picture::mesh::Limited) -> String {
+    let ids: Vec<String> = limited.ids().iter().map(|i| i.to_string()).collect();
+    match ids.as_slice() {
+        [one] => format!("point {one} was"),
+        [rest @ .., last] => format!("points {} and {last} were", rest.join(", ")),
+        [] => "nothing was".into(),
     }
 }
 
@@ -337,10 +349,14 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
     let bar = progress_bar(tl.frame_count(), a.quiet || !std::io::stderr().is_terminal());
     let summary = mien::render::render(&tl, &profiles, &Bar(bar.clone()))?;
     bar.finish_and_clear();
-    if summary.held_back < 1.0 {
+    if let Some((frame, limited)) = summary.held_at {
         eprintln!(
-            "mien: note: some poses would fold the mesh and were held back (to {:.0}% at most)",
-            summary.held_back * 100.0
+            "mien: note: {} poses would fold the mesh and were held back; the most at frame {frame} ({:.2} s): {} held to {:.0}% of {} displacement",
+            summary.frames_held,
+            frame as f64 / tl.fps().get(),
+            held_points(&limited),
+            limited.scale * 100.0,
+            if limited.ids().len() == 1 { "its" } else { "their" }
         );
     }
     for w in &summary.warnings {

@@ -18,6 +18,7 @@ use crate::motion::fap::FapVector;
 use crate::motion::profile::Profiles;
 use crate::motion::sequence::Sequence;
 use crate::motion::timeline::Timeline;
+use crate::picture::mesh::Limited;
 use crate::{Pose, Subject, load_face_files};
 
 /// Told how far the render has come; returning false stops it (the output
@@ -50,6 +51,10 @@ pub struct Summary {
     /// The smallest share of a pose the fold guard let through (1 = never
     /// needed).
     pub held_back: f32,
+    /// How many frames the fold guard held back, and the frame it held back
+    /// the most with what it held.
+    pub frames_held: usize,
+    pub held_at: Option<(usize, Limited)>,
     /// What the encoder had to say (e.g. older frames removed).
     pub note: Option<String>,
     /// What the user should know about the clip (e.g. a loop that jumps).
@@ -166,10 +171,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         repeat: tl.repeat,
         quality: tl.quality,
     };
-    let draw = |v: &FapVector| -> (RgbaImage, f32) {
-        let (img, limited) = subject.render(&profiles.rig, v);
-        (img, limited.scale)
-    };
+    let draw = |v: &FapVector| -> (RgbaImage, Limited) { subject.render(&profiles.rig, v) };
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
             // The GIF encoder chooses which frames its palette is built from.
@@ -185,12 +187,22 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
     };
     let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);
+    let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
     for chunk in faps.chunks(window(w, h)) {
         crate::cancel::check()?;
         let t = Instant::now();
-        let frames: Vec<(RgbaImage, f32)> = chunk.par_iter().map(draw).collect();
+        let frames: Vec<(RgbaImage, Limited)> = chunk.par_iter().map(draw).collect();
         render_s += t.elapsed().as_secs_f64();
-        held = frames.iter().map(|f| f.1).fold(held, f32::min);
+        for (k, f) in frames.iter().enumerate() {
+            if f.1.scale < 1.0 {
+                frames_held += 1;
+                if f.1.scale < held {
+                    held = f.1.scale;
+                    held_at = Some((done + k, f.1));
+                }
+            }
+        }
+        done += frames.len();
         let t = Instant::now();
         sink.push(frames.into_iter().map(|f| f.0).collect())?;
         encode_s += t.elapsed().as_secs_f64();
@@ -213,5 +225,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         encode_seconds: encode_s,
         total_seconds: start.elapsed().as_secs_f64(),
         held_back: held,
+        frames_held,
+        held_at,
     })
 }

@@ -87,6 +87,50 @@ fn fold_guard_holds_a_folding_pose_back() {
 }
 
 #[test]
+fn the_fold_guard_holds_back_only_the_points_that_fold() {
+    use mien::motion::fap::Fap;
+    let s = common::sample_subject();
+    let rig = common::profiles().rig;
+    // Brows pulled down through the eyes, and the jaw opened: only the
+    // brows' part folds.
+    let mut v = FapVector::neutral();
+    for f in Fap::all().filter(|f| (31..=36).contains(&f.number())) {
+        v.set(f, -4.0);
+    }
+    v.set(Fap::from_name("open_jaw").unwrap(), 0.6);
+    let raw = mien::motion::rig::pose(s.face(), &rig, &v);
+    assert!(s.mesh().folds(&s.mesh().posed_vertices(&raw)) > 0);
+    let mut jaw_only = FapVector::neutral();
+    jaw_only.set(Fap::from_name("open_jaw").unwrap(), 0.6);
+    let j = mien::motion::rig::pose(s.face(), &rig, &jaw_only);
+    assert_eq!(s.mesh().folds(&s.mesh().posed_vertices(&j)), 0, "the jaw alone folds");
+    let pose = s.pose(&rig, &v);
+    assert_eq!(s.mesh().folds(pose.vertices()), 0);
+    let held = pose.limited();
+    assert!(held.scale < 1.0, "{held:?}");
+    let ids = held.ids();
+    assert!(
+        ids.iter().any(|id| (17..=26).contains(id)),
+        "no brow point held: {ids:?}"
+    );
+    // The jaw and the mouth moved in full.
+    for id in [8u8, 9, 10, 59, 61, 63, 65] {
+        assert!(!ids.contains(&id), "point {id} held back: {ids:?}");
+        assert_eq!(pose.points()[id as usize - 1], raw[id as usize - 1], "point {id}");
+    }
+    // Every point held moved by the share reported; the others in full.
+    let neutral = s.face().landmarks().positions();
+    for i in 0..raw.len() {
+        let want = if ids.contains(&(i as u8 + 1)) {
+            neutral[i] + (raw[i] - neutral[i]) * held.scale
+        } else {
+            raw[i]
+        };
+        assert!(pose.points()[i].distance(want) < 1e-4, "point {}", i + 1);
+    }
+}
+
+#[test]
 fn every_pixel_is_painted_exactly_once() {
     let s = common::sample_subject();
     let rig = common::profiles().rig;

@@ -66,6 +66,8 @@ pub struct Mesh {
     pub(crate) eyes: [(Vec<u32>, Vec<u32>); 2],
     /// The outer lower lip line's vertex chain, corner to corner.
     outer_lower: Vec<u32>,
+    /// Per vertex, the feature points its position depends on (bit id − 1).
+    deps: Vec<u128>,
     /// The face's up axis (a unit vector).
     up: Vec2,
     /// Triangles as vertex indices, ordered so that [`signed_area`] is
@@ -185,6 +187,15 @@ impl Mesh {
         }
         add_anchors(face, &mut vertices, &mut kinds);
         let triangles = triangulate(&vertices, &chains);
+        let mut deps = vec![0u128; kinds.len()];
+        for (i, kind) in kinds.iter().enumerate() {
+            deps[i] = match *kind {
+                VertexKind::Feature(id) => 1 << (id - 1),
+                VertexKind::Curve(ids, _) => ids.iter().fold(0, |m, &id| m | 1 << (id - 1)),
+                VertexKind::Follows { of, brow, .. } => deps[of as usize] | 1 << (brow - 1),
+                VertexKind::Anchor => 0,
+            };
+        }
         Mesh {
             vertices,
             kinds,
@@ -193,6 +204,7 @@ impl Mesh {
             lower_inner: chains[1].clone(),
             eyes,
             outer_lower: chains[6].clone(),
+            deps,
             up: face.axes.up,
             triangles,
         }
@@ -446,35 +458,116 @@ pub const FOLD_TOLERANCE: f32 = 1e-3;
 /// The outcome of [`limit_folds`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limited {
-    /// Share of the requested displacement that was applied (1 = all of it).
+    /// The smallest share of its requested displacement any point got (1 =
+    /// all of it, for every point).
     pub scale: f32,
+    /// The feature points held back to `scale` (bit id − 1); the others
+    /// moved in full. Every moved point when the whole pose was held.
+    pub points: u128,
 }
 
-/// docs/rendering.md fold-over guard: if `points` would turn a triangle over, scale
-/// every displacement from `neutral` down to the largest share that keeps the
-/// mesh unfolded (bisection to 1/1024), and say by how much.
-pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; N_POINTS]) -> Limited {
-    if mesh.folds(&mesh.posed_vertices(points)) == 0 {
-        return Limited { scale: 1.0 };
+impl Limited {
+    /// Nothing held back.
+    pub const FULL: Limited = Limited { scale: 1.0, points: 0 };
+
+    /// The IDs of the points held back, in order.
+    pub fn ids(&self) -> Vec<u8> {
+        (1..=N_POINTS as u8)
+            .filter(|id| self.points >> (id - 1) & 1 == 1)
+            .collect()
     }
-    let at = |t: f32| -> [Vec2; N_POINTS] {
-        let mut out = *neutral;
-        for (o, p) in out.iter_mut().zip(points.iter()) {
-            *o += (*p - *o) * t;
+}
+
+/// docs/rendering.md fold-over guard. If `points` would turn a triangle
+/// over, only the feature points those triangles move (and any that fold
+/// against those when they are held) are held back: all by
+/// one share, the largest that unfolds the mesh (bisection to 1/1024), then
+/// each of them given its full displacement again where that folds nothing.
+/// Only if holding them back entirely does not unfold the mesh is every
+/// displacement from `neutral` scaled down instead, as one. Says by how much
+/// and which points.
+pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; N_POINTS]) -> Limited {
+    let posed = mesh.posed_vertices(points);
+    let folding: Vec<&[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| posed[i as usize]);
+            signed_area(a, b, c) < -FOLD_TOLERANCE
+        })
+        .collect();
+    if folding.is_empty() {
+        return Limited::FULL;
+    }
+    let moved: u128 = (0..N_POINTS)
+        .filter(|&i| points[i] != neutral[i])
+        .fold(0, |m, i| m | 1 << i);
+    let deps_of = |tris: &[&[u32; 3]]| {
+        tris.iter()
+            .flat_map(|t| t.iter())
+            .fold(0u128, |m, &v| m | mesh.deps[v as usize])
+            & moved
+    };
+    let mut involved = deps_of(&folding);
+    // Points of `held` at share `t`, the rest in full.
+    let at = |held: u128, t: f32| -> [Vec2; N_POINTS] {
+        let mut out = *points;
+        for (i, o) in out.iter_mut().enumerate() {
+            if held >> i & 1 == 1 {
+                *o = neutral[i] + (points[i] - neutral[i]) * t;
+            }
         }
         out
     };
-    let (mut lo, mut hi) = (0.0f32, 1.0f32);
-    for _ in 0..10 {
-        let mid = (lo + hi) * 0.5;
-        if mesh.folds(&mesh.posed_vertices(&at(mid))) == 0 {
-            lo = mid;
-        } else {
-            hi = mid;
+    let unfolded = |p: &[Vec2; N_POINTS]| mesh.folds(&mesh.posed_vertices(p)) == 0;
+    // Holding some points still may fold triangles between them and their
+    // neighbours that move: those join, until nothing folds with them held.
+    loop {
+        let posed = mesh.posed_vertices(&at(involved, 0.0));
+        let still: Vec<&[u32; 3]> = mesh
+            .triangles
+            .iter()
+            .filter(|t| {
+                let [a, b, c] = t.map(|i| posed[i as usize]);
+                signed_area(a, b, c) < -FOLD_TOLERANCE
+            })
+            .collect();
+        let more = deps_of(&still);
+        if still.is_empty() || more & !involved == 0 {
+            break;
         }
+        involved |= more;
     }
-    *points = at(lo);
-    Limited { scale: lo }
+    let bisect = |held: u128| {
+        let (mut lo, mut hi) = (0.0f32, 1.0f32);
+        for _ in 0..10 {
+            let mid = (lo + hi) * 0.5;
+            if unfolded(&at(held, mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let held = if involved != 0 && unfolded(&at(involved, 0.0)) {
+        let t = bisect(involved);
+        // Give back what can be given back: each held point in full, if
+        // that folds nothing.
+        let mut held = involved;
+        for i in 0..N_POINTS {
+            let without = held & !(1u128 << i);
+            if held >> i & 1 == 1 && unfolded(&at(without, t)) {
+                held = without;
+            }
+        }
+        Some((held, t))
+    } else {
+        None
+    };
+    let (held, t) = held.unwrap_or_else(|| (moved, bisect(moved)));
+    *points = at(held, t);
+    Limited { scale: t, points: held }
 }
 
 /// A ring of fixed anchors around the face: the face outline (forehead and
