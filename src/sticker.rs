@@ -497,7 +497,7 @@ fn crf_search(
 /// lossy encodings, and is hardly ever under 0.86 × quality 100's size).
 ///
 /// A clip of 128 pixels or more a side is first fitted at half size (a
-/// quarter of the pixels), its sizes scaled by [`half_size_ratio`]: a half
+/// quarter of the pixels), its sizes scaled by [`HALF_SIZE_RATIO`]: a half
 /// size file's size is a near constant fraction of the full one's, so that
 /// level and a neighbour are the full size search's first round, which
 /// pins the answer unless the ratio was off; then [`level_search`] goes on

@@ -295,13 +295,18 @@ impl Mesh {
     /// Number of triangles that `posed` turns over (negative area). A triangle
     /// that collapses to a line (closed lids) is not a fold.
     pub fn folds(&self, posed: &[Vec2]) -> usize {
+        self.folding(posed).len()
+    }
+
+    /// The triangles that `posed` turns over.
+    pub fn folding(&self, posed: &[Vec2]) -> Vec<&[u32; 3]> {
         self.triangles
             .iter()
             .filter(|t| {
                 let [a, b, c] = t.map(|i| posed[i as usize]);
                 signed_area(a, b, c) < -FOLD_TOLERANCE
             })
-            .count()
+            .collect()
     }
 }
 
@@ -487,15 +492,7 @@ impl Limited {
 /// displacement from `neutral` scaled down instead, as one. Says by how much
 /// and which points.
 pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; N_POINTS]) -> Limited {
-    let posed = mesh.posed_vertices(points);
-    let folding: Vec<&[u32; 3]> = mesh
-        .triangles
-        .iter()
-        .filter(|t| {
-            let [a, b, c] = t.map(|i| posed[i as usize]);
-            signed_area(a, b, c) < -FOLD_TOLERANCE
-        })
-        .collect();
+    let folding = mesh.folding(&mesh.posed_vertices(points));
     if folding.is_empty() {
         return Limited::FULL;
     }
@@ -523,15 +520,7 @@ pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; 
     // Holding some points still may fold triangles between them and their
     // neighbours that move: those join, until nothing folds with them held.
     loop {
-        let posed = mesh.posed_vertices(&at(involved, 0.0));
-        let still: Vec<&[u32; 3]> = mesh
-            .triangles
-            .iter()
-            .filter(|t| {
-                let [a, b, c] = t.map(|i| posed[i as usize]);
-                signed_area(a, b, c) < -FOLD_TOLERANCE
-            })
-            .collect();
+        let still = mesh.folding(&mesh.posed_vertices(&at(involved, 0.0)));
         let more = deps_of(&still);
         if still.is_empty() || more & !involved == 0 {
             break;

@@ -67,30 +67,14 @@ impl Palette {
                 .chain(&lower[1..lower.len() - 1])
                 .map(|&i| mesh.vertices()[i as usize])
                 .collect();
-            let (x0, y0, x1, y1) = bbox(image, &poly, 0.0);
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    if crate::picture::draw::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &poly) {
-                        white.push(image.get_pixel(x, y).0);
-                    }
-                }
-            }
+            white.extend(pixels_inside(image, &poly));
         }
         white.retain(|c| c[3] > 200);
         white.sort_by_key(|c| std::cmp::Reverse(luma(c)));
         let mut top = &white[..white.len() / 4];
         // Teeth the picture shows already (a smile) are the best sample:
         // the brightest half of the closed mouth's inside.
-        let cavity: Vec<Vec2> = mesh.cavity(mesh.vertices());
-        let (x0, y0, x1, y1) = bbox(image, &cavity, 0.0);
-        let mut shown: Vec<[u8; 4]> = Vec::new();
-        for y in y0..y1 {
-            for x in x0..x1 {
-                if crate::picture::draw::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &cavity) {
-                    shown.push(image.get_pixel(x, y).0);
-                }
-            }
-        }
+        let mut shown = pixels_inside(image, &mesh.cavity(mesh.vertices()));
         shown.retain(|c| c[3] > 200);
         shown.sort_by_key(|c| std::cmp::Reverse(luma(c)));
         let teeth_shown = &shown[..shown.len() / 2];
@@ -119,6 +103,20 @@ impl Palette {
             teeth: scaled(white, 0.94),
         }
     }
+}
+
+/// The pixels of `image` whose centres lie inside `poly`.
+fn pixels_inside(image: &RgbaImage, poly: &[Vec2]) -> Vec<[u8; 4]> {
+    let (x0, y0, x1, y1) = bbox(image, poly, 0.0);
+    let mut out = Vec::new();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if crate::picture::draw::inside(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), poly) {
+                out.push(image.get_pixel(x, y).0);
+            }
+        }
+    }
+    out
 }
 
 /// A colour darkened to `k` (shading).

@@ -1,4 +1,4 @@
-//! Animated WebP (libwebp's animation encoder, called in [`libwebp`]):
+//! Animated WebP (libwebp's animation encoder, called in `libwebp.rs`):
 //! lossless by default or lossy at a quality, with alpha, the loop count,
 //! and each frame's display time in whole milliseconds so that the running
 //! total stays exact (frame i starts at round(i × 1000 / fps) ms). A frame
