@@ -170,6 +170,39 @@ fn expected(face: &Face, rig: &RigParams, fap: Fap, step: f32, up: Vec2, h: Vec2
     d
 }
 
+/// docs/faps.md, "A round lower lip", applied to the displacements `d`:
+/// where a lower lip line's mid point (61, 65) drops below its corners'
+/// line (59–63) by e, each side point at across position s (0 at the mid
+/// point, 1 at a corner) drops at least e × √(1 − s²).
+fn rounded(face: &Face, mut d: [Vec2; N_POINTS], up: Vec2) -> [Vec2; N_POINTS] {
+    let p = |id: u8| face.landmarks().get(id);
+    let (a, b) = (p(59), p(63));
+    let across = (b - a).normalize();
+    let t = |id: u8| (p(id) - a).dot(across) / (b - a).dot(across);
+    let down = -up;
+    for (mid, sides) in [(61u8, [60u8, 62]), (65, [66, 64])] {
+        let below = |id: u8, d: &[Vec2; N_POINTS]| {
+            let k = t(id);
+            (d[id as usize - 1] - (d[58] + (d[62] - d[58]) * k)).dot(down)
+        };
+        let e = below(mid, &d);
+        if e <= 0.0 {
+            continue;
+        }
+        let tm = t(mid);
+        for id in sides {
+            let k = t(id);
+            let s = if k < tm { (tm - k) / tm } else { (k - tm) / (1.0 - tm) };
+            let want = e * (1.0 - s * s).max(0.0).sqrt();
+            let have = below(id, &d);
+            if have < want {
+                d[id as usize - 1] += down * (want - have);
+            }
+        }
+    }
+    d
+}
+
 /// The step that moves each FAP "its way": open, raise, widen, lift, sneer.
 fn step_for(fap: Fap) -> f32 {
     match fap.number() {
@@ -186,7 +219,7 @@ fn check_all(face: &Face, rig: &RigParams, up: Vec2, h: Vec2, label: &str) {
         let mut v = FapVector::neutral();
         v.set(info.fap, info.neutral + step);
         let posed = pose(face, rig, &v);
-        let want = expected(face, rig, info.fap, step, up, h);
+        let want = rounded(face, expected(face, rig, info.fap, step, up, h), up);
         let mut moved = 0;
         for id in 1..=N_POINTS as u8 {
             let got = posed[id as usize - 1] - face.landmarks().get(id);

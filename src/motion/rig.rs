@@ -29,9 +29,7 @@ pub struct RigParams {
     pub jaw_chin: f32,
     pub jaw_contour_near: f32,
     pub jaw_contour_far: f32,
-    /// Lower lip on the jaw: mid points 61, 65; corners 59, 63; the side
-    /// points 60, 62, 64, 66 along an ellipse between them, at least
-    /// `jaw_lip_side`.
+    /// Lower lip on the jaw: mid points 61, 65; 60, 62, 64, 66; corners 59, 63.
     pub jaw_lip_mid: f32,
     pub jaw_lip_side: f32,
     pub jaw_lip_corner: f32,
@@ -391,33 +389,21 @@ fn unnamed_lip_points(r: &Rig, own: &mut Moves) {
 }
 
 fn open_jaw(r: &Rig, jaw: &mut Moves) {
-    let Rig {
-        params, v, u, up, l, ..
-    } = *r;
-    // Jaw: the chin drops by v × MNS; the contour and the lower lip ride on it.
+    let Rig { params, v, u, up, .. } = *r;
+    // Jaw: the chin drops by v × MNS; the contour and the lower lip ride on
+    // it (the lower lip is then rounded: round_lower_lip).
     let drop = -up * (v.delta(Fap::OpenJaw) * u.mns);
-    let weights: [(&[u8], f32); 5] = [
+    let weights: [(&[u8], f32); 6] = [
         (&[8, 9, 10], params.jaw_chin),
         (&[7, 11], params.jaw_contour_near),
         (&[6, 12], params.jaw_contour_far),
         (&[61, 65], params.jaw_lip_mid),
+        (&[60, 62, 64, 66], params.jaw_lip_side),
         (&[59, 63], params.jaw_lip_corner),
     ];
     for (ids, w) in weights {
         for &id in ids {
             jaw.add(id, drop * w);
         }
-    }
-    // The lower lip's side points drop along a rounded profile (an
-    // ellipse from corner to corner over the across position s, −1 at one
-    // corner, 1 at the other), so an open mouth is a U, never a V; at least
-    // `jaw_lip_side`.
-    let (a, b) = (l.get(59), l.get(63));
-    let (mid, half) = ((a + b) * 0.5, (b - a).length().max(1e-3) * 0.5);
-    let along = (b - a) / (2.0 * half);
-    for id in [60, 62, 64, 66] {
-        let s = ((l.get(id) - mid).dot(along) / half).clamp(-1.0, 1.0);
-        let round = params.jaw_lip_corner + (params.jaw_lip_mid - params.jaw_lip_corner) * (1.0 - s * s).sqrt();
-        jaw.add(id, drop * round.max(params.jaw_lip_side));
     }
 }
