@@ -303,9 +303,9 @@ struct Levels<'a> {
     setting: &'a (dyn Fn(i32) -> Setting + Sync),
     level: &'a dyn Fn(Setting) -> Option<i32>,
     encode: &'a (dyn Fn(i32) -> Result<Vec<u8>> + Sync),
-    /// What a file's size at a level is multiplied by before it is held
-    /// against the budget (1 but for WebP's half-size search).
-    scale: &'a dyn Fn(i32) -> f64,
+    /// What a file's size is multiplied by before it is held against the
+    /// budget (1 but for WebP's half-size search).
+    scale: f64,
 }
 
 /// The level at which a file's size meets `goal` (a log size), predicted
@@ -444,7 +444,7 @@ impl Bracket {
         let encoded: Vec<Result<Vec<u8>>> = round.par_iter().map(|&l| (levels.encode)(l)).collect();
         for (&l, bytes) in round.iter().zip(encoded) {
             let bytes = bytes?;
-            let size = (bytes.len() as f64 * (levels.scale)(l)) as usize;
+            let size = (bytes.len() as f64 * levels.scale) as usize;
             tried.push((fps, (levels.setting)(l), size));
             self.learn(l, size, bytes, budget);
         }
@@ -487,7 +487,7 @@ fn crf_search(
             _ => None,
         },
         encode: &|c| encode("webm", target, clip, frames, setting(c)),
-        scale: &|_| 1.0,
+        scale: 1.0,
     };
     level_search(&levels, budget, clip.fps.get(), tried, Bracket::new(levels.worst))
 }
@@ -522,7 +522,7 @@ fn webp_search(
         setting: &setting,
         level: &level,
         encode: &|l| encode("webp", target, clip, frames, setting(l)),
-        scale: &|_| 1.0,
+        scale: 1.0,
     };
     let mut b = Bracket::new(worst);
     if clip.width >= 128 && clip.height >= 128 {
@@ -543,7 +543,7 @@ fn webp_search(
                 setting: &setting,
                 level: &level,
                 encode: &|l| encode("webp", target, &small, &half, setting(l)),
-                scale: &|_| ratio,
+                scale: ratio,
             };
             let mut known = Bracket::new(worst);
             for (&l, &ln) in curve.iter() {
@@ -842,7 +842,7 @@ mod tests {
             setting: &setting,
             level: &level,
             encode: &|l| Ok(vec![0; size_at(l)]),
-            scale: &|_| 1.0,
+            scale: 1.0,
         };
         assert!(
             (0..60).all(|l| size_at(l + 1) < size_at(l)),

@@ -28,6 +28,8 @@ pub struct Subject {
     mesh: Mesh,
     /// The mouth interior's colours, taken from the picture.
     palette: mouth::Palette,
+    /// Each eye's lash colour, taken from the picture.
+    lashes: [[u8; 4]; 2],
     image_file: PathBuf,
     landmarks_file: PathBuf,
 }
@@ -172,11 +174,14 @@ impl Subject {
         let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
         let mesh = Mesh::build(&face);
         let palette = mouth::Palette::of(&face, &mesh, &image);
+        let source = warp::Source::new(image, &mesh);
+        let lashes = eyes::lash_colours(&source, &mesh);
         Ok(Subject {
-            source: warp::Source::new(image, &mesh),
+            source,
             face,
             mesh,
             palette,
+            lashes,
             image_file: image_file.into(),
             landmarks_file: landmarks_file.into(),
         })
@@ -227,7 +232,7 @@ impl Subject {
     /// Draws `pose` into `out` (same size as the input image).
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
-        eyes::paint(&self.source, &self.mesh, &pose.vertices, out);
+        eyes::paint(&self.source, &self.mesh, &self.lashes, &pose.vertices, out);
         mouth::paint(&self.face, &self.mesh, &self.palette, &pose.points, &pose.vertices, out);
     }
 

@@ -49,11 +49,20 @@ fn similarity(a0: Vec2, b0: Vec2, a1: Vec2, b1: Vec2) -> (Vec2, Vec2, Vec2) {
     (Vec2::new(c, s), a0, a1)
 }
 
+/// Each eye's lash colour (see [`paint`]), taken once per face.
+pub fn lash_colours(source: &Source, mesh: &Mesh) -> [[u8; 4]; 2] {
+    mesh.eyes().clone().map(|(upper, _)| {
+        let lid: Vec<Vec2> = upper.iter().map(|&i| mesh.vertices()[i as usize]).collect();
+        lash_colour(source, &lid)
+    })
+}
+
 /// Draws, in `out`, each closing eye's still open part from the neutral
-/// picture (see the module's comment). `posed`: the posed mesh vertices.
-pub fn paint(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
+/// picture (see the module's comment). `posed`: the posed mesh vertices;
+/// `lashes`: [`lash_colours`].
+pub fn paint(source: &Source, mesh: &Mesh, lashes: &[[u8; 4]; 2], posed: &[Vec2], out: &mut RgbaImage) {
     let neutral = mesh.vertices();
-    for chains in mesh.eyes() {
+    for (chains, &lash) in mesh.eyes().iter().zip(lashes) {
         let moved = chains
             .0
             .iter()
@@ -107,9 +116,8 @@ pub fn paint(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) 
         }
         let strength = ((closed - 0.5) / 0.45).clamp(0.0, 1.0);
         if strength > 0.0 {
-            let neutral_lid: Vec<Vec2> = chains.0.iter().map(|&i| neutral[i as usize]).collect();
             let width = neutral[first].distance(neutral[last]);
-            lash_line(out, &lid, lash_colour(source, &neutral_lid), width, strength);
+            lash_line(out, &lid, lash, width, strength);
         }
     }
 }
