@@ -69,6 +69,7 @@ fn mouth_only(bencher: divan::Bencher) {
         mien::picture::mouth::paint(
             subject.face(),
             subject.mesh(),
+            subject.source(),
             subject.palette(),
             pose.points(),
             pose.vertices(),

@@ -65,9 +65,63 @@ const INK: [u8; 4] = [24, 24, 24, 255];
 /// span: BENCHMARKS.md.)
 pub const LINE_ART_WIDTH: f32 = 0.95;
 
+/// The points of `l` as a head turned `deg` degrees about its vertical
+/// axis (positive: toward the image's right) would show them: each point
+/// gets a depth from an ellipsoid head, more for the nose and lips, and is
+/// rotated with it. A test face for the fold guard and the importer.
+pub fn turned(l: &Landmarks, deg: f32) -> Landmarks {
+    let (left, right) = (l.get(2), l.get(16));
+    let (cx, rx) = ((left.x + right.x) * 0.5, (right.x - left.x).abs() * 0.5);
+    let (sin, cos) = deg.to_radians().sin_cos();
+    let mut p = *l.positions();
+    for (i, q) in p.iter_mut().enumerate() {
+        let t = ((q.x - cx) / rx).clamp(-1.0, 1.0);
+        let bump = match i + 1 {
+            41 => 0.35,
+            40 | 43..=45 => 0.22,
+            42 | 46 | 39 => 0.12,
+            51..=66 => 0.08,
+            _ => 0.0,
+        };
+        if (2..=16).contains(&(i + 1)) {
+            // The contour is the silhouette: the outline of the turned head's
+            // cross-section at that height (an ellipse 1.2 × as deep as it
+            // is half wide), and toward the chin the jaw's front, which
+            // moves as the features do.
+            let front = (1.0 - t.abs()).powi(2);
+            let half = q.x - cx;
+            q.x = cx + half * (cos * cos + 1.44 * sin * sin).sqrt() + sin * 0.6 * rx * front;
+            continue;
+        }
+        // The features lie on a flatter front (0.6 × the half-width deep),
+        // the nose and lips standing out of it.
+        let z = rx * (0.6 * (1.0 - t * t).sqrt() + bump);
+        q.x = cx + (q.x - cx) * cos + z * sin;
+    }
+    Landmarks::new(p, [false; N_POINTS])
+}
+
+/// The points of `l` with the chin shortened: everything of the contour
+/// below the lower lip's bottom (61) brought `keep` of the way there.
+pub fn short_chin(l: &Landmarks, keep: f32) -> Landmarks {
+    let floor = l.get(61).y;
+    let mut p = *l.positions();
+    for q in &mut p[1..16] {
+        if q.y > floor {
+            q.y = floor + (q.y - floor) * keep;
+        }
+    }
+    Landmarks::new(p, [false; N_POINTS])
+}
+
 /// Draws the style's face (opaque).
 pub fn draw(style: Style) -> RgbaImage {
-    let l = landmarks(style);
+    draw_points(style, &landmarks(style))
+}
+
+/// Draws a face in `style` from any points `l` (the style's own, or
+/// reshaped: [`turned`], [`short_chin`]).
+pub fn draw_points(style: Style, l: &Landmarks) -> RgbaImage {
     let p = |id: u8| l.get(id);
     let pts = |ids: &[u8]| ids.iter().map(|&id| p(id)).collect::<Vec<_>>();
     let contour: Vec<Vec2> = (2..=16).map(p).collect();

@@ -233,7 +233,15 @@ impl Subject {
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
         eyes::paint(&self.source, &self.mesh, &self.lashes, &pose.vertices, out);
-        mouth::paint(&self.face, &self.mesh, &self.palette, &pose.points, &pose.vertices, out);
+        mouth::paint(
+            &self.face,
+            &self.mesh,
+            &self.source,
+            &self.palette,
+            &pose.points,
+            &pose.vertices,
+            out,
+        );
     }
 
     /// Renders `faps` as a new frame.

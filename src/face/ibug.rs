@@ -216,15 +216,40 @@ pub fn from_ibug(p: &[Vec2]) -> Landmarks {
     l.set(21, l.get(18) - axes.up * BROW_THICKNESS * right_gap);
     l.set(25, l.get(24) - axes.up * BROW_THICKNESS * left_gap);
     l.set(26, l.get(23) - axes.up * BROW_THICKNESS * left_gap);
-    // Cheeks: below each eye's centre, at the height of the nose wings.
-    for (cheek, eye, wing) in [(49, l.get(47), l.get(42)), (50, l.get(48), l.get(46))] {
-        l.set(cheek, eye + axes.up * (wing - eye).dot(axes.up));
+    // Cheeks: below each eye's centre, at the height of the nose wings, but
+    // kept within the middle 30–70 % of the way from the wing to the face's
+    // contour at that height. On a frontal face that is where the eye's
+    // centre is; on a turned head the far eye's centre comes near the nose
+    // wing, and a cheek there would fold the first time the mouth moved.
+    for (cheek, eye, wing, side) in [(49, l.get(47), l.get(42), 2..=9), (50, l.get(48), l.get(46), 9..=16)] {
+        let below = eye + axes.up * (wing - eye).dot(axes.up);
+        let mut at = below;
+        if let Some(edge) = contour_at(&l, side, wing, axes.up) {
+            let (h, w_at) = (axes.horizontal, wing.dot(axes.horizontal));
+            let span = edge.dot(h) - w_at;
+            let t = ((below.dot(h) - w_at) / span).clamp(0.3, 0.7);
+            if span.abs() > 1.0 {
+                at = below + h * (w_at + span * t - below.dot(h));
+            }
+        }
+        l.set(cheek, at);
     }
     estimate_forehead(&mut l);
     for id in [1, 20, 21, 25, 26, 47, 48, 49, 50] {
         l.derived[id as usize - 1] = true;
     }
     l
+}
+
+/// Where the contour points `ids` (in order) cross the line through `at`
+/// across the face (perpendicular to `up`), if they do.
+fn contour_at(l: &Landmarks, ids: std::ops::RangeInclusive<u8>, at: Vec2, up: Vec2) -> Option<Vec2> {
+    let h = at.dot(up);
+    let pts: Vec<Vec2> = ids.map(|id| l.get(id)).collect();
+    pts.windows(2).find_map(|w| {
+        let (a, b) = (w[0].dot(up) - h, w[1].dot(up) - h);
+        (a * b <= 0.0 && a != b).then(|| w[0] + (w[1] - w[0]) * (a / (a - b)))
+    })
 }
 
 #[cfg(test)]

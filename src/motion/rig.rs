@@ -172,7 +172,47 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
         *p += own.0[i] + jaw.0[i];
     }
     round_lower_lip(&r, &mut out);
+    chin_below_lip(&r, &mut out);
     out
+}
+
+/// Share of its drawn distance below the outer lower lip that a jaw
+/// contour point always keeps ([`chin_below_lip`]).
+pub const CHIN_GAP_KEPT: f32 = 0.25;
+
+/// The chin stays below the lower lip: where a chin point 8–10
+/// that lies under the outer lower lip (59–63) has come closer to it,
+/// along the face's up axis, than [`CHIN_GAP_KEPT`] of its drawn distance,
+/// it drops to that distance (docs/faps.md). On a drawn chin of ordinary
+/// length no pose comes near it; on a short chin a dropping or pouting lip
+/// would otherwise cross the chin and fold the skin between.
+fn chin_below_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
+    let Rig { l, up, horizontal, .. } = *r;
+    // The lip line's height (along up) at `x` across, from points `pts`.
+    let height = |pts: &[Vec2], x: f32| -> Option<f32> {
+        pts.windows(2).find_map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (xa, xb) = (a.dot(horizontal), b.dot(horizontal));
+            let (lo, hi) = (xa.min(xb), xa.max(xb));
+            (lo <= x && x <= hi && hi > lo).then(|| {
+                let t = (x - xa) / (xb - xa);
+                (a + (b - a) * t).dot(up)
+            })
+        })
+    };
+    let lip_ids = [59u8, 60, 61, 62, 63];
+    let neutral: Vec<Vec2> = lip_ids.iter().map(|&id| l.get(id)).collect();
+    let posed: Vec<Vec2> = lip_ids.iter().map(|&id| out[id as usize - 1]).collect();
+    for id in 8u8..=10 {
+        let (c0, c) = (l.get(id), out[id as usize - 1]);
+        let (Some(h0), Some(h)) = (height(&neutral, c0.dot(horizontal)), height(&posed, c.dot(horizontal))) else {
+            continue;
+        };
+        let (gap0, gap) = (h0 - c0.dot(up), h - c.dot(up));
+        if gap0 > 0.0 && gap < CHIN_GAP_KEPT * gap0 {
+            out[id as usize - 1] -= up * (CHIN_GAP_KEPT * gap0 - gap);
+        }
+    }
 }
 
 /// The lower lip lines (outer 59–63 through 61, inner 59–63 through 65)

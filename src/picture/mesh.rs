@@ -224,6 +224,10 @@ impl Mesh {
             })
             .collect();
         self.round_lower_lip(&mut posed);
+        for (upper, lower) in &self.eyes {
+            self.close_lid_line(upper, &mut posed);
+            self.close_lid_line(lower, &mut posed);
+        }
         // Followers come after what they follow.
         for (i, kind) in self.kinds.iter().enumerate() {
             if let VertexKind::Follows { of, brow, offset } = *kind {
@@ -245,6 +249,63 @@ impl Mesh {
     fn round_lower_lip(&self, posed: &mut [Vec2]) {
         self.round_line(&self.lower_inner, 65, posed);
         self.round_line(&self.outer_lower, 61, posed);
+    }
+
+    /// A closing lid's curve vertices close as its feature points do: each
+    /// lid point's distance from the corner line shrinks to a share v of
+    /// its drawn distance (rig: p' = f + v (p − f)), and a curve vertex's
+    /// share is interpolated across the eye from its neighbours'. The curve
+    /// through the feature points' displacements alone leaves the vertices
+    /// near the corners short of the line, and a round eye shut that way
+    /// keeps a sliver of white at each corner.
+    fn close_lid_line(&self, chain: &[u32], posed: &mut [Vec2]) {
+        let (a, b) = (chain[0] as usize, chain[chain.len() - 1] as usize);
+        let (na, nb, pa, pb) = (self.vertices[a], self.vertices[b], posed[a], posed[b]);
+        let across = (nb - na).normalize_or_zero();
+        let span = (nb - na).dot(across).max(1e-3);
+        let (n0, n1) = (across.perp(), (pb - pa).normalize_or_zero().perp());
+        let t_of = |i: usize| ((self.vertices[i] - na).dot(across) / span).clamp(0.0, 1.0);
+        let keys: Vec<(f32, f32)> = chain[1..chain.len() - 1]
+            .iter()
+            .map(|&i| i as usize)
+            .filter(|&i| matches!(self.kinds[i], VertexKind::Feature(_)))
+            .filter_map(|i| {
+                let was = (self.vertices[i] - na).dot(n0);
+                (was.abs() > 0.5).then(|| (t_of(i), ((posed[i] - pa).dot(n1) / was).max(0.0)))
+            })
+            .collect();
+        if keys.is_empty() || keys.iter().all(|&(_, v)| v >= 1.0) {
+            return;
+        }
+        let share = |t: f32| {
+            let (first, last) = (keys[0], keys[keys.len() - 1]);
+            if t <= first.0 {
+                return first.1;
+            }
+            if t >= last.0 {
+                return last.1;
+            }
+            keys.windows(2)
+                .find(|w| t >= w[0].0 && t <= w[1].0)
+                .map_or(last.1, |w| {
+                    w[0].1 + (w[1].1 - w[0].1) * (t - w[0].0) / (w[1].0 - w[0].0).max(1e-6)
+                })
+        };
+        for &i in &chain[1..chain.len() - 1] {
+            let i = i as usize;
+            if !matches!(self.kinds[i], VertexKind::Curve(..)) {
+                continue;
+            }
+            let v = share(t_of(i));
+            if v >= 1.0 {
+                continue;
+            }
+            let want = (self.vertices[i] - na).dot(n0) * v;
+            let have = (posed[i] - pa).dot(n1);
+            if have.abs() > want.abs() && have * want >= 0.0 {
+                posed[i] -= n1 * (have - want);
+            }
+        }
     }
 
     /// Rounds `chain` (corner to corner) through the feature point `mid`.

@@ -4,7 +4,10 @@
 //! that the warp stretched across the gap. The colours come from the face
 //! ([`Palette`]): the cavity and tongue from its lips, the teeth from its
 //! eye whites; all darken toward the corners, and the upper lip casts a
-//! contact shadow on the teeth.
+//! contact shadow on the teeth. Teeth the neutral picture shows are kept:
+//! the upper ones stay where they are (with the skull), the lower ones move
+//! with the chin (the jaw), and the painted interior shows only where
+//! neither covers it.
 //!
 //! Takes the posed points and the neutral face; paints into the warped frame.
 //! Nothing is painted while the mouth is no more open than as drawn, so neutral
@@ -14,8 +17,9 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
-use crate::picture::draw::{bbox, blend};
+use crate::picture::draw::{bbox, blend, signed_distance};
 use crate::picture::mesh::Mesh;
+use crate::picture::warp::{self, Source};
 
 /// The interior's colours, taken from the face once (Palette::of).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,6 +33,9 @@ pub struct Palette {
     /// brightest quarter), a little darker: lit and white-balanced as the
     /// face is.
     pub teeth: [u8; 4],
+    /// The neutral picture shows teeth between the inner lips (they are
+    /// kept when the mouth opens: [`paint`]).
+    pub shows_teeth: bool,
 }
 
 impl Palette {
@@ -81,10 +88,10 @@ impl Palette {
         let mean_luma = |v: &[[u8; 4]]| (v.iter().map(|c| luma(c) as u64).sum::<u64>() / v.len().max(1) as u64) as u32;
         // Bright enough to be teeth: as bright as the eye whites' brightest
         // quarter, give or take a fifth, and brighter than the lips.
-        if teeth_shown.len() >= 12
+        let shows_teeth = teeth_shown.len() >= 12
             && mean_luma(teeth_shown) * 5 >= mean_luma(top) * 4
-            && mean_luma(teeth_shown) > luma(&[lip_u8[0], lip_u8[1], lip_u8[2], 255])
-        {
+            && mean_luma(teeth_shown) > luma(&[lip_u8[0], lip_u8[1], lip_u8[2], 255]);
+        if shows_teeth {
             top = teeth_shown;
         }
         let white = if top.is_empty() {
@@ -101,6 +108,7 @@ impl Palette {
             cavity: scaled(deep, 0.25),
             tongue: scaled(deep, 0.8),
             teeth: scaled(white, 0.94),
+            shows_teeth,
         }
     }
 }
@@ -145,11 +153,50 @@ pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// The teeth a neutral picture shows, as the posed frame sees them: the
+/// upper half of the neutral gap (above the line midway between the inner
+/// lips) stays put, the lower half moves by `jaw`.
+struct Kept<'a> {
+    source: &'a Source,
+    /// The neutral gap's outline.
+    gap: Vec<Vec2>,
+    lo: Vec2,
+    hi: Vec2,
+    centre: Vec2,
+    h_axis: Vec2,
+    up: Vec2,
+    upper: Heights,
+    lower: Heights,
+    jaw: Vec2,
+}
+
+impl Kept<'_> {
+    /// The kept teeth's colour and weight at `pos` (0 where none show).
+    fn at(&self, pos: Vec2, colour: &mut [u8; 4]) {
+        for (s, upper_half) in [(pos - self.jaw, false), (pos, true)] {
+            if s.x < self.lo.x || s.y < self.lo.y || s.x > self.hi.x || s.y > self.hi.y {
+                continue;
+            }
+            let f = Vec2::new((s - self.centre).dot(self.h_axis), (s - self.centre).dot(self.up));
+            let mid = 0.5 * (self.upper.at(f.x) + self.lower.at(f.x));
+            let half = if upper_half { f.y - mid } else { mid - f.y };
+            let w = (0.5 - signed_distance(s, &self.gap)).clamp(0.0, 1.0) * (half + 0.5).clamp(0.0, 1.0);
+            if w > 0.0 {
+                mix(colour, warp::sample(self.source, s), w);
+            }
+        }
+    }
+}
+
 /// Paints the interior into `frame` for posed `points` (and the mesh
 /// vertices posed from them, whose inner lip lines outline the cavity).
+/// `source` is the neutral picture, whose teeth are kept when
+/// `palette.shows_teeth`.
+#[allow(clippy::too_many_arguments)]
 pub fn paint(
     face: &Face,
     mesh: &Mesh,
+    source: &Source,
     palette: &Palette,
     points: &[Vec2; N_POINTS],
     vertices: &[Vec2],
@@ -182,6 +229,36 @@ pub fn paint(
     let tongue = 0.3 * gap;
     let half_width = (p(55) - p(51)).dot(h_axis).abs() * 0.5;
     let (upper, lower) = (Heights::new(&upper), Heights::new(&lower));
+    let kept = palette.shows_teeth.then(|| {
+        let l = &face.landmarks;
+        let centre = (l.get(57) + l.get(65)) * 0.5;
+        let rest = mesh.vertices();
+        let line = |ids: &[u32]| {
+            let pts: Vec<Vec2> = ids
+                .iter()
+                .map(|&i| {
+                    let q = rest[i as usize] - centre;
+                    Vec2::new(q.dot(h_axis), q.dot(up))
+                })
+                .collect();
+            Heights::new(&pts)
+        };
+        let gap = mesh.cavity(rest);
+        let lo = gap.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::ONE;
+        let hi = gap.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::ONE;
+        Kept {
+            source,
+            gap,
+            lo,
+            hi,
+            centre,
+            h_axis,
+            up,
+            upper: line(&mesh.upper_inner),
+            lower: line(&mesh.lower_inner),
+            jaw: p(9) - l.get(9),
+        }
+    });
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
     for y in y0..y1 {
@@ -213,6 +290,9 @@ pub fn paint(
                 shade(palette.teeth, light.sqrt() * contact),
                 (teeth * taper - below_upper + 0.5).clamp(0.0, 1.0),
             );
+            if let Some(kept) = &kept {
+                kept.at(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &mut colour);
+            }
             let px = &mut frame.get_pixel_mut(x, y).0;
             if c * fade >= 1.0 {
                 *px = colour;

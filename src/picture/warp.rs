@@ -1,5 +1,12 @@
 //! The piecewise-affine warp: each posed triangle is filled by inverse-mapping
-//! its pixels into the neutral triangle and sampling the input bilinearly.
+//! its pixels into the neutral triangle and sampling the input with a
+//! Catmull-Rom cubic (4 × 4 pixels), clamped to the four nearest pixels'
+//! range so edges do not ring. Bilinear sampling keeps only 0.71 of a fine
+//! pattern's contrast after a half-pixel shift, the cubic 0.88, so moved
+//! skin stays about as sharp as the untouched skin beside it. Triangles
+//! whose source pixels' alphas differ (a cut-out's edge), and samples within
+//! two pixels of the picture's border, are sampled bilinearly, colours
+//! weighted by alpha.
 //!
 //! Takes the input image, the [`Mesh`] and posed vertex positions; writes into a
 //! buffer the caller gives. Pixels are assigned by their centres with half-open
@@ -259,7 +266,11 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) 
     let row = &mut row[x0 * 4..x1 * 4];
     let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
     let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
-    if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
+    // The cubic reads one pixel before and two after the sample's cell.
+    let cubic_inside = |a: i64, b: i64, size: usize| a.min(b) >= 1 << 16 && a.max(b) < ((size as i64 - 2) << 16);
+    if j.uniform && cubic_inside(u, u_end, w) && cubic_inside(v, v_end, h) {
+        cubic_loop(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+    } else if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
         if j.uniform {
             span_loop::<true>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
         } else {
@@ -289,6 +300,87 @@ fn span_loop<const UNIFORM: bool>(src: &[u32], w: usize, row: &mut [u8], mut u: 
         u += du;
         v += dv;
     }
+}
+
+/// A span whose cubic samples all fall at least one pixel inside the image
+/// (and two before its right and lower edges).
+#[inline(always)]
+fn cubic_loop(src: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
+    for px in row.chunks_exact_mut(4) {
+        px.copy_from_slice(&cubic(src, w, u, v));
+        u += du;
+        v += dv;
+    }
+}
+
+/// Catmull-Rom weights for the four taps around a fraction f/256, in 1/256:
+/// each row sums to exactly 256, and f = 0 gives (0, 256, 0, 0), so a
+/// whole-pixel shift copies pixels exactly.
+const CUBIC: [[i32; 4]; 256] = cubic_table();
+
+const fn cubic_table() -> [[i32; 4]; 256] {
+    let mut table = [[0i32; 4]; 256];
+    let mut f = 0;
+    while f < 256 {
+        // t = f / 256; w = (a t³ + b t² + c t) / 2, scaled by 256:
+        // (a f³ + b f² S + c f S²) / (2 S²), S = 256.
+        let t = f as i64;
+        let w0 = cubic_weight(t, -1, 2, -1);
+        let w2 = cubic_weight(t, -3, 4, 1);
+        let w3 = cubic_weight(t, 1, -1, 0);
+        let w1 = 256 - w0 - w2 - w3;
+        table[f] = [w0 as i32, w1 as i32, w2 as i32, w3 as i32];
+        f += 1;
+    }
+    table
+}
+
+/// (a t³ + b t² S + c t S²) / (2 S²), rounded to nearest, S = 256.
+const fn cubic_weight(t: i64, a: i64, b: i64, c: i64) -> i64 {
+    const S: i64 = 256;
+    let n = a * t * t * t + b * t * t * S + c * t * S * S;
+    let d = 2 * S * S;
+    if n >= 0 { (n + d / 2) / d } else { -((-n + d / 2) / d) }
+}
+
+/// Catmull-Rom sample at (u, v) (16.16 fixed point, pixel-index space) from
+/// the 4 × 4 pixels around it, for a triangle of one alpha; each channel is
+/// clamped to the range of the four nearest pixels, so a sharp edge gets no
+/// dark or bright halo.
+#[inline(always)]
+fn cubic(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
+    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
+    let wx = &CUBIC[((u >> 8) & 0xFF) as usize];
+    let wy = &CUBIC[((v >> 8) & 0xFF) as usize];
+    let base = (y0 - 1) * w + x0 - 1;
+    let mut acc = [0i32; 4];
+    for (r, &wr) in wy.iter().enumerate() {
+        let row = &src[base + r * w..base + r * w + 4];
+        let mut h = [0i32; 4];
+        for (p, &wk) in row.iter().zip(wx) {
+            let c = p.to_le_bytes();
+            for ch in 0..4 {
+                h[ch] += wk * c[ch] as i32;
+            }
+        }
+        for ch in 0..4 {
+            acc[ch] += wr * h[ch];
+        }
+    }
+    let near = [
+        src[base + w + 1],
+        src[base + w + 2],
+        src[base + 2 * w + 1],
+        src[base + 2 * w + 2],
+    ]
+    .map(u32::to_le_bytes);
+    let mut out = [0u8; 4];
+    for ch in 0..4 {
+        let lo = near[0][ch].min(near[1][ch]).min(near[2][ch]).min(near[3][ch]) as i32;
+        let hi = near[0][ch].max(near[1][ch]).max(near[2][ch]).max(near[3][ch]) as i32;
+        out[ch] = ((acc[ch] + (1 << 15)) >> 16).clamp(lo, hi) as u8;
+    }
+    out
 }
 
 /// Bilinear sample at (u, v), pixel-index space in 16.16 fixed point, already
@@ -355,6 +447,75 @@ mod tests {
             let p = d[k];
             let q = Vec2::new(j.m[0] * p.x + j.m[1] * p.y, j.m[2] * p.x + j.m[3] * p.y) + j.o;
             assert!(q.distance(s[k]) < 1e-3, "vertex {k}: {q} vs {}", s[k]);
+        }
+    }
+
+    /// A fine pattern (a sine of period 4 px across) shifted by half a
+    /// pixel: the cubic keeps its contrast within 0.85–0.95 of the true
+    /// shifted sine's, bilinear only 0.71.
+    #[test]
+    fn the_cubic_keeps_fine_detail_that_bilinear_blurs() {
+        let (w, h) = (32usize, 8usize);
+        let value = |x: f32| 128.0 + 100.0 * (std::f32::consts::FRAC_PI_2 * x).sin();
+        let mut src: Vec<u32> = (0..w * h)
+            .map(|i| {
+                let g = value((i % w) as f32).round() as u8;
+                u32::from_le_bytes([g, g, g, 255])
+            })
+            .collect();
+        src.resize(w * h + w + 1, 0);
+        let (mut cubic_err, mut bilinear_err, mut range) = (0.0f32, 0.0f32, [255u8, 0u8]);
+        for x in 4..24 {
+            let (u, v) = ((x << 16) + (1 << 15), 3 << 16);
+            let c = cubic(&src, w, u, v)[0];
+            let b = bilinear::<true>(&src, w, u, v)[0];
+            let truth = value(x as f32 + 0.5);
+            cubic_err = cubic_err.max((c as f32 - truth).abs());
+            bilinear_err = bilinear_err.max((b as f32 - truth).abs());
+            range = [range[0].min(c), range[1].max(c)];
+        }
+        let contrast = (range[1] - range[0]) as f32 / (2.0 * 100.0 * std::f32::consts::FRAC_1_SQRT_2);
+        assert!((0.85..=0.95).contains(&contrast), "cubic contrast {contrast}");
+        assert!(
+            cubic_err < bilinear_err * 0.5,
+            "cubic off by {cubic_err}, bilinear by {bilinear_err}"
+        );
+        // Whole-pixel positions are the pixels themselves.
+        for x in 2..28 {
+            assert_eq!(cubic(&src, w, (x as i32) << 16, 3 << 16), src[3 * w + x].to_le_bytes());
+        }
+        // Every row of weights sums to 256; the halves mirror each other.
+        for (f, row) in CUBIC.iter().enumerate() {
+            assert_eq!(row.iter().sum::<i32>(), 256, "fraction {f}");
+            if f > 0 {
+                let m = CUBIC[256 - f];
+                assert!(
+                    (row[0] - m[3]).abs() <= 1 && (row[1] - m[2]).abs() <= 1,
+                    "fraction {f}: {row:?} vs {m:?}"
+                );
+            }
+        }
+    }
+
+    /// A step edge sampled between its two sides: no overshoot past either.
+    #[test]
+    fn the_cubic_is_clamped_at_edges() {
+        let (w, h) = (16usize, 6usize);
+        let mut src: Vec<u32> = (0..w * h)
+            .map(|i| {
+                if i % w < 8 {
+                    u32::from_le_bytes([20, 20, 20, 255])
+                } else {
+                    u32::from_le_bytes([230, 230, 230, 255])
+                }
+            })
+            .collect();
+        src.resize(w * h + w + 1, 0);
+        for f in 0..16 {
+            for x in 2..13 {
+                let c = cubic(&src, w, (x << 16) + (f << 12), 2 << 16)[0];
+                assert!((20..=230).contains(&c), "x {x} + {f}/16: {c}");
+            }
         }
     }
 

@@ -50,6 +50,17 @@ pub fn sample_subject() -> Subject {
     .unwrap()
 }
 
+/// A cartoon in another style (mien::cartoons), with its exact points.
+pub fn cartoon_subject(style: mien::cartoons::Style) -> Subject {
+    Subject::new(
+        mien::cartoons::draw(style),
+        mien::cartoons::landmarks(style),
+        Path::new("cartoon.png"),
+        Path::new("cartoon.json"),
+    )
+    .unwrap()
+}
+
 /// 68 iBUG points laid out from the sample face (0-based iBUG order), for
 /// import tests: every point the SPEC maps directly is an FDP point of the
 /// sample face, the rest are in-between positions.

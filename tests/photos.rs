@@ -1,0 +1,257 @@
+//! Real-photo regressions (tests/photos: two public-domain photos with dlib's
+//! points): a smiling face keeps its own teeth when the mouth opens, the
+//! painted cavity has the lips' hue, and an open mouth is a U, never a V —
+//! on the photos, the sample and the cartoons in other styles.
+
+mod common;
+
+use glam::Vec2;
+use image::RgbaImage;
+use mien::motion::fap::FapVector;
+use mien::{Pose, Subject};
+
+fn photo(name: &str) -> Subject {
+    let root = common::root();
+    Subject::load(
+        &root.join(format!("tests/photos/{name}.jpg")),
+        &root.join(format!("tests/photos/{name}.pts")),
+    )
+    .unwrap()
+}
+
+fn viseme(name: &str) -> FapVector {
+    common::profiles()
+        .viseme(name, mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps
+}
+
+fn expression(name: &str) -> FapVector {
+    common::profiles()
+        .expression(name, mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps
+}
+
+fn render(s: &Subject, faps: &FapVector) -> (Pose, RgbaImage) {
+    let pose = s.pose(&common::profiles().rig, faps);
+    let mut out = RgbaImage::new(s.image().width(), s.image().height());
+    s.render_pose(&pose, &mut out);
+    (pose, out)
+}
+
+fn luma(c: [u8; 4]) -> f32 {
+    0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32
+}
+
+/// Mean SSIM of the luma of `a` and `b` over 7 × 7 windows centred on the
+/// pixels `at`, each window taking only pixels of `at` (the region's SSIM,
+/// not its surroundings'; the usual constants for 8-bit pictures).
+fn ssim(a: &RgbaImage, b: &RgbaImage, at: &[(u32, u32)]) -> f32 {
+    let (c1, c2) = ((0.01f32 * 255.0).powi(2), (0.03f32 * 255.0).powi(2));
+    let member: std::collections::HashSet<(u32, u32)> = at.iter().copied().collect();
+    let mut total = 0.0;
+    for &(x, y) in at {
+        let (mut sa, mut sb, mut saa, mut sbb, mut sab, mut n) = (0.0f32, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for yy in y.saturating_sub(3)..(y + 4).min(a.height()) {
+            for xx in x.saturating_sub(3)..(x + 4).min(a.width()) {
+                if !member.contains(&(xx, yy)) {
+                    continue;
+                }
+                let (p, q) = (luma(a.get_pixel(xx, yy).0), luma(b.get_pixel(xx, yy).0));
+                sa += p;
+                sb += q;
+                saa += p * p;
+                sbb += q * q;
+                sab += p * q;
+                n += 1.0;
+            }
+        }
+        let (ma, mb) = (sa / n, sb / n);
+        let (va, vb, cov) = (saa / n - ma * ma, sbb / n - mb * mb, sab / n - ma * mb);
+        total += ((2.0 * ma * mb + c1) * (2.0 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
+    }
+    total / at.len() as f32
+}
+
+/// Hue in degrees (0..360) and saturation (0..1) of a colour.
+fn hue(c: [u8; 4]) -> (f32, f32) {
+    let [r, g, b] = [c[0] as f32, c[1] as f32, c[2] as f32];
+    let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+    if max <= 0.0 || max == min {
+        return (0.0, 0.0);
+    }
+    let d = max - min;
+    let h = if max == r {
+        ((g - b) / d).rem_euclid(6.0)
+    } else if max == g {
+        (b - r) / d + 2.0
+    } else {
+        (r - g) / d + 4.0
+    };
+    (h * 60.0, d / max)
+}
+
+/// Circular mean of hues (degrees), weighted by saturation.
+fn mean_hue(colours: &[[u8; 4]]) -> f32 {
+    let (mut x, mut y) = (0.0f32, 0.0f32);
+    for &c in colours {
+        let (h, s) = hue(c);
+        x += s * h.to_radians().cos();
+        y += s * h.to_radians().sin();
+    }
+    y.atan2(x).to_degrees().rem_euclid(360.0)
+}
+
+fn pixels_where(img: &RgbaImage, keep: impl Fn(Vec2) -> bool) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for y in 0..img.height() {
+        for x in 0..img.width() {
+            if keep(Vec2::new(x as f32 + 0.5, y as f32 + 0.5)) {
+                out.push((x, y));
+            }
+        }
+    }
+    out
+}
+
+/// Distance from `p` to a closed polygon's outline.
+fn edge_distance(p: Vec2, poly: &[Vec2]) -> f32 {
+    (0..poly.len())
+        .map(|i| common::segment_distance(p, poly[i], poly[(i + 1) % poly.len()]))
+        .fold(f32::INFINITY, f32::min)
+}
+
+#[test]
+fn a_face_showing_its_teeth_keeps_them_when_the_mouth_opens() {
+    let s = photo("astronaut");
+    assert!(s.palette().shows_teeth, "the astronaut smiles with her teeth");
+    assert!(!photo("grace_hopper").palette().shows_teeth);
+    assert!(!common::sample_subject().palette().shows_teeth);
+    let mesh = s.mesh();
+    let neutral_gap = mesh.cavity(mesh.vertices());
+    let (upper, lower) = mesh.inner_lips();
+    let (h_axis, up) = (s.face().axes().horizontal, s.face().axes().up);
+    // The upper half of the neutral gap: above the line midway between the
+    // inner lips (at each vertex of the upper line, the nearest across).
+    let rest = mesh.vertices();
+    let mid_at = |p: Vec2| {
+        let height = |ids: &[u32]| {
+            ids.iter()
+                .map(|&i| rest[i as usize])
+                .min_by(|a, b| (*a - p).dot(h_axis).abs().total_cmp(&(*b - p).dot(h_axis).abs()))
+                .unwrap()
+                .dot(up)
+        };
+        0.5 * (height(upper) + height(lower))
+    };
+    for (name, faps) in [
+        ("ah", viseme("ah")),
+        ("eh", viseme("eh")),
+        ("surprise", expression("surprise")),
+    ] {
+        let (pose, out) = render(&s, &faps);
+        let posed_gap = mesh.cavity(pose.vertices());
+        let region = pixels_where(&out, |p| {
+            common::inside(p, &neutral_gap)
+                && p.dot(up) > mid_at(p) + 0.5
+                && common::inside(p, &posed_gap)
+                && edge_distance(p, &posed_gap) > 1.0
+                && edge_distance(p, &neutral_gap) > 0.5
+        });
+        assert!(
+            region.len() >= 20,
+            "{name}: only {} upper-teeth pixels still show",
+            region.len()
+        );
+        let kept = ssim(s.image(), &out, &region);
+        eprintln!("{name}: SSIM {kept:.3} over {} px", region.len());
+        assert!(
+            kept >= 0.8,
+            "{name}: the upper teeth's SSIM with the neutral picture is {kept:.3}"
+        );
+        // The mouth did open (the interior was painted around the teeth).
+        let open = mien::picture::mouth::opening(s.face(), pose.points());
+        assert!(open > 2.0, "{name} opened the mouth by only {open} px");
+    }
+}
+
+#[test]
+fn the_painted_cavity_has_the_lips_hue() {
+    for (name, s) in [
+        ("grace_hopper", photo("grace_hopper")),
+        ("astronaut", photo("astronaut")),
+        ("sample", common::sample_subject()),
+    ] {
+        let l = s.face().landmarks();
+        // The lips' hue: the lower lip between its outer and inner lines.
+        let lips: Vec<[u8; 4]> = [(60, 66), (61, 65), (62, 64)]
+            .iter()
+            .flat_map(|&(o, i)| (1..=5).map(move |k| (o, i, k as f32 / 6.0)))
+            .map(|(o, i, t)| {
+                let p = l.get(o) + (l.get(i) - l.get(o)) * t;
+                s.image().get_pixel(p.x as u32, p.y as u32).0
+            })
+            .collect();
+        let want = mean_hue(&lips);
+        let (pose, out) = render(&s, &viseme("ah"));
+        let gap = s.mesh().cavity(pose.vertices());
+        let neutral_gap = s.mesh().cavity(s.mesh().vertices());
+        // The painted interior: inside the open gap, off its edge, not teeth
+        // (kept or painted: low saturation) and not the neutral gap (kept).
+        let painted: Vec<[u8; 4]> = pixels_where(&out, |p| {
+            common::inside(p, &gap) && edge_distance(p, &gap) > 1.5 && !common::inside(p, &neutral_gap)
+        })
+        .into_iter()
+        .map(|(x, y)| out.get_pixel(x, y).0)
+        .filter(|&c| hue(c).1 > 0.25)
+        .collect();
+        assert!(
+            painted.len() >= 30,
+            "{name}: only {} painted cavity pixels",
+            painted.len()
+        );
+        let got = mean_hue(&painted);
+        let off = ((got - want + 540.0) % 360.0 - 180.0).abs();
+        assert!(
+            off <= 10.0,
+            "{name}: cavity hue {got:.1}°, the lips' {want:.1}° ({off:.1}° off)"
+        );
+    }
+}
+
+/// The angle (degrees) at the lowest vertex of the posed lower inner lip
+/// line, between its neighbours two vertices away on each side.
+fn lowest_angle(s: &Subject, pose: &Pose) -> f32 {
+    let (_, lower) = s.mesh().inner_lips();
+    let v = pose.vertices();
+    let up = s.face().axes().up;
+    let pts: Vec<Vec2> = lower.iter().map(|&i| v[i as usize]).collect();
+    let k = (1..pts.len() - 1)
+        .min_by(|&a, &b| pts[a].dot(up).total_cmp(&pts[b].dot(up)))
+        .unwrap();
+    let (a, b) = (pts[k - 1] - pts[k], pts[k + 1] - pts[k]);
+    a.angle_to(b).abs().to_degrees()
+}
+
+#[test]
+fn an_open_mouth_is_a_u_never_a_v() {
+    let mut faces: Vec<(String, Subject)> = vec![
+        ("astronaut".into(), photo("astronaut")),
+        ("grace_hopper".into(), photo("grace_hopper")),
+        ("sample".into(), common::sample_subject()),
+    ];
+    for style in mien::cartoons::Style::ALL {
+        faces.push((style.name().into(), common::cartoon_subject(style)));
+    }
+    for (name, s) in &faces {
+        for v in ["ah", "oh", "eh"] {
+            let (pose, _) = render(s, &viseme(v));
+            let angle = lowest_angle(s, &pose);
+            assert!(
+                angle >= 150.0,
+                "{name}, {v}: the lower inner lip bends {angle:.1}° at its lowest point"
+            );
+        }
+    }
+}
