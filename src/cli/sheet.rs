@@ -51,16 +51,30 @@ pub fn contact_sheet(
         image::Rgba([255, 255, 255, 255]),
     );
     let mut held = Vec::new();
+    // One label size for the whole sheet: large only if every label fits.
+    let label_of = |limited: bool, name: &str| if limited { format!("{name} *") } else { name.to_string() };
+    let scale = if tiles
+        .iter()
+        .zip(&entries)
+        .all(|((_, limited), (name, _))| text_width(&label_of(*limited, name), 2) + 8 <= tile)
+    {
+        2
+    } else {
+        1
+    };
     for (k, ((img, limited), (name, _))) in tiles.iter().zip(&entries).enumerate() {
         let (cx, cy) = ((k as u32 % COLUMNS) * tile, (k as u32 / COLUMNS) * (tile_h + LABEL_H));
         image::imageops::overlay(&mut sheet, img, cx as i64, cy as i64);
-        let label = if *limited {
+        if *limited {
             held.push(name.clone());
-            format!("{name} *")
-        } else {
-            name.clone()
-        };
-        let scale = if text_width(&label, 2) + 8 <= tile { 2 } else { 1 };
+        }
+        let mut label = label_of(*limited, name);
+        // A label wider than its tile loses letters from the end of the name.
+        while text_width(&label, scale) > tile && label.len() > 1 {
+            let keep = if *limited { " *" } else { "" };
+            let base = label.trim_end_matches(keep);
+            label = format!("{}{keep}", &base[..base.len() - 1]);
+        }
         let x = cx + (tile.saturating_sub(text_width(&label, scale))) / 2;
         text(
             &mut sheet,

@@ -168,16 +168,38 @@ struct Kept<'a> {
     upper: Heights,
     lower: Heights,
     jaw: Vec2,
+    /// How far past the gap's edge the teeth are drawn on.
+    reach: f32,
 }
 
 impl Kept<'_> {
     /// The kept teeth's colour and weight at `pos` (0 where none show).
+    /// Where the upper lip has drawn back beyond the drawn gap, the teeth's
+    /// top row is drawn on, up to `reach` pixels: more of the same teeth
+    /// shows, not a painted band.
     fn at(&self, pos: Vec2, colour: &mut [u8; 4]) {
-        for (s, upper_half) in [(pos - self.jaw, false), (pos, true)] {
+        for (mut s, upper_half) in [(pos - self.jaw, false), (pos, true)] {
+            let f = Vec2::new((s - self.centre).dot(self.h_axis), (s - self.centre).dot(self.up));
+            // Beyond the gap's edge row (1.5 px inside its line), by `over`.
+            let over = if upper_half {
+                f.y - (self.upper.at(f.x) - 1.5)
+            } else {
+                (self.lower.at(f.x) + 1.5) - f.y
+            };
+            // Only the upper teeth are drawn on: the gap's lower edge is
+            // mostly lip, which drawn on would streak.
+            if over > if upper_half { self.reach } else { 0.0 } {
+                continue;
+            }
+            let mut f = f;
+            if over > 0.0 {
+                let back = if upper_half { -over } else { over };
+                s += self.up * back;
+                f.y += back;
+            }
             if s.x < self.lo.x || s.y < self.lo.y || s.x > self.hi.x || s.y > self.hi.y {
                 continue;
             }
-            let f = Vec2::new((s - self.centre).dot(self.h_axis), (s - self.centre).dot(self.up));
             let mid = 0.5 * (self.upper.at(f.x) + self.lower.at(f.x));
             let half = if upper_half { f.y - mid } else { mid - f.y };
             let w = (0.5 - signed_distance(s, &self.gap)).clamp(0.0, 1.0) * (half + 0.5).clamp(0.0, 1.0);
@@ -257,6 +279,7 @@ pub fn paint(
             upper: line(&mesh.upper_inner),
             lower: line(&mesh.lower_inner),
             jaw: p(9) - l.get(9),
+            reach: teeth,
         }
     });
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
