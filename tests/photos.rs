@@ -255,3 +255,30 @@ fn an_open_mouth_is_a_u_never_a_v() {
         }
     }
 }
+/// Grace Hopper's eye whites are hidden by her glasses and a squint: the
+/// brightest quarter of her eye openings is skin. The painted teeth are
+/// still near white (saturation at most 0.18) and brighter than her lips.
+#[test]
+fn painted_teeth_are_white_even_where_the_eye_whites_are_hidden() {
+    let luma3 = |c: [u8; 4]| luma(c);
+    for name in ["grace_hopper", "astronaut"] {
+        let s = photo(name);
+        let p = *s.palette();
+        let (_, sat) = hue(p.teeth);
+        if !p.shows_teeth {
+            assert!(
+                sat <= mien::picture::mouth::TEETH_MAX_SATURATION + 0.01,
+                "{name}: teeth {:?} saturation {sat:.2}",
+                p.teeth
+            );
+            // Brighter than the lips: the tongue is the lips' colour × 0.8, more saturated.
+            assert!(
+                luma3(p.teeth) > luma3(p.tongue),
+                "{name}: teeth {:?} no brighter than the tongue {:?}",
+                p.teeth,
+                p.tongue
+            );
+        }
+    }
+    assert!(!photo("grace_hopper").palette().shows_teeth);
+}

@@ -31,7 +31,8 @@ pub struct Palette {
     /// The teeth: the teeth the picture shows (the brightest half of the
     /// closed mouth's inside) or else the eye whites' colour (their
     /// brightest quarter), a little darker: lit and white-balanced as the
-    /// face is.
+    /// face is; never more saturated than [`TEETH_MAX_SATURATION`] nor
+    /// duller than [`TEETH_OVER_LIPS`] × the lips.
     pub teeth: [u8; 4],
     /// The neutral picture shows teeth between the inner lips (they are
     /// kept when the mouth opens: [`paint`]).
@@ -103,6 +104,33 @@ impl Palette {
             });
             [sum[0] / n, sum[1] / n, sum[2] / n]
         };
+        // Teeth are near white whatever the light: where the eye whites'
+        // sample is coloured (eye whites hidden by glasses or a squint give
+        // skin), pull it toward its grey until its saturation is at most
+        // TEETH_MAX_SATURATION, and keep it brighter than the lips. Teeth
+        // the picture shows are taken as they are.
+        let white = if shows_teeth {
+            white
+        } else {
+            let (max, min) = (
+                white[0].max(white[1]).max(white[2]),
+                white[0].min(white[1]).min(white[2]),
+            );
+            let grey = (white[0] + white[1] + white[2]) / 3.0;
+            let mut c = white;
+            if max > 0.0 && (max - min) / max > TEETH_MAX_SATURATION {
+                // Saturation of grey + k (c − grey) is k (max − min) / (grey + k (max − grey)).
+                let k = TEETH_MAX_SATURATION * grey / ((max - min) - TEETH_MAX_SATURATION * (max - grey));
+                c = white.map(|v| grey + (v - grey) * k.clamp(0.0, 1.0));
+            }
+            let luma = |c: [f32; 3]| 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+            let want = (TEETH_OVER_LIPS * luma(lip)).min(230.0);
+            if luma(c) < want && luma(c) > 0.0 {
+                let k = want / luma(c);
+                c = c.map(|v| (v * k).min(255.0));
+            }
+            c
+        };
         let scaled = |c: [f32; 3], k: f32| [(c[0] * k) as u8, (c[1] * k) as u8, (c[2] * k).min(255.0) as u8, 255];
         Palette {
             cavity: scaled(deep, 0.25),
@@ -112,6 +140,11 @@ impl Palette {
         }
     }
 }
+
+/// The most saturation the teeth's colour may have ([`Palette::of`]).
+pub const TEETH_MAX_SATURATION: f32 = 0.18;
+/// The teeth are at least this much brighter than the lips (luma), up to 230.
+pub const TEETH_OVER_LIPS: f32 = 1.35;
 
 /// The pixels of `image` whose centres lie inside `poly`.
 fn pixels_inside(image: &RgbaImage, poly: &[Vec2]) -> Vec<[u8; 4]> {

@@ -1,11 +1,13 @@
 //! The piecewise-affine warp: each posed triangle is filled by inverse-mapping
-//! its pixels into the neutral triangle and sampling the input with a
-//! Catmull-Rom cubic (4 × 4 pixels), clamped to the four nearest pixels'
-//! range so edges do not ring. Bilinear sampling keeps only 0.71 of a fine
-//! pattern's contrast after a half-pixel shift, the cubic 0.88, so moved
-//! skin stays about as sharp as the untouched skin beside it. Triangles
-//! whose source pixels' alphas differ (a cut-out's edge), and samples within
-//! two pixels of the picture's border, are sampled bilinearly, colours
+//! its pixels into the neutral triangle and sampling the input bilinearly,
+//! compensated for bilinear's blur: a sample that falls between pixels
+//! mixes in the same bilinear sample of a sharpened copy of the picture
+//! (made once per face), by how far between pixels it falls. Plain bilinear
+//! keeps only 0.71 of a fine pattern's contrast after a half-pixel shift;
+//! the compensated sample keeps 0.88, as a Catmull-Rom cubic would, at the
+//! cost of two bilinear samples instead of sixteen taps, so moved skin
+//! stays about as sharp as the untouched skin beside it. At a cut-out's
+//! edge (pixels of different alpha) sampling is plain bilinear, colours
 //! weighted by alpha.
 //!
 //! Takes the input image, the [`Mesh`] and posed vertex positions; writes into a
@@ -46,6 +48,8 @@ struct Job {
 pub struct Source {
     pub(crate) image: RgbaImage,
     packed: Vec<u32>,
+    /// The picture sharpened ([`sharpened`]), packed and padded the same way.
+    sharp: Vec<u32>,
     /// Per mesh triangle: whether all pixels its source triangle can sample
     /// (its bounding box, one pixel wider) share one alpha, so the sampler
     /// may skip the alpha-weighted path.
@@ -82,9 +86,11 @@ impl Source {
                 (y0..=y1).all(|y| packed[y * w + x0..=y * w + x1].iter().all(|p| p >> 24 == a))
             })
             .collect();
+        let sharp = sharpened(&packed, w, h);
         Source {
             image,
             packed,
+            sharp,
             uniform_alpha,
         }
     }
@@ -131,6 +137,7 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
         }
     }
     let src_px: &[u32] = &source.packed;
+    let sharp: &[u32] = &source.sharp;
     out.par_chunks_mut(BAND * w * 4)
         .zip(buckets.par_iter())
         .enumerate()
@@ -141,7 +148,7 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
                 let j = &jobs[k as usize];
                 for y in j.y0.max(first)..j.y1.min(last) {
                     let row = &mut rows[(y - first) * w * 4..(y - first + 1) * w * 4];
-                    fill_row(j, y, w, h, src_px, row);
+                    fill_row(j, y, w, h, src_px, sharp, row);
                 }
             }
         });
@@ -245,7 +252,7 @@ pub fn coverage(mesh: &Mesh, posed: &[Vec2], w: usize, h: usize) -> Vec<u8> {
     count
 }
 
-fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) {
+fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], sharp: &[u32], row: &mut [u8]) {
     let Some((x0, x1, yc)) = span(&j.d, y, w) else {
         return;
     };
@@ -266,10 +273,8 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], row: &mut [u8]) 
     let row = &mut row[x0 * 4..x1 * 4];
     let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
     let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
-    // The cubic reads one pixel before and two after the sample's cell.
-    let cubic_inside = |a: i64, b: i64, size: usize| a.min(b) >= 1 << 16 && a.max(b) < ((size as i64 - 2) << 16);
-    if j.uniform && cubic_inside(u, u_end, w) && cubic_inside(v, v_end, h) {
-        cubic_loop(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+    if inside(u, u_end, max_u) && inside(v, v_end, max_v) && j.uniform {
+        sharp_loop(src, sharp, w, row, u as i32, v as i32, du as i32, dv as i32);
     } else if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
         if j.uniform {
             span_loop::<true>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
@@ -302,85 +307,154 @@ fn span_loop<const UNIFORM: bool>(src: &[u32], w: usize, row: &mut [u8], mut u: 
     }
 }
 
-/// A span whose cubic samples all fall at least one pixel inside the image
-/// (and two before its right and lower edges).
+/// A span of one alpha whose samples all fall inside the image: bilinear
+/// samples of the picture and of its sharpened copy, mixed by [`BETWEEN`]
+/// and clamped, channel by channel, to the range of the four pixels the
+/// sample falls between, so an edge gains no halo.
 #[inline(always)]
-fn cubic_loop(src: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
+#[allow(clippy::too_many_arguments)]
+fn sharp_loop(src: &[u32], sharp: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
     for px in row.chunks_exact_mut(4) {
-        px.copy_from_slice(&cubic(src, w, u, v));
+        let k = BETWEEN[((u >> 8) & 0xFF) as usize].max(BETWEEN[((v >> 8) & 0xFF) as usize]) as u64;
+        let (a, lo, hi) = bilinear_range(src, w, u, v);
+        let b = bilinear_lanes(sharp, w, u, v);
+        // Lanes hold at most 255 × 256 + 128: no carry between them.
+        let x = ((a * (256 - k) + b * k + 0x0080_0080_0080_0080) >> 8) & LANES;
+        px.copy_from_slice(&pack(lane_min(lane_max(x, lo), hi)));
         u += du;
         v += dv;
     }
 }
 
-/// Catmull-Rom weights for the four taps around a fraction f/256, in 1/256:
-/// each row sums to exactly 256, and f = 0 gives (0, 256, 0, 0), so a
-/// whole-pixel shift copies pixels exactly.
-const CUBIC: [[i32; 4]; 256] = cubic_table();
+const HIGH: u64 = 0x8000_8000_8000_8000;
 
-const fn cubic_table() -> [[i32; 4]; 256] {
-    let mut table = [[0i32; 4]; 256];
+/// All ones in each 16-bit lane where a ≥ b (lanes of at most 255).
+#[inline(always)]
+fn lane_ge(a: u64, b: u64) -> u64 {
+    ((((a | HIGH) - b) & HIGH) >> 15) * 0xFFFF
+}
+
+#[inline(always)]
+fn lane_max(a: u64, b: u64) -> u64 {
+    let m = lane_ge(a, b);
+    (a & m) | (b & !m)
+}
+
+#[inline(always)]
+fn lane_min(a: u64, b: u64) -> u64 {
+    let m = lane_ge(a, b);
+    (b & m) | (a & !m)
+}
+
+/// [`bilinear_lanes`], with the lanes' minimum and maximum over the four
+/// pixels sampled.
+#[inline(always)]
+fn bilinear_range(src: &[u32], w: usize, u: i32, v: i32) -> (u64, u64, u64) {
+    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
+    let fx = ((u >> 8) & 0xFF) as u32;
+    let fy = ((v >> 8) & 0xFF) as u32;
+    let i = y0 * w + x0;
+    let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
+    let px = [top[0], top[1], bottom[0], bottom[1]].map(|p| {
+        let p = p as u64;
+        (p | (p << 24)) & LANES
+    });
+    let w11 = (fx * fy + 128) >> 8;
+    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
+    let mut acc = 0x0080_0080_0080_0080u64;
+    for (p, wt) in px.iter().zip(wts) {
+        acc += p * wt as u64;
+    }
+    let lo = lane_min(lane_min(px[0], px[1]), lane_min(px[2], px[3]));
+    let hi = lane_max(lane_max(px[0], px[1]), lane_max(px[2], px[3]));
+    ((acc >> 8) & LANES, lo, hi)
+}
+
+/// How far between pixels a fraction f/256 falls, 4 f (1 − f), in 1/256:
+/// 0 on a pixel (the sample is the pixel, exactly), 256 halfway, where
+/// bilinear blurs most.
+const BETWEEN: [u16; 256] = between_table();
+
+const fn between_table() -> [u16; 256] {
+    let mut t = [0u16; 256];
     let mut f = 0;
     while f < 256 {
-        // t = f / 256; w = (a t³ + b t² + c t) / 2, scaled by 256:
-        // (a f³ + b f² S + c f S²) / (2 S²), S = 256.
-        let t = f as i64;
-        let w0 = cubic_weight(t, -1, 2, -1);
-        let w2 = cubic_weight(t, -3, 4, 1);
-        let w3 = cubic_weight(t, 1, -1, 0);
-        let w1 = 256 - w0 - w2 - w3;
-        table[f] = [w0 as i32, w1 as i32, w2 as i32, w3 as i32];
+        t[f] = ((4 * f * (256 - f) + 128) / 256) as u16;
         f += 1;
     }
-    table
+    t
 }
 
-/// (a t³ + b t² S + c t S²) / (2 S²), rounded to nearest, S = 256.
-const fn cubic_weight(t: i64, a: i64, b: i64, c: i64) -> i64 {
-    const S: i64 = 256;
-    let n = a * t * t * t + b * t * t * S + c * t * S * S;
-    let d = 2 * S * S;
-    if n >= 0 { (n + d / 2) / d } else { -((-n + d / 2) / d) }
-}
+/// Per axis, the sharpening kernel's side taps, −1/SHARP_DIV each (and
+/// 1 + 2/SHARP_DIV in the middle): a pattern of period 4 px gains 1.25 ×
+/// its contrast, which a half-pixel bilinear sample's 0.71 brings to 0.88.
+const SHARP_DIV: i32 = 8;
 
-/// Catmull-Rom sample at (u, v) (16.16 fixed point, pixel-index space) from
-/// the 4 × 4 pixels around it, for a triangle of one alpha; each channel is
-/// clamped to the range of the four nearest pixels, so a sharp edge gets no
-/// dark or bright halo.
-#[inline(always)]
-fn cubic(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
-    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
-    let wx = &CUBIC[((u >> 8) & 0xFF) as usize];
-    let wy = &CUBIC[((v >> 8) & 0xFF) as usize];
-    let base = (y0 - 1) * w + x0 - 1;
-    let mut acc = [0i32; 4];
-    for (r, &wr) in wy.iter().enumerate() {
-        let row = &src[base + r * w..base + r * w + 4];
-        let mut h = [0i32; 4];
-        for (p, &wk) in row.iter().zip(wx) {
-            let c = p.to_le_bytes();
-            for ch in 0..4 {
-                h[ch] += wk * c[ch] as i32;
+/// The picture sharpened by a separable [−1/8, 5/4, −1/8] kernel (edges
+/// repeated), alpha unchanged; its overshoot at edges is clamped away where
+/// it is sampled ([`sharp_loop`]). Packed and padded as the sampler reads
+/// it.
+fn sharpened(packed: &[u32], w: usize, h: usize) -> Vec<u32> {
+    let mut out = packed.to_vec();
+    if w == 0 || h == 0 {
+        return out;
+    }
+    let at = |x: usize, y: usize| packed[y * w + x].to_le_bytes();
+    // Horizontal pass, in 1/SHARP_DIV.
+    let mut rows = vec![[0i32; 3]; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let (l, c, r) = (at(x.saturating_sub(1), y), at(x, y), at((x + 1).min(w - 1), y));
+            for ch in 0..3 {
+                rows[y * w + x][ch] = (SHARP_DIV + 2) * c[ch] as i32 - l[ch] as i32 - r[ch] as i32;
             }
         }
-        for ch in 0..4 {
-            acc[ch] += wr * h[ch];
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let (up, mid, down) = (
+                rows[y.saturating_sub(1) * w + x],
+                rows[y * w + x],
+                rows[(y + 1).min(h - 1) * w + x],
+            );
+            let mut c = at(x, y);
+            for ch in 0..3 {
+                let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
+                let d = SHARP_DIV * SHARP_DIV;
+                c[ch] = (s + d / 2).div_euclid(d).clamp(0, 255) as u8;
+            }
+            out[y * w + x] = u32::from_le_bytes(c);
         }
     }
-    let near = [
-        src[base + w + 1],
-        src[base + w + 2],
-        src[base + 2 * w + 1],
-        src[base + 2 * w + 2],
-    ]
-    .map(u32::to_le_bytes);
-    let mut out = [0u8; 4];
-    for ch in 0..4 {
-        let lo = near[0][ch].min(near[1][ch]).min(near[2][ch]).min(near[3][ch]) as i32;
-        let hi = near[0][ch].max(near[1][ch]).max(near[2][ch]).max(near[3][ch]) as i32;
-        out[ch] = ((acc[ch] + (1 << 15)) >> 16).clamp(lo, hi) as u8;
-    }
     out
+}
+
+/// The 16-bit lanes (r, b, g, a) of the spread sum, packed back to RGBA.
+#[inline(always)]
+fn pack(x: u64) -> [u8; 4] {
+    ((x as u32 & 0x00FF_00FF) | ((x >> 24) as u32 & 0xFF00_FF00)).to_le_bytes()
+}
+
+const LANES: u64 = 0x00FF_00FF_00FF_00FF;
+
+/// Bilinear sample at (u, v) of pixels of one alpha, left in the 16-bit
+/// lanes of a u64 (r, b, g, a), each at most 255.
+#[inline(always)]
+fn bilinear_lanes(src: &[u32], w: usize, u: i32, v: i32) -> u64 {
+    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
+    let fx = ((u >> 8) & 0xFF) as u32;
+    let fy = ((v >> 8) & 0xFF) as u32;
+    let i = y0 * w + x0;
+    let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
+    let px = [top[0], top[1], bottom[0], bottom[1]];
+    let w11 = (fx * fy + 128) >> 8;
+    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
+    let mut acc = 0x0080_0080_0080_0080u64;
+    for (p, wt) in px.iter().zip(wts) {
+        let p = *p as u64;
+        acc += ((p | (p << 24)) & LANES) * wt as u64;
+    }
+    (acc >> 8) & LANES
 }
 
 /// Bilinear sample at (u, v), pixel-index space in 16.16 fixed point, already
@@ -401,18 +475,10 @@ fn bilinear<const UNIFORM: bool>(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 
     let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
     let a0 = px[0] >> 24;
     if UNIFORM || px.iter().all(|p| p >> 24 == a0) {
-        // Equal alphas: plain interpolation. The four channels are spread
-        // into the 16-bit lanes of a u64 (r, b, g, a), so one multiply
-        // weighs a whole pixel; a lane holds at most 255 × 256 + 128.
-        const LANES: u64 = 0x00FF_00FF_00FF_00FF;
-        let mut acc = 0x0080_0080_0080_0080u64;
-        for (p, wt) in px.iter().zip(wts) {
-            let p = *p as u64;
-            acc += ((p | (p << 24)) & LANES) * wt as u64;
-        }
-        let x = (acc >> 8) & LANES;
-        let out = (x as u32 & 0x00FF_00FF) | ((x >> 24) as u32 & 0xFF00_FF00);
-        return out.to_le_bytes();
+        // Equal alphas: plain interpolation, the four channels spread into
+        // the 16-bit lanes of a u64 (r, b, g, a), so one multiply weighs a
+        // whole pixel; a lane holds at most 255 × 256 + 128.
+        return pack(bilinear_lanes(src, w, u, v));
     }
     let mut acc = [0u32; 4];
     for (p, wt) in px.iter().zip(wts) {
@@ -451,10 +517,11 @@ mod tests {
     }
 
     /// A fine pattern (a sine of period 4 px across) shifted by half a
-    /// pixel: the cubic keeps its contrast within 0.85–0.95 of the true
-    /// shifted sine's, bilinear only 0.71.
+    /// pixel: the compensated sample keeps its contrast within 0.85–0.95
+    /// of the true shifted sine's, as a Catmull-Rom cubic would; plain
+    /// bilinear only 0.71. On whole pixels it is the pixel, exactly.
     #[test]
-    fn the_cubic_keeps_fine_detail_that_bilinear_blurs() {
+    fn the_sharpened_mix_keeps_fine_detail_that_bilinear_blurs() {
         let (w, h) = (32usize, 8usize);
         let value = |x: f32| 128.0 + 100.0 * (std::f32::consts::FRAC_PI_2 * x).sin();
         let mut src: Vec<u32> = (0..w * h)
@@ -464,57 +531,49 @@ mod tests {
             })
             .collect();
         src.resize(w * h + w + 1, 0);
-        let (mut cubic_err, mut bilinear_err, mut range) = (0.0f32, 0.0f32, [255u8, 0u8]);
+        let sharp = sharpened(&src, w, h);
+        let sample = |u: i32, v: i32| {
+            let mut px = [0u8; 4];
+            sharp_loop(&src, &sharp, w, &mut px, u, v, 0, 0);
+            px
+        };
+        let (mut err, mut bilinear_err, mut range) = (0.0f32, 0.0f32, [255u8, 0u8]);
         for x in 4..24 {
             let (u, v) = ((x << 16) + (1 << 15), 3 << 16);
-            let c = cubic(&src, w, u, v)[0];
+            let c = sample(u, v)[0];
             let b = bilinear::<true>(&src, w, u, v)[0];
             let truth = value(x as f32 + 0.5);
-            cubic_err = cubic_err.max((c as f32 - truth).abs());
+            err = err.max((c as f32 - truth).abs());
             bilinear_err = bilinear_err.max((b as f32 - truth).abs());
             range = [range[0].min(c), range[1].max(c)];
         }
         let contrast = (range[1] - range[0]) as f32 / (2.0 * 100.0 * std::f32::consts::FRAC_1_SQRT_2);
-        assert!((0.85..=0.95).contains(&contrast), "cubic contrast {contrast}");
-        assert!(
-            cubic_err < bilinear_err * 0.5,
-            "cubic off by {cubic_err}, bilinear by {bilinear_err}"
-        );
-        // Whole-pixel positions are the pixels themselves.
-        for x in 2..28 {
-            assert_eq!(cubic(&src, w, (x as i32) << 16, 3 << 16), src[3 * w + x].to_le_bytes());
+        assert!((0.85..=0.95).contains(&contrast), "contrast {contrast}");
+        assert!(err < bilinear_err * 0.5, "off by {err}, bilinear by {bilinear_err}");
+        for x in 0..31 {
+            assert_eq!(sample((x as i32) << 16, 3 << 16), src[3 * w + x].to_le_bytes());
         }
-        // Every row of weights sums to 256; the halves mirror each other.
-        for (f, row) in CUBIC.iter().enumerate() {
-            assert_eq!(row.iter().sum::<i32>(), 256, "fraction {f}");
-            if f > 0 {
-                let m = CUBIC[256 - f];
-                assert!(
-                    (row[0] - m[3]).abs() <= 1 && (row[1] - m[2]).abs() <= 1,
-                    "fraction {f}: {row:?} vs {m:?}"
-                );
-            }
-        }
+        assert_eq!(BETWEEN[0], 0);
+        assert_eq!(BETWEEN[128], 256);
     }
 
-    /// A step edge sampled between its two sides: no overshoot past either.
+    /// A step edge sampled anywhere across it: no overshoot past either side.
     #[test]
-    fn the_cubic_is_clamped_at_edges() {
+    fn the_sharpened_copy_adds_no_halo() {
         let (w, h) = (16usize, 6usize);
         let mut src: Vec<u32> = (0..w * h)
             .map(|i| {
-                if i % w < 8 {
-                    u32::from_le_bytes([20, 20, 20, 255])
-                } else {
-                    u32::from_le_bytes([230, 230, 230, 255])
-                }
+                let g = if i % w < 8 { 20 } else { 230 };
+                u32::from_le_bytes([g, g, g, 255])
             })
             .collect();
         src.resize(w * h + w + 1, 0);
+        let sharp = sharpened(&src, w, h);
         for f in 0..16 {
-            for x in 2..13 {
-                let c = cubic(&src, w, (x << 16) + (f << 12), 2 << 16)[0];
-                assert!((20..=230).contains(&c), "x {x} + {f}/16: {c}");
+            for x in 0..14 {
+                let mut px = [0u8; 4];
+                sharp_loop(&src, &sharp, w, &mut px, (x << 16) + (f << 12), 2 << 16, 0, 0);
+                assert!((20..=230).contains(&px[0]), "x {x} + {f}/16: {}", px[0]);
             }
         }
     }
