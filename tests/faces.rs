@@ -84,11 +84,11 @@ fn every_region_gets_its_motion_on_the_cartoons_and_turned_faces() {
     let all: Vec<_> = profiles.expressions.iter().chain(&profiles.visemes).collect();
     let mut failures = Vec::new();
     // Not yet: the line art turned 30° (one mouth corner at 80 % in
-    // surprise and oh) and the short chins (corners at 56–84 %): there the
-    // chin drops past the anchors below it and the lips' fan of thin
-    // triangles onto the chin folds; the guard holds the lip corners back
-    // with it. Open in issue 11.
-    let not_yet = |name: &str| name.contains("short chin") || name == "line art turned 30°";
+    // surprise and oh) and the flat cartoon's short chin (both corners at
+    // 81 % in oh): there the rounded outer lower lip dips below the
+    // straight edge between two chin points, and the guard holds the lip's
+    // corners back with the lip. Open in issue 11.
+    let not_yet = |name: &str| name == "flat, short chin" || name == "line art turned 30°";
     for (name, s) in faces().into_iter().filter(|(n, _)| !not_yet(n)) {
         let neutral = s.face().landmarks().positions();
         for p in &all {

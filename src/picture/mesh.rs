@@ -620,6 +620,9 @@ pub fn limit_folds(mesh: &Mesh, neutral: &[Vec2; N_POINTS], points: &mut [Vec2; 
     Limited { scale: t, points: held }
 }
 
+/// How far below the jaw's contour (in MNS) the anchor ring stays at least.
+pub const JAW_ROOM: f32 = 1.6;
+
 /// A ring of fixed anchors around the face: the face outline (forehead and
 /// contour) pushed out from the face centre, kept inside the image.
 fn ring_anchors(face: &Face) -> Vec<Vec2> {
@@ -630,10 +633,18 @@ fn ring_anchors(face: &Face) -> Vec<Vec2> {
     let mut ring = Vec::new();
     for k in 0..outline.len() {
         let (a, b) = (outline[k], outline[(k + 1) % outline.len()]);
-        for p in [a, (a + b) * 0.5] {
+        // Outline index k is point 1 (k = 0) or contour point k + 1.
+        for (p, jaw) in [(a, (5..=11).contains(&k)), ((a + b) * 0.5, (5..=10).contains(&k))] {
             // 1.35 × the centre distance leaves room for the jaw to drop
-            // (up to MNS) without squeezing the neck into a sliver.
-            let q = centre + (p - centre) * 1.35;
+            // (up to MNS) without squeezing the neck into a sliver; below
+            // the jaw (contour 6–12) at least JAW_ROOM × MNS, so that a
+            // short chin has that room too.
+            let out = p - centre;
+            let mut reach = out.length() * 0.35;
+            if jaw {
+                reach = reach.max(JAW_ROOM * face.fapu.mns);
+            }
+            let q = p + out.normalize_or_zero() * reach;
             if q.x > 1.0 && q.y > 1.0 && q.x < w - 1.0 && q.y < h - 1.0 {
                 ring.push(q);
             }
