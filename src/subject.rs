@@ -15,7 +15,7 @@ use crate::limits;
 use crate::motion::fap::FapVector;
 use crate::motion::rig::{self, RigParams};
 use crate::picture::mesh::{self, Limited, Mesh};
-use crate::picture::{eyes, mouth, warp};
+use crate::picture::{creases, eyes, mouth, warp};
 
 /// A face ready to animate: the input picture, its validated neutral face and
 /// the mesh built on it.
@@ -41,6 +41,8 @@ pub struct Pose {
     points: [Vec2; N_POINTS],
     vertices: Vec<Vec2>,
     limited: Limited,
+    /// Each crease's depth (picture::creases::depths).
+    creases: [f32; 4],
 }
 
 impl Pose {
@@ -55,6 +57,10 @@ impl Pose {
     /// Whether (and how far) the fold guard held the pose back.
     pub fn limited(&self) -> Limited {
         self.limited
+    }
+    /// How deep each crease is drawn (picture::creases::NAMES order).
+    pub fn creases(&self) -> [f32; 4] {
+        self.creases
     }
 }
 
@@ -222,10 +228,12 @@ impl Subject {
         let mut points = rig::pose(&self.face, rig, faps);
         let limited = mesh::limit_folds(&self.mesh, self.face.landmarks.positions(), &mut points);
         let vertices = self.mesh.posed_vertices(&points);
+        let creases = creases::depths(&self.face, rig.creases(), &points);
         Pose {
             points,
             vertices,
             limited,
+            creases,
         }
     }
 
@@ -242,6 +250,7 @@ impl Subject {
             &pose.vertices,
             out,
         );
+        creases::paint(&self.face, &pose.points, pose.creases, out);
     }
 
     /// Renders `faps` as a new frame.

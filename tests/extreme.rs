@@ -16,7 +16,13 @@ use mien::motion::fap::{FAPS, FapVector};
 /// painted (but on collapsed lines, see warp::coverage), and an output that
 /// is the input wherever no vertex moved near it, and the same bytes twice.
 fn check(s: &Subject, v: &FapVector, what: &str) {
-    let rig = common::profiles().rig;
+    // Creases are shading drawn from the posed points, not deformation:
+    // this checks the warp's locality without them (render.rs checks where
+    // creases darken).
+    let mut rig = common::profiles().rig;
+    rig.crease_nasolabial = 0.0;
+    rig.crease_glabella = 0.0;
+    rig.crease_forehead = 0.0;
     let pose = s.pose(&rig, v);
     assert!(pose.points().iter().all(|p| p.is_finite()), "{what}: non-finite point");
     assert_eq!(s.mesh().folds(pose.vertices()), 0, "{what}: folds");

@@ -484,3 +484,72 @@ fn golden_images() {
         "MIEN_BLESS rewrote the golden images and fails on purpose: look at them, commit, rerun without it"
     );
 }
+
+/// Creases (docs/rendering.md): each expression darkens its own creases —
+/// a smile the nasolabial folds, anger the glabella, surprise the forehead —
+/// by about its strength at the line's middle (in linear light), and
+/// nothing else: with the strengths at 0 the frame is the same but there.
+#[test]
+fn creases_darken_where_their_expression_folds_the_skin() {
+    let s = common::sample_subject();
+    let profiles = common::profiles();
+    let l = s.face().landmarks();
+    let linear = |c: u8| {
+        let s = c as f32 / 255.0;
+        if s <= 0.04045 {
+            s / 12.92
+        } else {
+            ((s + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    // (expression, crease index, the points whose box (40 px wider) it may darken)
+    for (name, k, ids) in [
+        ("smile", 0, &[42u8, 46, 51, 55][..]),
+        ("angry", 2, &[19, 24]),
+        ("surprise", 3, &[17, 22, 1]),
+    ] {
+        let faps = profiles
+            .expression(name, mien::error::Place::new("t", ""))
+            .unwrap()
+            .faps;
+        let (with, _) = s.render(&profiles.rig, &faps);
+        let mut flat = profiles.rig;
+        flat.crease_nasolabial = 0.0;
+        flat.crease_glabella = 0.0;
+        flat.crease_forehead = 0.0;
+        let (without, _) = s.render(&flat, &faps);
+        let pose = s.pose(&profiles.rig, &faps);
+        let depth = pose.creases()[k];
+        assert!(depth > 0.15, "{name} drives crease {k} only to {depth}");
+        let (mut changed, mut darkest, mut outside) = (0, 1.0f32, 0);
+        let lo = ids.iter().fold(Vec2::splat(f32::INFINITY), |m, &id| m.min(l.get(id))) - Vec2::splat(40.0);
+        let hi = ids
+            .iter()
+            .fold(Vec2::splat(f32::NEG_INFINITY), |m, &id| m.max(l.get(id)))
+            + Vec2::splat(40.0);
+        for (x, y, px) in with.enumerate_pixels() {
+            let q = without.get_pixel(x, y);
+            if px == q {
+                continue;
+            }
+            changed += 1;
+            let p = Vec2::new(x as f32, y as f32);
+            if p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y {
+                outside += 1;
+            }
+            for c in 0..3 {
+                assert!(px.0[c] <= q.0[c], "{name}: a crease brightened ({x}, {y})");
+                if q.0[c] > 40 {
+                    darkest = darkest.min(linear(px.0[c]) / linear(q.0[c]));
+                }
+            }
+            assert_eq!(px.0[3], q.0[3], "{name}: a crease changed alpha");
+        }
+        assert!(changed > 30, "{name}: only {changed} pixels darkened");
+        assert_eq!(outside, 0, "{name}: {outside} pixels darkened away from the crease");
+        assert!(
+            (darkest - (1.0 - depth)).abs() < 0.06,
+            "{name}: darkest {darkest:.3}, depth {depth:.3}"
+        );
+    }
+}

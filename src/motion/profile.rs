@@ -417,6 +417,13 @@ impl Profiles {
         for (name, value) in rig.constants() {
             // A number beyond f32 (1e39) arrives as infinity.
             finite(value, rig_path, name)?;
+            if name.starts_with("crease_") && !(0.0..=1.0).contains(&value) {
+                return Err(Error::bad(
+                    Place::new(rig_path, format!("key `{name}`")),
+                    format!("{value} is not a crease strength"),
+                    "give a number from 0 (no crease) to 1 (black at its middle)",
+                ));
+            }
         }
         let (states_path, states_text) = find("states.toml").expect("states.toml is read second");
         let states = States {

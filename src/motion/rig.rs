@@ -46,6 +46,12 @@ pub struct RigParams {
     pub inner_follow: f32,
     /// Whether the iris points close with the lids (the seed leaves them put).
     pub iris_follow_lids: bool,
+    /// How much a fully driven crease darkens the picture at its middle
+    /// (linear light, 0 none … 1 black): the nasolabial folds, the
+    /// glabella's lines, the forehead's lines (docs/rendering.md).
+    pub crease_nasolabial: f32,
+    pub crease_glabella: f32,
+    pub crease_forehead: f32,
 }
 
 impl Default for RigParams {
@@ -66,13 +72,16 @@ impl Default for RigParams {
             smile_follow: 0.0,
             inner_follow: 0.0,
             iris_follow_lids: false,
+            crease_nasolabial: 0.0,
+            crease_glabella: 0.0,
+            crease_forehead: 0.0,
         }
     }
 }
 
 impl RigParams {
     /// Every constant with its name, for validation.
-    pub fn constants(&self) -> [(&'static str, f32); 14] {
+    pub fn constants(&self) -> [(&'static str, f32); 17] {
         [
             ("k_brow", self.k_brow),
             ("k_smile", self.k_smile),
@@ -88,7 +97,15 @@ impl RigParams {
             ("wide_follow", self.wide_follow),
             ("smile_follow", self.smile_follow),
             ("inner_follow", self.inner_follow),
+            ("crease_nasolabial", self.crease_nasolabial),
+            ("crease_glabella", self.crease_glabella),
+            ("crease_forehead", self.crease_forehead),
         ]
+    }
+
+    /// The creases' strengths: nasolabial, glabella, forehead.
+    pub fn creases(&self) -> [f32; 3] {
+        [self.crease_nasolabial, self.crease_glabella, self.crease_forehead]
     }
 }
 

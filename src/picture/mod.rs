@@ -1,8 +1,10 @@
 //! Picture: from posed points to pixels. The mesh over the neutral face
 //! and its fold guard (`mesh`), the piecewise-affine warp (`warp`), the
-//! open mouth's interior (`mouth`) and the drawing primitives they share
+//! open mouth's interior (`mouth`), the eyelids (`eyes`), the creases
+//! (`creases`) and the drawing primitives they share
 //! (`draw`). Imports only from the face model and the ground modules.
 
+pub mod creases;
 /// Drawing primitives. Public only so that the binary's contact sheet and
 /// overlay can draw; not part of the library's API.
 #[doc(hidden)]
