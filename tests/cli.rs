@@ -285,6 +285,15 @@ fn bad_profile_folders_name_the_file_and_line() {
         assert_eq!(o.status.code(), Some(1), "{text:?}");
         assert!(err.contains("smile.toml") && err.contains(mention), "{text:?}: {err}");
     }
+    // A crease strength outside 0..1 names rig.toml and the key.
+    std::fs::copy(root().join("profiles/expressions/smile.toml"), &bad).unwrap();
+    let rig = copy.join("rig.toml");
+    let good = std::fs::read_to_string(&rig).unwrap();
+    std::fs::write(&rig, good.replace("crease_forehead = 0.18", "crease_forehead = 1.5")).unwrap();
+    let o = mien(&["profiles", "--profiles", copy.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("rig.toml") && err.contains("crease_forehead") && err.contains("from 0"), "{err}");
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {
