@@ -42,7 +42,7 @@ pub struct Pose {
     vertices: Vec<Vec2>,
     limited: Limited,
     /// Each crease's depth (picture::creases::depths).
-    creases: [f32; 4],
+    creases: [f32; creases::COUNT],
 }
 
 impl Pose {
@@ -59,7 +59,7 @@ impl Pose {
         self.limited
     }
     /// How deep each crease is drawn (picture::creases::NAMES order).
-    pub fn creases(&self) -> [f32; 4] {
+    pub fn creases(&self) -> [f32; creases::COUNT] {
         self.creases
     }
 }

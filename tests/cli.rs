@@ -293,7 +293,10 @@ fn bad_profile_folders_name_the_file_and_line() {
     let o = mien(&["profiles", "--profiles", copy.to_str().unwrap()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("rig.toml") && err.contains("crease_forehead") && err.contains("from 0"), "{err}");
+    assert!(
+        err.contains("rig.toml") && err.contains("crease_forehead") && err.contains("from 0"),
+        "{err}"
+    );
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

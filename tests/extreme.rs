@@ -23,6 +23,7 @@ fn check(s: &Subject, v: &FapVector, what: &str) {
     rig.crease_nasolabial = 0.0;
     rig.crease_glabella = 0.0;
     rig.crease_forehead = 0.0;
+    rig.crease_crows_feet = 0.0;
     let pose = s.pose(&rig, v);
     assert!(pose.points().iter().all(|p| p.is_finite()), "{what}: non-finite point");
     assert_eq!(s.mesh().folds(pose.vertices()), 0, "{what}: folds");

@@ -486,7 +486,8 @@ fn golden_images() {
 }
 
 /// Creases (docs/rendering.md): each expression darkens its own creases —
-/// a smile the nasolabial folds, anger the glabella, surprise the forehead —
+/// a smile the nasolabial folds, anger the glabella, surprise the forehead,
+/// a laugh the crow's feet (and its nasolabial folds) —
 /// by about its strength at the line's middle (in linear light), and
 /// nothing else: with the strengths at 0 the frame is the same but there.
 #[test]
@@ -504,7 +505,7 @@ fn creases_darken_where_their_expression_folds_the_skin() {
     };
     // (expression, crease index, the points whose box (40 px wider) it may darken)
     for (name, k, ids) in [
-        ("smile", 0, &[42u8, 46, 51, 55][..]),
+        ("smile", 0, &[27u8, 36, 42, 46, 51, 55][..]),
         ("angry", 2, &[19, 24]),
         ("surprise", 3, &[17, 22, 1]),
     ] {
@@ -517,6 +518,7 @@ fn creases_darken_where_their_expression_folds_the_skin() {
         flat.crease_nasolabial = 0.0;
         flat.crease_glabella = 0.0;
         flat.crease_forehead = 0.0;
+        flat.crease_crows_feet = 0.0;
         let (without, _) = s.render(&flat, &faps);
         let pose = s.pose(&profiles.rig, &faps);
         let depth = pose.creases()[k];

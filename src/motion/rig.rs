@@ -48,10 +48,12 @@ pub struct RigParams {
     pub iris_follow_lids: bool,
     /// How much a fully driven crease darkens the picture at its middle
     /// (linear light, 0 none … 1 black): the nasolabial folds, the
-    /// glabella's lines, the forehead's lines (docs/rendering.md).
+    /// glabella's lines, the forehead's lines, the crow's feet
+    /// (docs/rendering.md).
     pub crease_nasolabial: f32,
     pub crease_glabella: f32,
     pub crease_forehead: f32,
+    pub crease_crows_feet: f32,
 }
 
 impl Default for RigParams {
@@ -75,13 +77,14 @@ impl Default for RigParams {
             crease_nasolabial: 0.0,
             crease_glabella: 0.0,
             crease_forehead: 0.0,
+            crease_crows_feet: 0.0,
         }
     }
 }
 
 impl RigParams {
     /// Every constant with its name, for validation.
-    pub fn constants(&self) -> [(&'static str, f32); 17] {
+    pub fn constants(&self) -> [(&'static str, f32); 18] {
         [
             ("k_brow", self.k_brow),
             ("k_smile", self.k_smile),
@@ -100,12 +103,18 @@ impl RigParams {
             ("crease_nasolabial", self.crease_nasolabial),
             ("crease_glabella", self.crease_glabella),
             ("crease_forehead", self.crease_forehead),
+            ("crease_crows_feet", self.crease_crows_feet),
         ]
     }
 
-    /// The creases' strengths: nasolabial, glabella, forehead.
-    pub fn creases(&self) -> [f32; 3] {
-        [self.crease_nasolabial, self.crease_glabella, self.crease_forehead]
+    /// The creases' strengths: nasolabial, glabella, forehead, crow's feet.
+    pub fn creases(&self) -> [f32; 4] {
+        [
+            self.crease_nasolabial,
+            self.crease_glabella,
+            self.crease_forehead,
+            self.crease_crows_feet,
+        ]
     }
 }
 

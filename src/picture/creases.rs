@@ -15,7 +15,17 @@ use image::RgbaImage;
 use crate::face::{Face, N_POINTS};
 
 /// The creases, in the order [`depths`] gives them.
-pub const NAMES: [&str; 4] = ["right nasolabial", "left nasolabial", "glabella", "forehead"];
+pub const NAMES: [&str; COUNT] = [
+    "right nasolabial",
+    "left nasolabial",
+    "glabella",
+    "forehead",
+    "right crow's feet",
+    "left crow's feet",
+];
+
+/// How many creases there are.
+pub const COUNT: usize = 6;
 
 /// Below this depth a crease is not painted.
 const MIN_DEPTH: f32 = 0.004;
@@ -24,8 +34,10 @@ const MIN_DEPTH: f32 = 0.004;
 /// at all) to 1 (as deep as it gets). A nasolabial fold deepens as its
 /// mouth corner rises (fully at 0.3 × MH), the glabella as the inner brows
 /// squeeze together (fully at 12 % of their distance) or drop (fully at
-/// 0.3 × BRH), the forehead as the brows rise (fully at 0.5 × BRH).
-pub fn drives(face: &Face, points: &[Vec2; N_POINTS]) -> [f32; 4] {
+/// 0.3 × BRH), the forehead as the brows rise (fully at 0.5 × BRH), the
+/// crow's feet at an eye's outer corner as its lower lid rises (fully at a
+/// third of the eye's opening) or its mouth corner does (at 0.3 × MH, half).
+pub fn drives(face: &Face, points: &[Vec2; N_POINTS]) -> [f32; COUNT] {
     let l = &face.landmarks;
     let u = &face.fapu;
     let up = face.axes.up;
@@ -36,23 +48,34 @@ pub fn drives(face: &Face, points: &[Vec2; N_POINTS]) -> [f32; 4] {
     let inner = l.get(19).distance(l.get(24)).max(1e-3);
     let squeeze = (inner - points[18].distance(points[23])) / inner;
     let drop = -(lift(19) + lift(24)) * 0.5;
+    // A lower lid's rise against a third of its eye's opening.
+    let squint = |lower: [u8; 2], upper: [u8; 2]| {
+        let open = ((l.get(upper[0]) + l.get(upper[1])) - (l.get(lower[0]) + l.get(lower[1]))).dot(up) * 0.5;
+        (lift(lower[0]) + lift(lower[1])) * 0.5 / (open / 3.0).max(1e-3)
+    };
+    let smile = [lift(51) / (0.3 * mh), lift(55) / (0.3 * mh)];
     [
-        unit(lift(51) / (0.3 * mh)),
-        unit(lift(55) / (0.3 * mh)),
+        unit(smile[0]),
+        unit(smile[1]),
         unit((squeeze / 0.12).max(drop / (0.3 * brh))),
         unit((lift(18) + lift(23)) * 0.5 / (0.5 * brh)),
+        unit(squint([31, 32], [28, 29]).max(0.5 * smile[0])),
+        unit(squint([37, 38], [34, 35]).max(0.5 * smile[1])),
     ]
 }
 
 /// [`drives`] times each crease's strength (`strengths`: nasolabial,
-/// glabella, forehead, from `rig.toml`).
-pub fn depths(face: &Face, strengths: [f32; 3], points: &[Vec2; N_POINTS]) -> [f32; 4] {
+/// glabella, forehead, crow's feet, from `rig.toml`).
+pub fn depths(face: &Face, strengths: [f32; 4], points: &[Vec2; N_POINTS]) -> [f32; COUNT] {
     let d = drives(face, points);
+    let s = strengths;
     [
-        d[0] * strengths[0],
-        d[1] * strengths[0],
-        d[2] * strengths[1],
-        d[3] * strengths[2],
+        d[0] * s[0],
+        d[1] * s[0],
+        d[2] * s[1],
+        d[3] * s[2],
+        d[4] * s[3],
+        d[5] * s[3],
     ]
 }
 
@@ -64,7 +87,7 @@ struct Line {
 }
 
 /// The crease lines for posed `points` at `depths`.
-fn lines(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; 4]) -> Vec<Line> {
+fn lines(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT]) -> Vec<Line> {
     let p = |id: u8| points[id as usize - 1];
     let (up, h) = (face.axes.up, face.axes.horizontal);
     let u = &face.fapu;
@@ -104,6 +127,20 @@ fn lines(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; 4]) -> Vec<Line> 
             sigma: sigma * 1.2,
             depth: depths[3],
         });
+    }
+    // Crow's feet: three short rays fanning out from each eye's outer
+    // corner, a little beyond it, the middle one along the eye's line.
+    for (k, (corner, inner, outward)) in [(27u8, 30u8, -h), (36, 33, h)].into_iter().enumerate() {
+        let eye = p(corner).distance(p(inner)).max(1.0);
+        let start = p(corner) + outward * (0.07 * eye);
+        for tilt in [-0.45f32, 0.0, 0.45] {
+            let dir = (outward + up * tilt).normalize_or_zero();
+            out.push(Line {
+                pts: vec![start + dir * (0.02 * eye), start + dir * (0.3 * eye)],
+                sigma: sigma * 0.8,
+                depth: depths[4 + k],
+            });
+        }
     }
     out
 }
@@ -155,7 +192,7 @@ fn tables() -> &'static Tables {
 }
 
 /// Paints the creases at `depths` ([`depths`]) for posed `points`.
-pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; 4], frame: &mut RgbaImage) {
+pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame: &mut RgbaImage) {
     if depths.iter().all(|&d| d < MIN_DEPTH) {
         return;
     }
