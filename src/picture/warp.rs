@@ -350,17 +350,11 @@ fn lane_min(a: u64, b: u64) -> u64 {
 /// pixels sampled.
 #[inline(always)]
 fn bilinear_range(src: &[u32], w: usize, u: i32, v: i32) -> (u64, u64, u64) {
-    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
-    let fx = ((u >> 8) & 0xFF) as u32;
-    let fy = ((v >> 8) & 0xFF) as u32;
-    let i = y0 * w + x0;
-    let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
-    let px = [top[0], top[1], bottom[0], bottom[1]].map(|p| {
+    let (px, wts) = neighbours(src, w, u, v);
+    let px = px.map(|p| {
         let p = p as u64;
         (p | (p << 24)) & LANES
     });
-    let w11 = (fx * fy + 128) >> 8;
-    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
     let mut acc = 0x0080_0080_0080_0080u64;
     for (p, wt) in px.iter().zip(wts) {
         acc += p * wt as u64;
@@ -437,18 +431,28 @@ fn pack(x: u64) -> [u8; 4] {
 
 const LANES: u64 = 0x00FF_00FF_00FF_00FF;
 
-/// Bilinear sample at (u, v) of pixels of one alpha, left in the 16-bit
-/// lanes of a u64 (r, b, g, a), each at most 255.
+/// The four pixels around (u, v) (16.16 fixed point, pixel-index space) and
+/// their bilinear weights, from 8-bit fractions: the weights sum to exactly
+/// 256.
 #[inline(always)]
-fn bilinear_lanes(src: &[u32], w: usize, u: i32, v: i32) -> u64 {
+fn neighbours(src: &[u32], w: usize, u: i32, v: i32) -> ([u32; 4], [u32; 4]) {
     let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
     let fx = ((u >> 8) & 0xFF) as u32;
     let fy = ((v >> 8) & 0xFF) as u32;
     let i = y0 * w + x0;
     let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
-    let px = [top[0], top[1], bottom[0], bottom[1]];
     let w11 = (fx * fy + 128) >> 8;
-    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
+    (
+        [top[0], top[1], bottom[0], bottom[1]],
+        [256 + w11 - fx - fy, fx - w11, fy - w11, w11],
+    )
+}
+
+/// Bilinear sample at (u, v) of pixels of one alpha, left in the 16-bit
+/// lanes of a u64 (r, b, g, a), each at most 255.
+#[inline(always)]
+fn bilinear_lanes(src: &[u32], w: usize, u: i32, v: i32) -> u64 {
+    let (px, wts) = neighbours(src, w, u, v);
     let mut acc = 0x0080_0080_0080_0080u64;
     for (p, wt) in px.iter().zip(wts) {
         let p = *p as u64;
@@ -464,15 +468,7 @@ fn bilinear_lanes(src: &[u32], w: usize, u: i32, v: i32) -> u64 {
 // Inlined into both span loops: as a call it cost a third of the warp.
 #[inline(always)]
 fn bilinear<const UNIFORM: bool>(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
-    let (x0, y0) = ((u >> 16) as usize, (v >> 16) as usize);
-    // 8-bit fractions: the weights below sum to exactly 256.
-    let fx = ((u >> 8) & 0xFF) as u32;
-    let fy = ((v >> 8) & 0xFF) as u32;
-    let i = y0 * w + x0;
-    let (top, bottom) = (&src[i..i + 2], &src[i + w..i + w + 2]);
-    let px = [top[0], top[1], bottom[0], bottom[1]];
-    let w11 = (fx * fy + 128) >> 8;
-    let wts = [256 + w11 - fx - fy, fx - w11, fy - w11, w11];
+    let (px, wts) = neighbours(src, w, u, v);
     let a0 = px[0] >> 24;
     if UNIFORM || px.iter().all(|p| p >> 24 == a0) {
         // Equal alphas: plain interpolation, the four channels spread into
