@@ -30,6 +30,8 @@ pub struct Subject {
     palette: mouth::Palette,
     /// Each eye's lash colour, taken from the picture.
     lashes: [[u8; 4]; 2],
+    /// Each eye's lid skin and eye white (eyes::cover_colours).
+    covers: [([u8; 4], [u8; 4]); 2],
     image_file: PathBuf,
     landmarks_file: PathBuf,
 }
@@ -182,12 +184,14 @@ impl Subject {
         let palette = mouth::Palette::of(&face, &mesh, &image);
         let source = warp::Source::new(image, &mesh);
         let lashes = eyes::lash_colours(&source, &mesh);
+        let covers = eyes::cover_colours(&source, &mesh);
         Ok(Subject {
             source,
             face,
             mesh,
             palette,
             lashes,
+            covers,
             image_file: image_file.into(),
             landmarks_file: landmarks_file.into(),
         })
@@ -240,7 +244,14 @@ impl Subject {
     /// Draws `pose` into `out` (same size as the input image).
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
         warp::warp(&self.source, &self.mesh, &pose.vertices, out);
-        eyes::paint(&self.source, &self.mesh, &self.lashes, &pose.vertices, out);
+        eyes::paint(
+            &self.source,
+            &self.mesh,
+            &self.lashes,
+            &self.covers,
+            &pose.vertices,
+            out,
+        );
         mouth::paint(
             &self.face,
             &self.mesh,

@@ -186,10 +186,10 @@ fn a_shut_eye_shows_no_iris_or_sclera() {
     let cases = [(&green, iris, [250, 250, 250, 255]), (&sample, [0; 4], [0; 4])];
     let rig = common::profiles().rig;
     for (k, (s, iris, sclera)) in cases.into_iter().enumerate() {
-        // The iris anywhere near the eye; the sclera inside the mesh's eye
-        // opening (a drawn eye white reaching past the corners' curves is
-        // skin's to cover: the lid texture of issue 11, not yet built).
-        let (near_eye, opening) = (eye_pixels(s, 3.0), eye_pixels(s, -0.5));
+        // The iris anywhere near the eye; the sclera inside the eye's
+        // opening and up to 2 px beyond it (a round eye white reaching past
+        // the lid curves at the corners).
+        let (near_eye, opening) = (eye_pixels(s, 3.0), eye_pixels(s, 2.0));
         // The sample: its own iris and sclera colours, read off the picture.
         let (iris, sclera) = if k == 1 {
             let l = s.face().landmarks();
@@ -218,13 +218,8 @@ fn a_shut_eye_shows_no_iris_or_sclera() {
         for v in [0.0, -0.2] {
             let (out, _) = s.render(&rig, &lids(v, &["t", "b"]));
             let after = (count(&out, iris, &near_eye), count(&out, sclera, &opening));
-            // The flat cartoon's round eye white reaches past the mesh's lid
-            // curves near the corners, into skin triangles that stretch it
-            // as the lid shuts (two slivers a corner): its sclera is not
-            // checked until the lid's skin is painted over the eye.
-            let sclera_left = if k == 0 { vec![0] } else { after.1.clone() };
             assert!(
-                after.0.iter().chain(&sclera_left).all(|&n| n <= 3),
+                after.0.iter().chain(&after.1).all(|&n| n <= 3),
                 "case {k}, lids at {v}: iris and sclera pixels still showing per eye {after:?}"
             );
         }

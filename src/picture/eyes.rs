@@ -49,6 +49,11 @@ fn similarity(a0: Vec2, b0: Vec2, a1: Vec2, b1: Vec2) -> (Vec2, Vec2, Vec2) {
     (Vec2::new(c, s), a0, a1)
 }
 
+/// `v` rotated and scaled by the complex number `rot`.
+fn rotate(rot: Vec2, v: Vec2) -> Vec2 {
+    Vec2::new(rot.x * v.x - rot.y * v.y, rot.y * v.x + rot.x * v.y)
+}
+
 /// Each eye's lash colour (see [`paint`]), taken once per face.
 pub fn lash_colours(source: &Source, mesh: &Mesh) -> [[u8; 4]; 2] {
     mesh.eyes().clone().map(|(upper, _)| {
@@ -57,12 +62,63 @@ pub fn lash_colours(source: &Source, mesh: &Mesh) -> [[u8; 4]; 2] {
     })
 }
 
+/// Each eye's lid skin and eye white, taken once per face: the skin is the
+/// 65th percentile (by luma) of a ring 3–6 px around the eye's opening
+/// (lighter than lashes and brows, darker than highlights); the white is
+/// the mean of the opening's brightest quarter.
+pub fn cover_colours(source: &Source, mesh: &Mesh) -> [([u8; 4], [u8; 4]); 2] {
+    let luma = |c: &[u8; 4]| c[0] as u32 * 299 + c[1] as u32 * 587 + c[2] as u32 * 114;
+    let image = &source.image;
+    mesh.eyes().clone().map(|chains| {
+        let was = opening(&chains, mesh.vertices());
+        let (x0, y0, x1, y1) = bbox(image, &was, 7.0);
+        let (mut ring, mut inside) = (Vec::new(), Vec::new());
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let d = signed_distance(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &was);
+                let c = image.get_pixel(x, y).0;
+                if (3.0..6.0).contains(&d) {
+                    ring.push(c);
+                } else if d < -0.5 {
+                    inside.push(c);
+                }
+            }
+        }
+        ring.sort_by_key(luma);
+        inside.sort_by_key(|c| std::cmp::Reverse(luma(c)));
+        let skin = ring.get(ring.len() * 65 / 100).copied().unwrap_or([0; 4]);
+        let top = &inside[..inside.len() / 4];
+        let mut white = [0u8; 4];
+        if !top.is_empty() {
+            for (k, w) in white.iter_mut().enumerate() {
+                *w = (top.iter().map(|c| c[k] as u32).sum::<u32>() / top.len() as u32) as u8;
+            }
+        }
+        (skin, white)
+    })
+}
+
+/// How far past the drawn opening (px) a shut eye's leftover white is
+/// covered with lid skin.
+const COVER_REACH: f32 = 2.5;
+
+/// How far apart (sum of the RGB differences) an eye's white and its skin
+/// must be for leftover white to be covered.
+const COVER_CONTRAST: f32 = 100.0;
+
 /// Draws, in `out`, each closing eye's still open part from the neutral
 /// picture (see the module's comment). `posed`: the posed mesh vertices;
-/// `lashes`: [`lash_colours`].
-pub fn paint(source: &Source, mesh: &Mesh, lashes: &[[u8; 4]; 2], posed: &[Vec2], out: &mut RgbaImage) {
+/// `lashes`: [`lash_colours`]; `covers`: [`cover_colours`].
+pub fn paint(
+    source: &Source,
+    mesh: &Mesh,
+    lashes: &[[u8; 4]; 2],
+    covers: &[([u8; 4], [u8; 4]); 2],
+    posed: &[Vec2],
+    out: &mut RgbaImage,
+) {
     let neutral = mesh.vertices();
-    for (chains, &lash) in mesh.eyes().iter().zip(lashes) {
+    for ((chains, &lash), &(skin, white)) in mesh.eyes().iter().zip(lashes).zip(covers) {
         let moved = chains
             .0
             .iter()
@@ -111,6 +167,38 @@ pub fn paint(source: &Source, mesh: &Mesh, lashes: &[[u8; 4]; 2], posed: &[Vec2]
                 let px = &mut out.get_pixel_mut(x, y).0;
                 for (o, n) in px.iter_mut().zip(c) {
                     *o = (*o as f32 + (n as f32 - *o as f32) * cover).round() as u8;
+                }
+            }
+        }
+        // Nearly shut: what still looks like the eye white around the drawn
+        // opening (a round eye white reaching past the lid curves near the
+        // corners, stretched by the skin triangles there) turns to the
+        // lid's skin, so a shut eye shows no white.
+        let shut = ((closed - 0.85) / 0.15).clamp(0.0, 1.0);
+        let dist = |a: [u8; 4], b: [u8; 4]| (0..3).map(|k| (a[k] as f32 - b[k] as f32).abs()).sum::<f32>();
+        // Only where the white stands out from the skin (a drawn eye; on a
+        // photo the two are near and a flat patch of skin would show).
+        let apart = dist(white, skin);
+        if shut > 0.0 && apart >= COVER_CONTRAST {
+            let reach: Vec<Vec2> = was.iter().map(|&q| to + rotate(rot, q - from)).collect();
+            let (x0, y0, x1, y1) = bbox(out, &reach, COVER_REACH + 1.0);
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                    if signed_distance(back(p), &was) > COVER_REACH {
+                        continue;
+                    }
+                    let px = &mut out.get_pixel_mut(x, y).0;
+                    let dw = dist(*px, white);
+                    // Fully where the pixel is within 45 % of the way from the
+                    // white to the skin (an antialiased edge), not at all from
+                    // 70 % on.
+                    let w = shut * ((0.7 - dw / apart) * 4.0).clamp(0.0, 1.0);
+                    if w > 0.0 {
+                        for k in 0..3 {
+                            px[k] = (px[k] as f32 + (skin[k] as f32 - px[k] as f32) * w).round() as u8;
+                        }
+                    }
                 }
             }
         }
