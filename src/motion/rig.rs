@@ -202,8 +202,8 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
     out
 }
 
-/// Share of its drawn distance below the outer lower lip that a jaw
-/// contour point always keeps ([`chin_below_lip`]).
+/// Share of its drawn distance below the outer lower lip that each
+/// chin point always keeps (docs/faps.md, "The chin stays below the lip").
 pub const CHIN_GAP_KEPT: f32 = 0.25;
 
 /// The chin stays below the lower lip: where a chin point 8–10
