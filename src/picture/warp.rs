@@ -52,7 +52,7 @@ pub struct Source {
     sharp: Vec<u32>,
     /// Per mesh triangle: whether all pixels its source triangle can sample
     /// (its bounding box, one pixel wider) share one alpha, so the sampler
-    /// may skip the alpha-weighted path.
+    /// may take the sharpened path (one alpha, no alpha weighting).
     uniform_alpha: Vec<bool>,
 }
 
@@ -161,7 +161,7 @@ pub fn sample(source: &Source, p: Vec2) -> [u8; 4] {
     const ONE: f32 = 65536.0;
     let u = ((p.x - 0.5) * ONE).clamp(0.0, ((w - 1) as f32) * ONE) as i32;
     let v = ((p.y - 0.5) * ONE).clamp(0.0, ((h - 1) as f32) * ONE) as i32;
-    bilinear::<false>(&source.packed, w as usize, u, v)
+    bilinear(&source.packed, w as usize, u, v)
 }
 
 fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
@@ -273,23 +273,16 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], sharp: &[u32], r
     let row = &mut row[x0 * 4..x1 * 4];
     let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
     let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
-    if inside(u, u_end, max_u) && inside(v, v_end, max_v) && j.uniform {
-        sharp_loop(src, sharp, w, row, u as i32, v as i32, du as i32, dv as i32);
-    } else if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
+    if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
         if j.uniform {
-            span_loop::<true>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+            sharp_loop(src, sharp, w, row, u as i32, v as i32, du as i32, dv as i32);
         } else {
-            span_loop::<false>(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+            span_loop(src, w, row, u as i32, v as i32, du as i32, dv as i32);
         }
     } else {
         let (mut u, mut v) = (u, v);
         for px in row.chunks_exact_mut(4) {
-            px.copy_from_slice(&bilinear::<false>(
-                src,
-                w,
-                u.clamp(0, max_u) as i32,
-                v.clamp(0, max_v) as i32,
-            ));
+            px.copy_from_slice(&bilinear(src, w, u.clamp(0, max_u) as i32, v.clamp(0, max_v) as i32));
             u += du;
             v += dv;
         }
@@ -299,9 +292,9 @@ fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], sharp: &[u32], r
 /// A span whose samples all fall inside the image (the map is affine, so
 /// its ends bound it): no clamping per pixel.
 #[inline(always)]
-fn span_loop<const UNIFORM: bool>(src: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
+fn span_loop(src: &[u32], w: usize, row: &mut [u8], mut u: i32, mut v: i32, du: i32, dv: i32) {
     for px in row.chunks_exact_mut(4) {
-        px.copy_from_slice(&bilinear::<UNIFORM>(src, w, u, v));
+        px.copy_from_slice(&bilinear(src, w, u, v));
         u += du;
         v += dv;
     }
@@ -351,17 +344,10 @@ fn lane_min(a: u64, b: u64) -> u64 {
 #[inline(always)]
 fn bilinear_range(src: &[u32], w: usize, u: i32, v: i32) -> (u64, u64, u64) {
     let (px, wts) = neighbours(src, w, u, v);
-    let px = px.map(|p| {
-        let p = p as u64;
-        (p | (p << 24)) & LANES
-    });
-    let mut acc = 0x0080_0080_0080_0080u64;
-    for (p, wt) in px.iter().zip(wts) {
-        acc += p * wt as u64;
-    }
+    let px = px.map(spread);
     let lo = lane_min(lane_min(px[0], px[1]), lane_min(px[2], px[3]));
     let hi = lane_max(lane_max(px[0], px[1]), lane_max(px[2], px[3]));
-    ((acc >> 8) & LANES, lo, hi)
+    (weigh(px, wts), lo, hi)
 }
 
 /// How far between pixels a fraction f/256 falls, 4 f (1 − f), in 1/256:
@@ -448,33 +434,43 @@ fn neighbours(src: &[u32], w: usize, u: i32, v: i32) -> ([u32; 4], [u32; 4]) {
     )
 }
 
+/// One pixel's channels spread into the 16-bit lanes of a u64 (r, b, g, a).
+#[inline(always)]
+fn spread(p: u32) -> u64 {
+    let p = p as u64;
+    (p | (p << 24)) & LANES
+}
+
+/// Four spread pixels weighed (weights summing to 256) and rounded: one
+/// multiply weighs a whole pixel; a lane holds at most 255 × 256 + 128.
+#[inline(always)]
+fn weigh(px: [u64; 4], wts: [u32; 4]) -> u64 {
+    let mut acc = 0x0080_0080_0080_0080u64;
+    for (p, wt) in px.iter().zip(wts) {
+        acc += p * wt as u64;
+    }
+    (acc >> 8) & LANES
+}
+
 /// Bilinear sample at (u, v) of pixels of one alpha, left in the 16-bit
 /// lanes of a u64 (r, b, g, a), each at most 255.
 #[inline(always)]
 fn bilinear_lanes(src: &[u32], w: usize, u: i32, v: i32) -> u64 {
     let (px, wts) = neighbours(src, w, u, v);
-    let mut acc = 0x0080_0080_0080_0080u64;
-    for (p, wt) in px.iter().zip(wts) {
-        let p = *p as u64;
-        acc += ((p | (p << 24)) & LANES) * wt as u64;
-    }
-    (acc >> 8) & LANES
+    weigh(px.map(spread), wts)
 }
 
 /// Bilinear sample at (u, v), pixel-index space in 16.16 fixed point, already
 /// clamped into the image. Where the four neighbours' alphas differ, colours
 /// are weighted by alpha, so transparent pixels do not bleed their
 /// (meaningless) colour into the edge.
-// Inlined into both span loops: as a call it cost a third of the warp.
+// Inlined into its span loops: as a call it cost a third of the warp.
 #[inline(always)]
-fn bilinear<const UNIFORM: bool>(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
+fn bilinear(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
     let (px, wts) = neighbours(src, w, u, v);
     let a0 = px[0] >> 24;
-    if UNIFORM || px.iter().all(|p| p >> 24 == a0) {
-        // Equal alphas: plain interpolation, the four channels spread into
-        // the 16-bit lanes of a u64 (r, b, g, a), so one multiply weighs a
-        // whole pixel; a lane holds at most 255 × 256 + 128.
-        return pack(bilinear_lanes(src, w, u, v));
+    if px.iter().all(|p| p >> 24 == a0) {
+        return pack(weigh(px.map(spread), wts));
     }
     let mut acc = [0u32; 4];
     for (p, wt) in px.iter().zip(wts) {
@@ -537,7 +533,7 @@ mod tests {
         for x in 4..24 {
             let (u, v) = ((x << 16) + (1 << 15), 3 << 16);
             let c = sample(u, v)[0];
-            let b = bilinear::<true>(&src, w, u, v)[0];
+            let b = bilinear(&src, w, u, v)[0];
             let truth = value(x as f32 + 0.5);
             err = err.max((c as f32 - truth).abs());
             bilinear_err = bilinear_err.max((b as f32 - truth).abs());
@@ -585,9 +581,9 @@ mod tests {
             0,
             0,
         ];
-        assert_eq!(bilinear::<false>(&src, 2, 0, 0), [255, 0, 0, 255]);
+        assert_eq!(bilinear(&src, 2, 0, 0), [255, 0, 0, 255]);
         // Halfway: the transparent neighbour halves alpha but adds no green.
-        assert_eq!(bilinear::<false>(&src, 2, 1 << 15, 0), [255, 0, 0, 128]);
+        assert_eq!(bilinear(&src, 2, 1 << 15, 0), [255, 0, 0, 128]);
         // Equal alphas interpolate plainly.
         let grey = [
             u32::from_le_bytes([0, 0, 0, 255]),
@@ -596,6 +592,6 @@ mod tests {
             0,
             0,
         ];
-        assert_eq!(bilinear::<false>(&grey, 2, 1 << 15, 0), [100, 50, 25, 255]);
+        assert_eq!(bilinear(&grey, 2, 1 << 15, 0), [100, 50, 25, 255]);
     }
 }
