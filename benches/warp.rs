@@ -71,6 +71,7 @@ fn mouth_only(bencher: divan::Bencher) {
             subject.mesh(),
             subject.source(),
             subject.palette(),
+            subject.teeth(),
             pose.points(),
             pose.vertices(),
             &mut out,

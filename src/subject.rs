@@ -28,6 +28,8 @@ pub struct Subject {
     mesh: Mesh,
     /// The mouth interior's colours, taken from the picture.
     palette: mouth::Palette,
+    /// The teeth the picture shows, if it does (mouth::Teeth).
+    teeth: Option<mouth::Teeth>,
     /// Each eye's lash colour, taken from the picture.
     lashes: [[u8; 4]; 2],
     /// Each eye's lid skin and eye white (eyes::cover_colours).
@@ -182,6 +184,7 @@ impl Subject {
         let face = Face::new(landmarks, image.width(), image.height(), landmarks_file)?;
         let mesh = Mesh::build(&face);
         let palette = mouth::Palette::of(&face, &mesh, &image);
+        let teeth = palette.shows_teeth.then(|| mouth::Teeth::of(&face, &mesh));
         let source = warp::Source::new(image, &mesh);
         let lashes = eyes::lash_colours(&source, &mesh);
         let covers = eyes::cover_colours(&source, &mesh);
@@ -190,6 +193,7 @@ impl Subject {
             face,
             mesh,
             palette,
+            teeth,
             lashes,
             covers,
             image_file: image_file.into(),
@@ -220,6 +224,11 @@ impl Subject {
     /// The mouth interior's colours, taken from the picture.
     pub fn palette(&self) -> &mouth::Palette {
         &self.palette
+    }
+
+    /// The teeth the picture shows, kept when the mouth opens.
+    pub fn teeth(&self) -> Option<&mouth::Teeth> {
+        self.teeth.as_ref()
     }
 
     /// The files it was loaded from (or the names it was given).
@@ -257,6 +266,7 @@ impl Subject {
             &self.mesh,
             &self.source,
             &self.palette,
+            self.teeth.as_ref(),
             &pose.points,
             &pose.vertices,
             out,

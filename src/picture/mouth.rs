@@ -186,12 +186,14 @@ pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// The teeth a neutral picture shows, as the posed frame sees them: the
-/// upper half of the neutral gap (above the line midway between the inner
-/// lips) stays put, the lower half moves by `jaw`.
-struct Kept<'a> {
-    source: &'a Source,
-    /// The neutral gap's outline.
+/// The teeth a neutral picture shows, measured once per face: the drawn gap
+/// between the inner lips and its two lines, as heights across the face
+/// from the gap's centre. In a posed frame the upper half of the gap
+/// (above the line midway between the lips) stays put, the lower half
+/// moves with the chin ([`paint`]).
+#[derive(Debug, Clone)]
+pub struct Teeth {
+    /// The neutral gap's outline, and its box a pixel wider.
     gap: Vec<Vec2>,
     lo: Vec2,
     hi: Vec2,
@@ -200,6 +202,44 @@ struct Kept<'a> {
     up: Vec2,
     upper: Heights,
     lower: Heights,
+}
+
+impl Teeth {
+    pub fn of(face: &Face, mesh: &Mesh) -> Teeth {
+        let l = &face.landmarks;
+        let (h_axis, up) = (face.axes.horizontal, face.axes.up);
+        let centre = (l.get(57) + l.get(65)) * 0.5;
+        let rest = mesh.vertices();
+        let line = |ids: &[u32]| {
+            let pts: Vec<Vec2> = ids
+                .iter()
+                .map(|&i| {
+                    let q = rest[i as usize] - centre;
+                    Vec2::new(q.dot(h_axis), q.dot(up))
+                })
+                .collect();
+            Heights::new(&pts)
+        };
+        let gap = mesh.cavity(rest);
+        let lo = gap.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::ONE;
+        let hi = gap.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::ONE;
+        Teeth {
+            gap,
+            lo,
+            hi,
+            centre,
+            h_axis,
+            up,
+            upper: line(&mesh.upper_inner),
+            lower: line(&mesh.lower_inner),
+        }
+    }
+}
+
+/// [`Teeth`] in one posed frame: the lower half moves by `jaw`.
+struct Kept<'a> {
+    teeth: &'a Teeth,
+    source: &'a Source,
     jaw: Vec2,
     /// How far past the gap's edge the teeth are drawn on.
     reach: f32,
@@ -212,12 +252,15 @@ impl Kept<'_> {
     /// shows, not a painted band.
     fn at(&self, pos: Vec2, colour: &mut [u8; 4]) {
         for (mut s, upper_half) in [(pos - self.jaw, false), (pos, true)] {
-            let f = Vec2::new((s - self.centre).dot(self.h_axis), (s - self.centre).dot(self.up));
+            let f = Vec2::new(
+                (s - self.teeth.centre).dot(self.teeth.h_axis),
+                (s - self.teeth.centre).dot(self.teeth.up),
+            );
             // Beyond the gap's edge row (1.5 px inside its line), by `over`.
             let over = if upper_half {
-                f.y - (self.upper.at(f.x) - 1.5)
+                f.y - (self.teeth.upper.at(f.x) - 1.5)
             } else {
-                (self.lower.at(f.x) + 1.5) - f.y
+                (self.teeth.lower.at(f.x) + 1.5) - f.y
             };
             // Only the upper teeth are drawn on: the gap's lower edge is
             // mostly lip, which drawn on would streak.
@@ -227,15 +270,15 @@ impl Kept<'_> {
             let mut f = f;
             if over > 0.0 {
                 let back = if upper_half { -over } else { over };
-                s += self.up * back;
+                s += self.teeth.up * back;
                 f.y += back;
             }
-            if s.x < self.lo.x || s.y < self.lo.y || s.x > self.hi.x || s.y > self.hi.y {
+            if s.x < self.teeth.lo.x || s.y < self.teeth.lo.y || s.x > self.teeth.hi.x || s.y > self.teeth.hi.y {
                 continue;
             }
-            let mid = 0.5 * (self.upper.at(f.x) + self.lower.at(f.x));
+            let mid = 0.5 * (self.teeth.upper.at(f.x) + self.teeth.lower.at(f.x));
             let half = if upper_half { f.y - mid } else { mid - f.y };
-            let w = (0.5 - signed_distance(s, &self.gap)).clamp(0.0, 1.0) * (half + 0.5).clamp(0.0, 1.0);
+            let w = (0.5 - signed_distance(s, &self.teeth.gap)).clamp(0.0, 1.0) * (half + 0.5).clamp(0.0, 1.0);
             if w > 0.0 {
                 mix(colour, warp::sample(self.source, s), w);
             }
@@ -245,14 +288,15 @@ impl Kept<'_> {
 
 /// Paints the interior into `frame` for posed `points` (and the mesh
 /// vertices posed from them, whose inner lip lines outline the cavity).
-/// `source` is the neutral picture, whose teeth are kept when
-/// `palette.shows_teeth`.
+/// `source` is the neutral picture, whose `teeth` are kept (given where
+/// `palette.shows_teeth`: [`Teeth::of`]).
 #[allow(clippy::too_many_arguments)]
 pub fn paint(
     face: &Face,
     mesh: &Mesh,
     source: &Source,
     palette: &Palette,
+    teeth: Option<&Teeth>,
     points: &[Vec2; N_POINTS],
     vertices: &[Vec2],
     frame: &mut RgbaImage,
@@ -280,40 +324,15 @@ pub fn paint(
         .collect();
     let gap = (p(57) - p(65)).dot(up).max(0.0);
     // Upper incisors show about a tenth of the mouth's width.
-    let teeth = (0.11 * face.fapu.mw).min(0.3 * gap);
+    let teeth_band = (0.11 * face.fapu.mw).min(0.3 * gap);
     let tongue = 0.3 * gap;
     let half_width = (p(55) - p(51)).dot(h_axis).abs() * 0.5;
     let (upper, lower) = (Heights::new(&upper), Heights::new(&lower));
-    let kept = palette.shows_teeth.then(|| {
-        let l = &face.landmarks;
-        let centre = (l.get(57) + l.get(65)) * 0.5;
-        let rest = mesh.vertices();
-        let line = |ids: &[u32]| {
-            let pts: Vec<Vec2> = ids
-                .iter()
-                .map(|&i| {
-                    let q = rest[i as usize] - centre;
-                    Vec2::new(q.dot(h_axis), q.dot(up))
-                })
-                .collect();
-            Heights::new(&pts)
-        };
-        let gap = mesh.cavity(rest);
-        let lo = gap.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::ONE;
-        let hi = gap.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::ONE;
-        Kept {
-            source,
-            gap,
-            lo,
-            hi,
-            centre,
-            h_axis,
-            up,
-            upper: line(&mesh.upper_inner),
-            lower: line(&mesh.lower_inner),
-            jaw: p(9) - l.get(9),
-            reach: teeth,
-        }
+    let kept = teeth.map(|teeth| Kept {
+        teeth,
+        source,
+        jaw: p(9) - face.landmarks.get(9),
+        reach: teeth_band,
     });
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
@@ -344,7 +363,7 @@ pub fn paint(
             mix(
                 &mut colour,
                 shade(palette.teeth, light.sqrt() * contact),
-                (teeth * taper - below_upper + 0.5).clamp(0.0, 1.0),
+                (teeth_band * taper - below_upper + 0.5).clamp(0.0, 1.0),
             );
             if let Some(kept) = &kept {
                 kept.at(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &mut colour);
@@ -389,6 +408,7 @@ fn height_at(line: &[Vec2], x: f32) -> f32 {
 
 /// A polyline's height tabulated every half pixel across, so each pixel
 /// looks its height up instead of walking the line.
+#[derive(Debug, Clone)]
 struct Heights {
     start: f32,
     values: Vec<f32>,
