@@ -26,6 +26,8 @@ pub struct FaceFiles {
     pub landmarks: PathBuf,
     /// The picture is a mirror image (docs/points.md).
     pub mirrored: bool,
+    /// A file of regions that must not bend, added to the landmark file's.
+    pub rigid: Option<PathBuf>,
 }
 
 impl FaceFiles {
@@ -35,6 +37,11 @@ impl FaceFiles {
         let (image, mut landmarks) = crate::load_face_files(&self.face, &self.landmarks, limits)?;
         if self.mirrored {
             landmarks.set_mirrored(true);
+        }
+        if let Some(file) = &self.rigid {
+            let mut regions = landmarks.rigid().to_vec();
+            regions.extend(crate::face::load_rigid(file, image.dimensions(), limits)?);
+            landmarks.set_rigid(regions);
         }
         let points = crate::face::finder::points_name(&self.face, &self.landmarks);
         let subject = Subject::new(image, landmarks, &self.face, &points)?;

@@ -208,6 +208,7 @@ fn run(cli: Cli) -> Result<()> {
                     face,
                     landmarks: a.landmarks.clone(),
                     mirrored: a.mirrored,
+                    rigid: a.rigid.clone(),
                 }),
                 timeline: a.timeline,
                 profiles: a.profiles,

@@ -122,6 +122,11 @@ pub fn load_subject(tl: &Timeline) -> Result<Subject> {
     if tl.mirrored {
         landmarks.set_mirrored(true);
     }
+    if let Some(file) = &tl.rigid {
+        let mut regions = landmarks.rigid().to_vec();
+        regions.extend(crate::face::load_rigid(file, image.dimensions(), &tl.limits)?);
+        landmarks.set_rigid(regions);
+    }
     let Some(size) = tl.size else {
         // The clip is the picture's size: within the output limit too.
         let side = image.width().max(image.height());

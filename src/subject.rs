@@ -15,7 +15,7 @@ use crate::limits;
 use crate::motion::fap::FapVector;
 use crate::motion::rig::{self, RigParams};
 use crate::picture::mesh::{self, Limited, Mesh};
-use crate::picture::{creases, eyes, mouth, warp};
+use crate::picture::{creases, eyes, mouth, rigid, warp};
 
 /// A face ready to animate: the input picture, its validated neutral face and
 /// the mesh built on it.
@@ -34,6 +34,9 @@ pub struct Subject {
     lashes: [[u8; 4]; 2],
     /// Each eye's lid skin and eye white (eyes::cover_colours).
     covers: [([u8; 4], [u8; 4]); 2],
+    /// The regions that must not bend and the picture as loaded (`source`
+    /// then samples the picture with those regions filled in: picture::rigid).
+    rigid: Option<(rigid::Rigid, RgbaImage)>,
     image_file: PathBuf,
     landmarks_file: PathBuf,
 }
@@ -185,6 +188,11 @@ impl Subject {
         let mesh = Mesh::build(&face);
         let palette = mouth::Palette::of(&face, &mesh, &image);
         let teeth = palette.shows_teeth.then(|| mouth::Teeth::of(&face, &mesh));
+        let rigid = rigid::Rigid::new(face.landmarks().rigid(), image.width(), image.height());
+        let (image, rigid) = match rigid {
+            Some(r) => (rigid::fill(&image, &r), Some((r, image))),
+            None => (image, None),
+        };
         let source = warp::Source::new(image, &mesh);
         let lashes = eyes::lash_colours(&source, &mesh);
         let covers = eyes::cover_colours(&source, &mesh);
@@ -196,6 +204,7 @@ impl Subject {
             teeth,
             lashes,
             covers,
+            rigid,
             image_file: image_file.into(),
             landmarks_file: landmarks_file.into(),
         })
@@ -203,7 +212,15 @@ impl Subject {
 
     /// The input picture.
     pub fn image(&self) -> &RgbaImage {
-        &self.source.image
+        match &self.rigid {
+            Some((_, picture)) => picture,
+            None => &self.source.image,
+        }
+    }
+
+    /// The pixels that must not bend, if any region was given.
+    pub fn rigid(&self) -> Option<&rigid::Rigid> {
+        self.rigid.as_ref().map(|(r, _)| r)
     }
 
     /// The picture as the warp samples it (for benchmarking the warp alone).
@@ -272,6 +289,9 @@ impl Subject {
             out,
         );
         creases::paint(&self.face, &pose.points, pose.creases, out);
+        if let Some((r, picture)) = &self.rigid {
+            r.paint(picture, out);
+        }
     }
 
     /// Renders `faps` as a new frame.

@@ -22,6 +22,7 @@ use clap::{Args, Parser, Subcommand};
       mien sheet   --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
       mien still   --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
       mien still   --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
+      mien still   --face me.jpg --landmarks me.pts --rigid glasses.json --profile surprise -o out/surprise.png\n  \
       mien inspect --face me.jpg --landmarks me.pts -o out/me-points.png\n  \
       mien profiles\n  \
       mien bench\n\n\
@@ -95,10 +96,22 @@ pub enum Command {
       mien render timelines/talk.toml --audio speech.wav      # jaw follows loudness")]
     Render(RenderArgs),
     /// Render one expression profile or viseme as a PNG still.
+    #[command(after_help = "Examples:\n  \
+      mien still --face faces/sample.png --landmarks faces/sample.json --profile smile -o out/smile.png\n  \
+      mien still --face me.jpg --profile laugh --amount 0.5 -o out/half-laugh.png   # points found in the picture\n  \
+      mien still --face me.jpg --landmarks me.pts --viseme oh --set open_jaw=0.8 -o out/oh.png\n  \
+      mien still --face me.jpg --landmarks me.pts --rigid glasses.json --profile surprise -o out/surprise.png\n\n\
+      --rigid outlines what must not bend (glasses, a brim) as polygons with holes: docs/points.md.")]
     Still(StillArgs),
     /// Render every profile and viseme on one labelled grid.
+    #[command(after_help = "Examples:\n  \
+      mien sheet --face faces/sample.png --landmarks faces/sample.json -o out/sheet.png\n  \
+      mien sheet --face me.jpg --tile 128 --amount 0.7 -o out/me-sheet.png")]
     Sheet(SheetArgs),
     /// Draw the points, their IDs and the mesh over the face; print the FAPU.
+    #[command(after_help = "Examples:\n  \
+      mien inspect --face faces/sample.png --landmarks faces/sample.json -o out/points.png\n  \
+      mien inspect --face me.jpg --landmarks me.pts -o out/me-points.png")]
     Inspect(InspectArgs),
     /// Find the face in a picture and write its points (mien .json or iBUG .pts).
     #[command(after_help = "Examples:\n  \
@@ -135,10 +148,19 @@ pub enum Command {
       write there. See docs/studio.md.")]
     Studio(StudioArgs),
     /// List the profiles, visemes and FAP names.
+    #[command(after_help = "Examples:\n  \
+      mien profiles\n  \
+      mien profiles --profiles my-profiles/   # a copy of profiles/ you edited")]
     Profiles(ProfilesArg),
     /// Measure warp speed (frames per second) on the built-in sample face.
+    #[command(after_help = "Examples:\n  \
+      mien bench\n  \
+      mien bench --frames 1000")]
     Bench(BenchArgs),
     /// Draw the sample cartoon face and its landmarks (faces/sample.*).
+    #[command(after_help = "Examples:\n  \
+      mien sample-face\n  \
+      mien sample-face --dir out/")]
     SampleFace {
         /// Folder to write sample.png and sample.json into.
         #[arg(long, default_value = "faces")]
@@ -209,6 +231,10 @@ pub struct FaceArgs {
     /// right); without it, such points are refused as left/right swapped.
     #[arg(long)]
     pub mirrored: bool,
+    /// Regions that must not bend, such as glasses: a JSON file of
+    /// outlines and holes (docs/points.md, "Rigid regions").
+    #[arg(long, value_name = "FILE")]
+    pub rigid: Option<PathBuf>,
     /// Read profiles from this folder instead of the built-in ones.
     #[arg(long, value_name = "DIR")]
     pub profiles: Option<PathBuf>,
@@ -326,6 +352,9 @@ pub struct StudioArgs {
     /// The picture is a mirror image (docs/points.md).
     #[arg(long)]
     pub mirrored: bool,
+    /// Regions that must not bend, such as glasses (docs/points.md, "Rigid regions").
+    #[arg(long, value_name = "FILE")]
+    pub rigid: Option<PathBuf>,
     /// A timeline to play, scrub and export; reloaded when the file changes.
     #[arg(long, value_name = "FILE")]
     pub timeline: Option<PathBuf>,
@@ -373,6 +402,7 @@ impl FaceArgs {
             face: self.face.clone(),
             landmarks: self.landmarks.clone(),
             mirrored: self.mirrored,
+            rigid: self.rigid.clone(),
         }
     }
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-use super::{Landmarks, N_POINTS, estimate_forehead};
+use super::{Landmarks, N_POINTS, RigidRegion, estimate_forehead};
 use crate::error::{Error, Place, Result};
 
 /// mien's own landmark file (docs/points.md, "FDP JSON").
@@ -23,6 +23,22 @@ pub struct FdpFile {
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirrored: bool,
     pub points: Vec<FdpPoint>,
+    /// Regions that must not bend (glasses…), drawn over the moving face.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rigid: Vec<FdpRigid>,
+}
+
+/// A rigid region in FDP JSON: an outline (at least three `[x, y]`
+/// corners) and holes cut out of it.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdpRigid {
+    /// What it is, for people reading the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub outline: Vec<[f32; 2]>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub holes: Vec<Vec<[f32; 2]>>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -56,8 +72,79 @@ impl FdpFile {
                     derived: l.is_derived(id),
                 })
                 .collect(),
+            rigid: l
+                .rigid()
+                .iter()
+                .map(|r| FdpRigid {
+                    name: r.name.clone(),
+                    outline: r.outline.iter().map(|p| [p.x, p.y]).collect(),
+                    holes: r.holes.iter().map(|h| h.iter().map(|p| [p.x, p.y]).collect()).collect(),
+                })
+                .collect(),
         }
     }
+}
+
+/// The rigid regions of an FDP file, checked: every polygon has three or
+/// more corners, all finite. `key` names the list in errors (`rigid`).
+pub fn rigid_regions(raw: &[FdpRigid], file: &Path, key: &str) -> Result<Vec<RigidRegion>> {
+    let polygon = |corners: &[[f32; 2]], at: String| -> Result<Vec<Vec2>> {
+        if corners.len() < 3 {
+            return Err(Error::bad(
+                Place::new(file, format!("key `{at}`")),
+                format!("a polygon of {} corners", corners.len()),
+                "give at least three [x, y] corners, in order around the region",
+            ));
+        }
+        if let Some(i) = corners.iter().position(|c| !c[0].is_finite() || !c[1].is_finite()) {
+            return Err(Error::bad(
+                Place::new(file, format!("key `{at}[{i}]`")),
+                "the corner's coordinates are not finite numbers".to_string(),
+                "",
+            ));
+        }
+        Ok(corners.iter().map(|c| Vec2::new(c[0], c[1])).collect())
+    };
+    raw.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            Ok(RigidRegion {
+                name: r.name.clone(),
+                outline: polygon(&r.outline, format!("{key}[{i}].outline"))?,
+                holes: r
+                    .holes
+                    .iter()
+                    .enumerate()
+                    .map(|(j, h)| polygon(h, format!("{key}[{i}].holes[{j}]")))
+                    .collect::<Result<_>>()?,
+            })
+        })
+        .collect()
+}
+
+/// A file of rigid regions alone (`--rigid FILE`, a timeline's `rigid`):
+/// `{"rigid": [...]}`, as in an FDP file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RigidFile {
+    rigid: Vec<FdpRigid>,
+}
+
+/// Reads a file of rigid regions (docs/points.md, "Rigid regions") for a
+/// picture of `size`.
+pub fn load_rigid(path: &Path, size: (u32, u32), limits: &crate::limits::Limits) -> Result<Vec<RigidRegion>> {
+    let text = crate::input::read_text(path, "the rigid regions file", limits)?;
+    let raw: RigidFile = serde_json::from_str(crate::input::strip_bom(&text)).map_err(|e| {
+        Error::bad(
+            Place::new(path, format!("line {}, column {}", e.line(), e.column())),
+            format!("not a rigid regions file: {e}"),
+            "write {\"rigid\": [{\"outline\": [[x, y], …], \"holes\": [[[x, y], …]]}]} (docs/points.md, \"Rigid regions\")",
+        )
+    })?;
+    let regions = rigid_regions(&raw.rigid, path, "rigid")?;
+    super::rigid_inside(&regions, size.0, size.1)
+        .map_err(|(at, what, hint)| Error::bad(Place::new(path, at), what, hint))?;
+    Ok(regions)
 }
 
 /// Parses mien's FDP JSON. Point 1 (forehead) may be left out: it is estimated.
@@ -114,6 +201,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
     }
     let mut l = Landmarks::new(pos, derived);
     l.mirrored = raw.mirrored;
+    l.rigid = rigid_regions(&raw.rigid, file, "rigid")?;
     if !seen[0] {
         estimate_forehead(&mut l);
     }

@@ -15,7 +15,7 @@ mod fdp;
 pub mod finder;
 mod ibug;
 
-pub use fdp::{FdpFile, FdpPoint, ImageSize, parse_fdp_json};
+pub use fdp::{FdpFile, FdpPoint, FdpRigid, ImageSize, load_rigid, parse_fdp_json, rigid_regions};
 pub use ibug::{BROW_THICKNESS, from_ibug, parse_pts, to_pts};
 
 /// Number of 2D-FDP points (IDs 1..=66).
@@ -28,6 +28,28 @@ pub enum Side {
     Right,
 }
 
+/// A region of the picture that must not bend (picture::rigid,
+/// docs/points.md "Rigid regions"): an outline and the holes cut out of it (a pair of glasses is
+/// the frames' outline with the two lenses as holes).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RigidRegion {
+    /// What it is ("glasses"), for people reading the file.
+    pub name: Option<String>,
+    pub outline: Vec<Vec2>,
+    pub holes: Vec<Vec<Vec2>>,
+}
+
+impl RigidRegion {
+    /// The same region moved by `f`.
+    pub fn map(&self, f: &impl Fn(Vec2) -> Vec2) -> RigidRegion {
+        RigidRegion {
+            name: self.name.clone(),
+            outline: self.outline.iter().map(|&p| f(p)).collect(),
+            holes: self.holes.iter().map(|h| h.iter().map(|&p| f(p)).collect()).collect(),
+        }
+    }
+}
+
 /// The 66 feature points, indexed by ID (1-based, as in docs/points.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Landmarks {
@@ -38,6 +60,8 @@ pub struct Landmarks {
     /// The picture is a mirror image: the subject's right side is on the
     /// image's right (see [`Face::new`]).
     mirrored: bool,
+    /// Regions of the picture that must not bend (picture::rigid).
+    rigid: Vec<RigidRegion>,
 }
 
 impl Landmarks {
@@ -46,7 +70,16 @@ impl Landmarks {
             pos,
             derived,
             mirrored: false,
+            rigid: Vec::new(),
         }
+    }
+    /// The regions that must not bend.
+    pub fn rigid(&self) -> &[RigidRegion] {
+        &self.rigid
+    }
+    /// Sets the regions that must not bend.
+    pub fn set_rigid(&mut self, rigid: Vec<RigidRegion>) {
+        self.rigid = rigid;
     }
     /// Whether the points are declared to be of a mirrored picture.
     pub fn mirrored(&self) -> bool {
@@ -81,9 +114,10 @@ impl Landmarks {
     /// The same face moved by `f` (used to test tilted heads).
     pub fn map(&self, f: impl Fn(Vec2) -> Vec2) -> Self {
         Landmarks {
-            pos: self.pos.map(f),
+            pos: self.pos.map(&f),
             derived: self.derived,
             mirrored: self.mirrored,
+            rigid: self.rigid.iter().map(|r| r.map(&f)).collect(),
         }
     }
 }
@@ -263,6 +297,25 @@ impl Face {
 /// A problem with the points: where (point IDs), what, and what to do.
 type Problem = (String, String, &'static str);
 
+/// Every rigid region at least partly on the picture.
+pub(crate) fn rigid_inside(regions: &[RigidRegion], width: u32, height: u32) -> std::result::Result<(), Problem> {
+    for (i, r) in regions.iter().enumerate() {
+        let lo = r.outline.iter().fold(Vec2::splat(f32::MAX), |m, &p| m.min(p));
+        let hi = r.outline.iter().fold(Vec2::splat(f32::MIN), |m, &p| m.max(p));
+        if hi.x <= 0.0 || hi.y <= 0.0 || lo.x >= width as f32 || lo.y >= height as f32 {
+            return Err((
+                format!("key `rigid[{i}].outline`"),
+                format!(
+                    "the region ({:.0}, {:.0})–({:.0}, {:.0}) lies outside the {width}×{height} image",
+                    lo.x, lo.y, hi.x, hi.y
+                ),
+                "give the region's corners in the picture's pixels",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Every point finite, inside the picture, and on its own spot (but the
 /// pairs a closed mouth may share).
 fn check_placed(landmarks: &Landmarks, width: u32, height: u32) -> std::result::Result<(), Problem> {
@@ -279,6 +332,7 @@ fn check_placed(landmarks: &Landmarks, width: u32, height: u32) -> std::result::
             ));
         }
     }
+    rigid_inside(&landmarks.rigid, width, height)?;
     for a in 1..=N_POINTS as u8 {
         for b in a + 1..=N_POINTS as u8 {
             if MAY_COINCIDE.contains(&(a, b)) {

@@ -32,6 +32,7 @@ struct RawTimeline {
     landmarks: String,
     #[serde(default)]
     mirrored: bool,
+    rigid: Option<String>,
     quality: Option<f32>,
     fps: Option<f64>,
     duration: Option<f64>,
@@ -128,6 +129,8 @@ pub struct Timeline {
     pub(crate) landmarks: PathBuf,
     /// The picture is a mirror image (see `face::Face::new`).
     pub(crate) mirrored: bool,
+    /// A file of regions that must not bend (docs/points.md).
+    pub(crate) rigid: Option<PathBuf>,
     pub(crate) fps: Fps,
     /// The length played (after `fitted_from`'s speed-up or cut).
     pub(crate) duration: Seconds,
@@ -162,6 +165,10 @@ impl Timeline {
     }
     pub fn mirrored(&self) -> bool {
         self.mirrored
+    }
+    /// The file of regions that must not bend, if it names one.
+    pub fn rigid(&self) -> Option<&Path> {
+        self.rigid.as_deref()
     }
     pub fn fps(&self) -> Fps {
         self.fps
@@ -344,6 +351,7 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             dir.join(&raw.landmarks)
         },
         mirrored: raw.mirrored,
+        rigid: raw.rigid.as_ref().map(|r| dir.join(r)),
         fps,
         duration,
         fitted_from,

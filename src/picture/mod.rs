@@ -1,7 +1,8 @@
 //! Picture: from posed points to pixels. The mesh over the neutral face
 //! and its fold guard (`mesh`), the piecewise-affine warp (`warp`), the
 //! open mouth's interior (`mouth`), the eyelids (`eyes`), the creases
-//! (`creases`) and the drawing primitives they share
+//! (`creases`), the regions that must not bend (`rigid`) and the drawing
+//! primitives they share
 //! (`draw`). Imports only from the face model and the ground modules.
 
 pub mod creases;
@@ -12,4 +13,5 @@ pub mod draw;
 pub mod eyes;
 pub mod mesh;
 pub mod mouth;
+pub mod rigid;
 pub mod warp;

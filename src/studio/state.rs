@@ -158,6 +158,7 @@ impl State {
                     face: t.timeline.face().to_path_buf(),
                     landmarks: t.timeline.landmarks().to_path_buf(),
                     mirrored: t.timeline.mirrored(),
+                    rigid: t.timeline.rigid().map(Path::to_path_buf),
                 },
                 Err(e) => {
                     return Err(Error::bad(
