@@ -1,6 +1,6 @@
 //! The inspection overlay: the face with its mesh, feature points and their
-//! IDs drawn over it (derived points in orange, anchors in blue), for checking
-//! a landmark file by eye. The FAPU table is printed by `main.rs`.
+//! IDs drawn over it (derived points in orange, anchors in blue, rigid
+//! regions' outlines in green), for checking a landmark file by eye. The FAPU table is printed by `main.rs`.
 
 use glam::Vec2;
 use image::RgbaImage;
@@ -15,6 +15,8 @@ const POINT: [u8; 4] = [220, 30, 30, 255];
 const DERIVED: [u8; 4] = [240, 140, 0, 255];
 const ANCHOR: [u8; 4] = [40, 90, 220, 255];
 const ID: [u8; 4] = [0, 0, 0, 255];
+/// Rigid regions' outlines and holes (docs/points.md, "Rigid regions").
+const RIGID: [u8; 4] = [0, 160, 80, 255];
 
 /// The overlay: the face framed and scaled to 1024 pixels, so IDs stay
 /// legible on small faces.
@@ -51,6 +53,16 @@ pub fn overlay(subject: &Subject) -> RgbaImage {
         }
     }
     let l = &subject.face().landmarks();
+    for r in l.rigid() {
+        for poly in std::iter::once(&r.outline).chain(&r.holes) {
+            for (k, &a) in poly.iter().enumerate() {
+                let b = poly[(k + 1) % poly.len()];
+                for d in [Vec2::ZERO, Vec2::X, Vec2::Y] {
+                    line(&mut img, (a - origin) * s + d, (b - origin) * s + d, RIGID);
+                }
+            }
+        }
+    }
     for id in 1..=mien::face::N_POINTS as u8 {
         let p = (l.get(id) - origin) * s;
         let colour = if l.is_derived(id) { DERIVED } else { POINT };
