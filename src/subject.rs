@@ -194,8 +194,8 @@ impl Subject {
             None => (image, None),
         };
         let source = warp::Source::new(image, &mesh);
-        let lashes = eyes::lash_colours(&source, &mesh);
         let covers = eyes::cover_colours(&source, &mesh);
+        let lashes = eyes::lash_colours(&source, &mesh, &covers);
         Ok(Subject {
             source,
             face,

@@ -336,3 +336,40 @@ fn the_lower_lip_never_crosses_a_short_chin() {
         "no pose came near the chin ({closest:.3}): the test tests nothing"
     );
 }
+
+/// An eye drawn without lashes or an outline (the flat cartoon's) still
+/// shuts to a line: along the shut lid, a stroke well darker than the lid
+/// skin, where before the fallback the lid was plain skin. Eyes drawn with
+/// lashes keep their own colour for it.
+#[test]
+fn an_eye_drawn_without_lashes_shuts_to_a_line() {
+    let rig = common::profiles().rig;
+    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
+    for (style, darker_than) in [(Style::Flat, 0.6), (Style::LineArt, 0.3)] {
+        let s = common::cartoon_subject(style);
+        let shut = lids(0.0, &["t", "b"]);
+        let (out, _) = s.render(&rig, &shut);
+        let pose = s.pose(&rig, &shut);
+        for (upper, _) in s.mesh().eyes() {
+            // The skin just outside the eye, and the darkest pixel within
+            // 1.5 px of the middle third of the shut lid.
+            let lid: Vec<Vec2> = upper.iter().map(|&i| pose.vertices()[i as usize]).collect();
+            let (a, b) = (lid[0], lid[lid.len() - 1]);
+            let skin = luma(
+                out.get_pixel(((a.x + b.x) * 0.5) as u32, (a.y.max(b.y) + 0.45 * a.distance(b)) as u32)
+                    .0,
+            );
+            let third = &lid[lid.len() / 3..=2 * lid.len() / 3];
+            let darkest = third
+                .iter()
+                .flat_map(|p| (-1..=1).map(move |d| (p.x as u32, (p.y + d as f32 * 1.5) as u32)))
+                .map(|(x, y)| luma(out.get_pixel(x, y).0))
+                .fold(f32::MAX, f32::min);
+            assert!(
+                darkest < darker_than * skin,
+                "{}: darkest along the shut lid {darkest:.0}, skin {skin:.0}",
+                style.name()
+            );
+        }
+    }
+}

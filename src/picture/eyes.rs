@@ -54,13 +54,35 @@ fn rotate(rot: Vec2, v: Vec2) -> Vec2 {
     Vec2::new(rot.x * v.x - rot.y * v.y, rot.y * v.x + rot.x * v.y)
 }
 
-/// Each eye's lash colour (see [`paint`]), taken once per face.
-pub fn lash_colours(source: &Source, mesh: &Mesh) -> [[u8; 4]; 2] {
+/// Each eye's lash colour (see [`paint`]), taken once per face. `covers`
+/// are the eyes' lid skin and white ([`cover_colours`]): an eye drawn
+/// without lashes or an outline (its darkest pixels are skin) gets a lash
+/// line of its skin at [`NO_LASHES_SHADE`] of its light instead, so a shut
+/// eye still reads as a shut eye rather than as no eye.
+pub fn lash_colours(source: &Source, mesh: &Mesh, covers: &[([u8; 4], [u8; 4]); 2]) -> [[u8; 4]; 2] {
+    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
+    let mut k = 0;
     mesh.eyes().clone().map(|(upper, _)| {
         let lid: Vec<Vec2> = upper.iter().map(|&i| mesh.vertices()[i as usize]).collect();
-        lash_colour(source, &lid)
+        let lash = lash_colour(source, &lid);
+        let skin = covers[k].0;
+        k += 1;
+        if luma(lash) > LASHES_DARKER * luma(skin) {
+            let mut c = skin.map(|v| (v as f32 * NO_LASHES_SHADE).round() as u8);
+            c[3] = 255;
+            c
+        } else {
+            lash
+        }
     })
 }
+
+/// Lashes darker than this share of the lid skin's luma count as drawn.
+const LASHES_DARKER: f32 = 0.75;
+
+/// The lash line of an eye drawn without lashes: its lid skin at this
+/// share of its light.
+pub const NO_LASHES_SHADE: f32 = 0.45;
 
 /// Each eye's lid skin and eye white, taken once per face: the skin is the
 /// 65th percentile (by luma) of a ring 3–6 px around the eye's opening
@@ -190,10 +212,10 @@ pub fn paint(
                     }
                     let px = &mut out.get_pixel_mut(x, y).0;
                     let dw = dist(*px, white);
-                    // Fully where the pixel is within 45 % of the way from the
+                    // Fully where the pixel is within 70 % of the way from the
                     // white to the skin (an antialiased edge), not at all from
-                    // 70 % on.
-                    let w = shut * ((0.7 - dw / apart) * 4.0).clamp(0.0, 1.0);
+                    // 95 % on (skin itself is 100 %).
+                    let w = shut * ((0.95 - dw / apart) * 4.0).clamp(0.0, 1.0);
                     if w > 0.0 {
                         for k in 0..3 {
                             px[k] = (px[k] as f32 + (skin[k] as f32 - px[k] as f32) * w).round() as u8;
