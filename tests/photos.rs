@@ -282,3 +282,57 @@ fn painted_teeth_are_white_even_where_the_eye_whites_are_hidden() {
     }
     assert!(!photo("grace_hopper").palette().shows_teeth);
 }
+
+/// The painted interior is as fine-grained as the face: on a photo its
+/// pixels differ from their 3 × 3 mean about as the lips' do (the median
+/// difference over the painted part, off its edges, at least a quarter of
+/// the lips' and at most 1.5 × theirs: kept teeth bring their own), while
+/// on a flat drawing it stays flat.
+#[test]
+fn the_painted_interior_has_the_face_s_grain() {
+    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
+    // The median |pixel − its 3 × 3 mean| over `at`.
+    let median_detail = |img: &RgbaImage, at: &[(u32, u32)]| {
+        let mut d: Vec<f32> = at
+            .iter()
+            .map(|&(x, y)| {
+                let mean = (y - 1..=y + 1)
+                    .flat_map(|yy| (x - 1..=x + 1).map(move |xx| luma(img.get_pixel(xx, yy).0)))
+                    .sum::<f32>()
+                    / 9.0;
+                (luma(img.get_pixel(x, y).0) - mean).abs()
+            })
+            .collect();
+        d.sort_by(f32::total_cmp);
+        d[d.len() / 2]
+    };
+    for (name, s, photo_like) in [
+        ("grace_hopper", photo("grace_hopper"), true),
+        ("astronaut", photo("astronaut"), true),
+        ("sample", common::sample_subject(), false),
+    ] {
+        let l = s.face().landmarks();
+        let lip: Vec<Vec2> = [59u8, 60, 61, 62, 63, 64, 65, 66].iter().map(|&id| l.get(id)).collect();
+        let lip_pixels = pixels_where(s.image(), |p| common::inside(p, &lip) && edge_distance(p, &lip) > 1.5);
+        let lips = median_detail(s.image(), &lip_pixels);
+        let (pose, out) = render(&s, &viseme("ah"));
+        let gap = s.mesh().cavity(pose.vertices());
+        let neutral_gap = s.mesh().cavity(s.mesh().vertices());
+        let painted = pixels_where(&out, |p| {
+            common::inside(p, &gap) && edge_distance(p, &gap) > 2.5 && !common::inside(p, &neutral_gap)
+        });
+        assert!(painted.len() >= 30, "{name}: {} painted pixels", painted.len());
+        let got = median_detail(&out, &painted);
+        if photo_like {
+            assert!(
+                got >= 0.25 * lips && got <= 1.5 * lips,
+                "{name}: painted detail {got:.2}, the lips' {lips:.2}"
+            );
+        } else {
+            assert!(
+                got < 0.5,
+                "{name}: a flat drawing's interior got grain {got:.2} (lips {lips:.2})"
+            );
+        }
+    }
+}

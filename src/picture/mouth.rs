@@ -37,6 +37,63 @@ pub struct Palette {
     /// The neutral picture shows teeth between the inner lips (they are
     /// kept when the mouth opens: [`paint`]).
     pub shows_teeth: bool,
+    /// The picture's grain: the RMS (in luma, 0–255) of the lower lip's
+    /// pixels less the mean of their 3 × 3 neighbours ([`grain`]); the
+    /// painted interior gets noise up to this size (less where it is
+    /// darker than the lips), so it is as fine-grained as the face around
+    /// it (0 on a flat drawing).
+    pub grain: f32,
+}
+
+/// The most grain the painted interior gets ([`Palette::grain`]).
+pub const MAX_GRAIN: f32 = 12.0;
+
+/// The grain of `image` over the lower lip (outer line 59–63, inner line
+/// back): the RMS, in luma, of each pixel less the mean of its 3 × 3
+/// neighbourhood, over the pixels at least 1.5 px inside the lip (its
+/// edges are outlines, not grain); at most [`MAX_GRAIN`].
+pub fn grain(face: &Face, image: &RgbaImage) -> f32 {
+    let l = &face.landmarks;
+    let lip: Vec<Vec2> = [59u8, 60, 61, 62, 63, 64, 65, 66].iter().map(|&id| l.get(id)).collect();
+    let (w, h) = image.dimensions();
+    let luma = |x: u32, y: u32| {
+        let c = image.get_pixel(x, y).0;
+        0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32
+    };
+    let (x0, y0, x1, y1) = bbox(image, &lip, 0.0);
+    let (mut sum, mut n) = (0.0f32, 0u32);
+    for y in y0.max(1)..y1.min(h - 1) {
+        for x in x0.max(1)..x1.min(w - 1) {
+            if signed_distance(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &lip) > -1.5 {
+                continue;
+            }
+            let mean = (y - 1..=y + 1)
+                .flat_map(|yy| (x - 1..=x + 1).map(move |xx| (xx, yy)))
+                .map(|(xx, yy)| luma(xx, yy))
+                .sum::<f32>()
+                / 9.0;
+            let d = luma(x, y) - mean;
+            sum += d * d;
+            n += 1;
+        }
+    }
+    if n < 8 {
+        0.0
+    } else {
+        (sum / n as f32).sqrt().min(MAX_GRAIN)
+    }
+}
+
+/// A uniform value in [−1, 1] for the cell (i, j): the same cell always
+/// gets the same value, whatever the thread (a hash, not a generator).
+fn cell_noise(i: i32, j: i32) -> f32 {
+    let mut h = (i as u32).wrapping_mul(0x9E37_79B1) ^ (j as u32).wrapping_mul(0x85EB_CA77);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    h = h.wrapping_mul(0x297A_2D39);
+    h ^= h >> 15;
+    (h >> 8) as f32 / (1u32 << 23) as f32 - 1.0
 }
 
 impl Palette {
@@ -137,6 +194,7 @@ impl Palette {
             tongue: scaled(deep, 0.8),
             teeth: scaled(white, 0.94),
             shows_teeth,
+            grain: grain(face, image),
         }
     }
 }
@@ -334,6 +392,9 @@ pub fn paint(
         jaw: p(9) - face.landmarks.get(9),
         reach: teeth_band,
     });
+    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
+    // The tongue is the lips' deepened colour at 80 %.
+    let lip_luma = (luma(palette.tongue) / 0.8).max(1.0);
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
     for y in y0..y1 {
@@ -365,6 +426,16 @@ pub fn paint(
                 shade(palette.teeth, light.sqrt() * contact),
                 (teeth_band * taper - below_upper + 0.5).clamp(0.0, 1.0),
             );
+            if palette.grain > 0.0 {
+                // Grain fixed to the face (cells of its own frame): uniform
+                // noise up to the face's RMS at the lips' brightness, less
+                // in the dark (as a photo's noise is).
+                let lit = (luma(colour) / lip_luma).clamp(0.2, 1.5);
+                let n = cell_noise(q.x.floor() as i32, q.y.floor() as i32) * palette.grain * lit;
+                for c in &mut colour[..3] {
+                    *c = (*c as f32 + n).round().clamp(0.0, 255.0) as u8;
+                }
+            }
             if let Some(kept) = &kept {
                 kept.at(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &mut colour);
             }
