@@ -4,7 +4,9 @@
 # into docs/sheets/ (small PNGs: 128 px tiles, quantised to 256 colours with
 # Pillow). Usage:
 #   tools/contact-sheets.sh BEFORE_BIN AFTER_BIN
-# The cartoon's files come from `cargo run --example cartoons`.
+# The cartoon's files come from `cargo run --example cartoons`. A face's
+# fourth field names its rigid regions (docs/points.md), given to a binary
+# that knows --rigid.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 before=$1 after=$2
@@ -14,14 +16,16 @@ mkdir -p docs/sheets
 faces=(
   "sample faces/sample.png faces/sample.json"
   "astronaut tests/photos/astronaut.jpg tests/photos/astronaut.pts"
-  "grace_hopper tests/photos/grace_hopper.jpg tests/photos/grace_hopper.pts"
+  "grace_hopper tests/photos/grace_hopper.jpg tests/photos/grace_hopper.pts tests/photos/grace_hopper-glasses.json"
   "flat $tmp/cartoons/flat.png $tmp/cartoons/flat.json"
 )
 for f in "${faces[@]}"; do
-  read -r name face points <<< "$f"
+  read -r name face points rigid <<< "$f"
   for which in before after; do
     bin=$before; [ "$which" = after ] && bin=$after
-    "$bin" sheet --face "$face" --landmarks "$points" --tile 128 -o "$tmp/sheet.png" 2> /dev/null
+    extra=()
+    if [ -n "${rigid:-}" ] && "$bin" sheet --help | grep -q -- --rigid; then extra=(--rigid "$rigid"); fi
+    "$bin" sheet --face "$face" --landmarks "$points" "${extra[@]}" --tile 128 -o "$tmp/sheet.png" 2> /dev/null
     python3 -c "import sys; from PIL import Image; Image.open(sys.argv[1]).convert('RGB').quantize(256, dither=Image.Dither.NONE).save(sys.argv[2], optimize=True)" "$tmp/sheet.png" "docs/sheets/$name-$which.png"
   done
 done
