@@ -83,13 +83,7 @@ fn every_region_gets_its_motion_on_the_cartoons_and_turned_faces() {
     let profiles = common::profiles();
     let all: Vec<_> = profiles.expressions.iter().chain(&profiles.visemes).collect();
     let mut failures = Vec::new();
-    // Not yet: the line art turned 30° (one mouth corner at 80 % in
-    // surprise and oh) and the flat cartoon's short chin (both corners at
-    // 81 % in oh): there the rounded outer lower lip dips below the
-    // straight edge between two chin points, and the guard holds the lip's
-    // corners back with the lip. Open in issue 11.
-    let not_yet = |name: &str| name == "flat, short chin" || name == "line art turned 30°";
-    for (name, s) in faces().into_iter().filter(|(n, _)| !not_yet(n)) {
+    for (name, s) in faces() {
         let neutral = s.face().landmarks().positions();
         for p in &all {
             let asked = rig::pose(s.face(), &profiles.rig, &p.faps);

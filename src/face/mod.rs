@@ -18,6 +18,25 @@ mod ibug;
 pub use fdp::{FdpFile, FdpPoint, FdpRigid, ImageSize, load_rigid, parse_fdp_json, rigid_regions};
 pub use ibug::{BROW_THICKNESS, from_ibug, parse_pts, to_pts};
 
+// Curves through feature points: the mesh densifies lines with them
+// (picture::mesh) and the rig follows the lips along them.
+/// Catmull-Rom point at `t` between p1 and p2.
+pub fn catmull_rom(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
+    let (t2, t3) = (t * t, t * t * t);
+    0.5 * ((2.0 * p1)
+        + (p2 - p0) * t
+        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
+        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
+}
+
+/// The curve point of `ids` at `t` over `points` (indexed by ID − 1). An end
+/// span repeats its end point as the outer control (p0 = p1 or p3 = p2),
+/// which keeps the curve inside the polyline's hull there.
+pub fn curve_point(points: &[Vec2; N_POINTS], ids: [u8; 4], t: f32) -> Vec2 {
+    let p = |id: u8| points[id as usize - 1];
+    catmull_rom(p(ids[0]), p(ids[1]), p(ids[2]), p(ids[3]), t)
+}
+
 /// Number of 2D-FDP points (IDs 1..=66).
 pub const N_POINTS: usize = 66;
 

@@ -206,38 +206,75 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
 /// chin point always keeps (docs/faps.md, "The chin stays below the lip").
 pub const CHIN_GAP_KEPT: f32 = 0.25;
 
-/// The chin stays below the lower lip: where a chin point 8–10
-/// that lies under the outer lower lip (59–63) has come closer to it,
-/// along the face's up axis, than [`CHIN_GAP_KEPT`] of its drawn distance,
-/// it drops to that distance (docs/faps.md). On a drawn chin of ordinary
-/// length no pose comes near it; on a short chin a dropping or pouting lip
-/// would otherwise cross the chin and fold the skin between.
+/// Samples per span of the outer lower lip's curve that [`chin_below_lip`]
+/// checks.
+const LIP_SAMPLES: usize = 8;
+
+/// The chin stays below the lower lip: along the outer lower lip's curve
+/// (59–63, the Catmull-Rom curve the mesh draws through it), wherever the
+/// chin's edge (contour 7–11) under it has come closer to it, along the
+/// face's up axis, than [`CHIN_GAP_KEPT`] of its drawn distance there, the
+/// chin points 8–10 of that edge drop until it is that far again
+/// (docs/faps.md). On a drawn chin of ordinary length no pose comes near
+/// it; on a short chin a dropping or pouting lip would otherwise cross the
+/// chin, or bulge below the straight edge between two chin points, and
+/// fold the skin between.
 fn chin_below_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
     let Rig { l, up, horizontal, .. } = *r;
-    // The lip line's height (along up) at `x` across, from points `pts`.
-    let height = |pts: &[Vec2], x: f32| -> Option<f32> {
-        pts.windows(2).find_map(|w| {
-            let (a, b) = (w[0], w[1]);
-            let (xa, xb) = (a.dot(horizontal), b.dot(horizontal));
+    let chain = [59u8, 60, 61, 62, 63];
+    let chin = [7u8, 8, 9, 10, 11];
+    let movable = |id: u8| (8..=10).contains(&id);
+    // The chin edge's segment under `x` across (its ends' IDs and the share
+    // along it) over `pts`.
+    let under = |pts: &[Vec2; N_POINTS], x: f32| -> Option<(u8, u8, f32)> {
+        chin.windows(2).find_map(|w| {
+            let (xa, xb) = (
+                pts[w[0] as usize - 1].dot(horizontal),
+                pts[w[1] as usize - 1].dot(horizontal),
+            );
             let (lo, hi) = (xa.min(xb), xa.max(xb));
-            (lo <= x && x <= hi && hi > lo).then(|| {
-                let t = (x - xa) / (xb - xa);
-                (a + (b - a) * t).dot(up)
-            })
+            (lo <= x && x <= hi && hi > lo).then(|| (w[0], w[1], (x - xa) / (xb - xa)))
         })
     };
-    let lip_ids = [59u8, 60, 61, 62, 63];
-    let neutral: Vec<Vec2> = lip_ids.iter().map(|&id| l.get(id)).collect();
-    let posed: Vec<Vec2> = lip_ids.iter().map(|&id| out[id as usize - 1]).collect();
-    for id in 8u8..=10 {
-        let (c0, c) = (l.get(id), out[id as usize - 1]);
-        let (Some(h0), Some(h)) = (height(&neutral, c0.dot(horizontal)), height(&posed, c.dot(horizontal))) else {
-            continue;
-        };
-        let (gap0, gap) = (h0 - c0.dot(up), h - c.dot(up));
-        if gap0 > 0.0 && gap < CHIN_GAP_KEPT * gap0 {
-            out[id as usize - 1] -= up * (CHIN_GAP_KEPT * gap0 - gap);
+    let height = |pts: &[Vec2; N_POINTS], (a, b, t): (u8, u8, f32)| {
+        (pts[a as usize - 1] + (pts[b as usize - 1] - pts[a as usize - 1]) * t).dot(up)
+    };
+    let mut drop = [0.0f32; N_POINTS];
+    for k in 0..chain.len() - 1 {
+        let ids = [
+            chain[k.saturating_sub(1)],
+            chain[k],
+            chain[k + 1],
+            chain[(k + 2).min(chain.len() - 1)],
+        ];
+        for s in 0..=LIP_SAMPLES {
+            let t = s as f32 / LIP_SAMPLES as f32;
+            let (n, p) = (
+                crate::face::curve_point(l.positions(), ids, t),
+                crate::face::curve_point(out, ids, t),
+            );
+            let (Some(seg0), Some(seg)) = (under(l.positions(), n.dot(horizontal)), under(out, p.dot(horizontal)))
+            else {
+                continue;
+            };
+            let (gap0, gap) = (n.dot(up) - height(l.positions(), seg0), p.dot(up) - height(out, seg));
+            if gap0 <= 0.0 || gap >= CHIN_GAP_KEPT * gap0 {
+                continue;
+            }
+            // Dropping the segment's movable ends by d lowers it here by d × w.
+            let (a, b, share) = seg;
+            let w = if movable(a) { 1.0 - share } else { 0.0 } + if movable(b) { share } else { 0.0 };
+            if w < 0.05 {
+                continue;
+            }
+            let need = (CHIN_GAP_KEPT * gap0 - gap) / w;
+            for id in [a, b].into_iter().filter(|&id| movable(id)) {
+                drop[id as usize - 1] = drop[id as usize - 1].max(need);
+            }
         }
+    }
+    for (p, d) in out.iter_mut().zip(drop) {
+        *p -= up * d;
     }
 }
 

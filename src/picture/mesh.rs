@@ -122,22 +122,7 @@ pub fn signed_area(a: Vec2, b: Vec2, c: Vec2) -> f32 {
     (b - a).perp_dot(c - a)
 }
 
-/// Catmull-Rom point at `t` between p1 and p2.
-pub fn catmull_rom(p0: Vec2, p1: Vec2, p2: Vec2, p3: Vec2, t: f32) -> Vec2 {
-    let (t2, t3) = (t * t, t * t * t);
-    0.5 * ((2.0 * p1)
-        + (p2 - p0) * t
-        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t2
-        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * t3)
-}
-
-/// The curve point of `ids` at `t` over `points` (indexed by ID − 1). An end
-/// span repeats its end point as the outer control (p0 = p1 or p3 = p2),
-/// which keeps the curve inside the polyline's hull there.
-pub fn curve_point(points: &[Vec2; N_POINTS], ids: [u8; 4], t: f32) -> Vec2 {
-    let p = |id: u8| points[id as usize - 1];
-    catmull_rom(p(ids[0]), p(ids[1]), p(ids[2]), p(ids[3]), t)
-}
+pub use crate::face::{catmull_rom, curve_point};
 
 /// Lines densified with curve points, as feature-point chains, and how many
 /// points each span gets. The lip chains run corner to corner.
