@@ -101,12 +101,12 @@ fn gif_decodes_back_to_the_rendered_frames() {
 }
 
 #[test]
-fn gif_and_webm_bytes_do_not_depend_on_the_thread_count() {
+fn gif_apng_and_webm_bytes_do_not_depend_on_the_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     let formats: &[&str] = if cfg!(feature = "webm") {
-        &["gif", "webm"]
+        &["gif", "png", "webm"]
     } else {
-        &["gif"]
+        &["gif", "png"]
     };
     for ext in formats {
         let bytes = |threads: usize| {
@@ -128,19 +128,32 @@ fn apng_has_its_frames_delays_and_loops_losslessly() {
     let tl = clip(&out);
     render(&tl, &common::profiles(), &Silent).unwrap();
     let want = rendered(&tl);
-    let mut dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()))
-        .read_info()
-        .unwrap();
-    let actl = dec.info().animation_control.unwrap();
-    assert_eq!(actl.num_frames as usize, want.len());
-    assert_eq!(actl.num_plays, 3, "loop = 2: plays once and twice more");
+    let bytes = std::fs::read(&out).unwrap();
+    // Composed as a player composes them, every frame is the rendered one.
+    let (shown, plays, _) = common::decode_apng(&bytes);
+    assert_eq!(shown.len(), want.len());
+    assert_eq!(plays, 3, "loop = 2: plays once and twice more");
+    for (i, (w, (_, _, img))) in want.iter().zip(&shown).enumerate() {
+        assert!(img == w, "frame {i} is not lossless");
+    }
+    // After the first, a frame stores only the rectangle that changed.
+    let mut dec = png::Decoder::new(std::io::Cursor::new(&bytes)).read_info().unwrap();
+    let (fw, fh) = (dec.info().width, dec.info().height);
     let mut buf = vec![0; dec.output_buffer_size().unwrap()];
-    for (i, w) in want.iter().enumerate() {
+    let mut stored = Vec::new();
+    for _ in 0..want.len() {
         dec.next_frame(&mut buf).unwrap();
         let fc = dec.info().frame_control.unwrap();
-        assert_eq!((fc.delay_num, fc.delay_den), (1, 24), "frame {i} delay");
-        assert!(buf[..w.as_raw().len()] == w.as_raw()[..], "frame {i} is not lossless");
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 24));
+        stored.push(fc.width * fc.height);
     }
+    assert_eq!(stored[0], fw * fh, "the first frame is whole");
+    let later: u32 = stored[1..].iter().sum();
+    assert!(
+        later < (want.len() as u32 - 1) * fw * fh / 2,
+        "later frames store {later} pixels of {}",
+        (want.len() as u32 - 1) * fw * fh
+    );
 }
 
 #[test]

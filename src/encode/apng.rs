@@ -1,5 +1,7 @@
-//! APNG (png crate): every frame stored whole and lossless, with its delay as
-//! the exact fraction 1/fps (or ms when fps is fractional) and the loop count.
+//! APNG (png crate): lossless, each frame storing only the rectangle that
+//! changed since the one before, with its delay as the exact fraction 1/fps
+//! (or ms when fps is fractional) and the loop count. A sticker's APNG
+//! ([`encode_fitted`]) may also be palette-mapped to fit a byte budget.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -16,6 +18,10 @@ pub struct ApngSink {
     target: PathBuf,
     out: Option<output::Output>,
     writer: Option<png::Writer<BufWriter<File>>>,
+    size: (u32, u32),
+    delay: (u16, u16),
+    /// The frame before the next one pushed (none before the first).
+    last: Option<RgbaImage>,
 }
 
 fn png_err(file: &Path, e: png::EncodingError) -> Error {
@@ -45,6 +51,9 @@ impl ApngSink {
         let mut enc = png::Encoder::new(BufWriter::new(out.writer()?), clip.width, clip.height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
+        // fdeflate: several times faster than zlib's default level; the
+        // changed rectangles keep the files small (BENCHMARKS.md).
+        enc.set_compression(png::Compression::Fast);
         let plays = match clip.repeat {
             Repeat::Forever => 0,
             Repeat::Once => 1,
@@ -59,23 +68,37 @@ impl ApngSink {
             )
         })?;
         enc.set_animated(frames, plays).map_err(|e| png_err(target, e))?;
-        let (num, den) = frame_delay(clip.fps);
-        enc.set_frame_delay(num, den).map_err(|e| png_err(target, e))?;
         let writer = enc.write_header().map_err(|e| png_err(target, e))?;
         Ok(ApngSink {
             target: target.into(),
             out: Some(out),
             writer: Some(writer),
+            size: (clip.width, clip.height),
+            delay: frame_delay(clip.fps),
+            last: None,
         })
     }
 }
 
 impl FrameSink for ApngSink {
+    /// Each frame stores only what changed since the one before
+    /// ([`lossless_part`]); the parts of a window are made in parallel.
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
+        use rayon::prelude::*;
         let w = self.writer.as_mut().expect("push after finish");
-        for f in frames {
-            w.write_image_data(f.as_raw()).map_err(|e| png_err(&self.target, e))?;
+        let size = self.size;
+        let last = self.last.take();
+        let parts: Vec<Part> = (0..frames.len())
+            .into_par_iter()
+            .map(|i| {
+                let prev = if i == 0 { last.as_ref() } else { Some(&frames[i - 1]) };
+                lossless_part(prev, &frames[i], 1, size)
+            })
+            .collect();
+        for p in &parts {
+            write_part(w, p, self.delay).map_err(|e| png_err(&self.target, e))?;
         }
+        self.last = frames.into_iter().last().or(last);
         Ok(())
     }
 
@@ -133,37 +156,70 @@ fn changed_rect(a: &RgbaImage, b: &RgbaImage) -> Option<(u32, u32, u32, u32)> {
 }
 
 /// Lossless parts: each stores the rectangle that changed (RGBA).
-fn lossless_parts(frames: &[RgbaImage], kept: &[(usize, u16)], (w, h): (u32, u32)) -> Vec<Part> {
+fn lossless_parts(frames: &[RgbaImage], kept: &[(usize, u16)], size: (u32, u32)) -> Vec<Part> {
     use rayon::prelude::*;
     kept.par_iter()
         .enumerate()
-        .map(|(n, &(i, span))| {
-            let cur = &frames[i];
-            let prev = (n > 0).then(|| &frames[kept[n - 1].0]);
-            let rect = match prev {
-                None => (0, 0, w, h),
-                Some(p) => changed_rect(p, cur).unwrap_or((0, 0, 1, 1)),
-            };
-            let (x0, y0, rw, rh) = rect;
-            // Unchanged pixels may be left transparent only if what does
-            // change is opaque (drawn over, a translucent pixel would mix).
-            let unchanged = |x: u32, y: u32| prev.is_some_and(|p| p.get_pixel(x, y) == cur.get_pixel(x, y));
-            let cells = (y0..y0 + rh).flat_map(|y| (x0..x0 + rw).map(move |x| (x, y)));
-            let over = prev.is_some()
-                && cells
-                    .clone()
-                    .all(|(x, y)| unchanged(x, y) || cur.get_pixel(x, y)[3] == 255);
-            let mut data = Vec::with_capacity((rw * rh * 4) as usize);
-            for (x, y) in cells {
-                if over && unchanged(x, y) {
-                    data.extend_from_slice(&[0; 4]);
-                } else {
-                    data.extend_from_slice(&cur.get_pixel(x, y).0);
-                }
-            }
-            Part { rect, data, over, span }
-        })
+        .map(|(n, &(i, span))| lossless_part((n > 0).then(|| &frames[kept[n - 1].0]), &frames[i], span, size))
         .collect()
+}
+
+/// The part that turns `prev` (none: the first frame) into `cur`: the
+/// rectangle that changed (a single pixel when nothing did), drawn over
+/// what is there with unchanged pixels transparent when every changed
+/// pixel is opaque, else replacing it.
+fn lossless_part(prev: Option<&RgbaImage>, cur: &RgbaImage, span: u16, (w, h): (u32, u32)) -> Part {
+    let rect = match prev {
+        None => (0, 0, w, h),
+        Some(p) => changed_rect(p, cur).unwrap_or((0, 0, 1, 1)),
+    };
+    let (x0, y0, rw, rh) = rect;
+    // Unchanged pixels may be left transparent only if what does
+    // change is opaque (drawn over, a translucent pixel would mix).
+    let unchanged = |x: u32, y: u32| prev.is_some_and(|p| p.get_pixel(x, y) == cur.get_pixel(x, y));
+    let cells = (y0..y0 + rh).flat_map(|y| (x0..x0 + rw).map(move |x| (x, y)));
+    let over = prev.is_some()
+        && cells
+            .clone()
+            .all(|(x, y)| unchanged(x, y) || cur.get_pixel(x, y)[3] == 255);
+    let mut data = Vec::with_capacity((rw * rh * 4) as usize);
+    for (x, y) in cells {
+        if over && unchanged(x, y) {
+            data.extend_from_slice(&[0; 4]);
+        } else {
+            data.extend_from_slice(&cur.get_pixel(x, y).0);
+        }
+    }
+    Part { rect, data, over, span }
+}
+
+/// Writes `p` as the next frame of `wr`, shown for `p.span` frames of
+/// `delay` (numerator, denominator seconds).
+fn write_part<W: std::io::Write>(
+    wr: &mut png::Writer<W>,
+    p: &Part,
+    (num, den): (u16, u16),
+) -> std::result::Result<(), png::EncodingError> {
+    let (x0, y0, rw, rh) = p.rect;
+    // Position first at the origin: a new size must fit where it is set.
+    wr.set_frame_position(0, 0)?;
+    wr.set_frame_dimension(rw, rh)?;
+    wr.set_frame_position(x0, y0)?;
+    wr.set_blend_op(if p.over {
+        png::BlendOp::Over
+    } else {
+        png::BlendOp::Source
+    })?;
+    wr.set_dispose_op(png::DisposeOp::None)?;
+    let total = num as u32 * p.span as u32;
+    let (n, d) = if total <= u16::MAX as u32 {
+        (total as u16, den)
+    } else {
+        // A very long hold: in milliseconds, capped.
+        (((total as f64 / den as f64) * 1000.0).min(u16::MAX as f64) as u16, 1000)
+    };
+    wr.set_frame_delay(n, d)?;
+    wr.write_image_data(&p.data)
 }
 
 /// Palette parts: every frame mapped to the palette (without dithering,
@@ -289,28 +345,9 @@ pub fn encode_fitted(target: &Path, clip: &ClipInfo, frames: &[RgbaImage], level
         };
         enc.set_animated(parts.len() as u32, plays).map_err(err)?;
         let mut wr = enc.write_header().map_err(err)?;
-        let (num, den) = frame_delay(clip.fps);
+        let delay = frame_delay(clip.fps);
         for p in &parts {
-            let (x0, y0, rw, rh) = p.rect;
-            wr.set_frame_position(0, 0).map_err(err)?;
-            wr.set_frame_dimension(rw, rh).map_err(err)?;
-            wr.set_frame_position(x0, y0).map_err(err)?;
-            wr.set_blend_op(if p.over {
-                png::BlendOp::Over
-            } else {
-                png::BlendOp::Source
-            })
-            .map_err(err)?;
-            wr.set_dispose_op(png::DisposeOp::None).map_err(err)?;
-            let total = num as u32 * p.span as u32;
-            let (n, d) = if total <= u16::MAX as u32 {
-                (total as u16, den)
-            } else {
-                // A very long hold: in milliseconds, capped.
-                (((total as f64 / den as f64) * 1000.0).min(u16::MAX as f64) as u16, 1000)
-            };
-            wr.set_frame_delay(n, d).map_err(err)?;
-            wr.write_image_data(&p.data).map_err(err)?;
+            write_part(&mut wr, p, delay).map_err(err)?;
         }
         wr.finish().map_err(err)?;
     }
