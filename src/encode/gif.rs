@@ -46,6 +46,8 @@ const DIFFUSION: f32 = 0.25;
 /// missed exact colours of flat cartoons.)
 pub(crate) struct Mapper {
     palette: Vec<[u8; 3]>,
+    /// The palette sorted by green, with each entry's index ([`nearest`]).
+    by_green: Vec<([i32; 3], u8)>,
     memo: Vec<AtomicU8>,
 }
 
@@ -55,7 +57,17 @@ const UNSET: u8 = TRANSPARENT;
 impl Mapper {
     pub(crate) fn new(palette: Vec<[u8; 3]>) -> Mapper {
         let memo = (0..1usize << 24).map(|_| AtomicU8::new(UNSET)).collect();
-        Mapper { palette, memo }
+        let mut by_green: Vec<([i32; 3], u8)> = palette
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.map(i32::from), i as u8))
+            .collect();
+        by_green.sort_by_key(|&(p, i)| (p[1], i));
+        Mapper {
+            palette,
+            by_green,
+            memo,
+        }
     }
 
     fn lookup(&self, c: [i32; 3]) -> u8 {
@@ -63,7 +75,7 @@ impl Mapper {
         let slot = &self.memo[((c[0] << 16) | (c[1] << 8) | c[2]) as usize];
         match slot.load(Ordering::Relaxed) {
             UNSET => {
-                let i = nearest(&self.palette, c);
+                let i = nearest(&self.by_green, c);
                 slot.store(i, Ordering::Relaxed);
                 i
             }
@@ -115,14 +127,38 @@ impl Mapper {
 }
 
 /// The palette entry nearest to `c` (squared distance, weighted 3:4:2 for
-/// R, G, B as the eye weighs them).
-fn nearest(palette: &[[u8; 3]], c: [i32; 3]) -> u8 {
-    let mut best = (i32::MAX, 0u8);
-    for (i, p) in palette.iter().enumerate() {
-        let d = [0, 1, 2].map(|k| c[k] - p[k] as i32);
-        let dist = 3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2];
-        if dist < best.0 {
-            best = (dist, i as u8);
+/// R, G, B as the eye weighs them; of equal ones, the lowest index), from
+/// the palette sorted by green (`by_green`: colour, index): the search
+/// starts at `c`'s green and walks outward both ways, and stops on a side
+/// once green alone puts every further entry farther than the best yet.
+/// Exact: the same entry a search of the whole palette finds.
+fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
+    let dist = |p: [i32; 3]| {
+        let d = [0, 1, 2].map(|k| c[k] - p[k]);
+        3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2]
+    };
+    let start = by_green.partition_point(|&(p, _)| p[1] < c[1]);
+    let mut best = (i32::MAX, u8::MAX);
+    let (mut up, mut down) = (start, start);
+    let (mut up_open, mut down_open) = (true, true);
+    while up_open || down_open {
+        if up_open {
+            match by_green.get(up) {
+                Some(&(p, i)) if 4 * (p[1] - c[1]).pow(2) <= best.0 => {
+                    best = best.min((dist(p), i));
+                    up += 1;
+                }
+                _ => up_open = false,
+            }
+        }
+        if down_open {
+            match down.checked_sub(1).map(|k| by_green[k]) {
+                Some((p, i)) if 4 * (p[1] - c[1]).pow(2) <= best.0 => {
+                    best = best.min((dist(p), i));
+                    down -= 1;
+                }
+                _ => down_open = false,
+            }
         }
     }
     best.1
@@ -440,5 +476,45 @@ impl FrameSink for GifSink {
             .map_err(|e| Error::write(&self.target, e.into_error()))?;
         // Dropped unfinished (an error or a stop), `out` removes its temporary.
         Ok(self.out.take().expect("finish once").commit()?.into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The whole palette searched in order: the first of the nearest.
+    fn brute(palette: &[[u8; 3]], c: [i32; 3]) -> u8 {
+        let mut best = (i32::MAX, 0u8);
+        for (i, p) in palette.iter().enumerate() {
+            let d = [0, 1, 2].map(|k| c[k] - p[k] as i32);
+            let dist = 3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2];
+            if dist < best.0 {
+                best = (dist, i as u8);
+            }
+        }
+        best.1
+    }
+
+    #[test]
+    fn the_sorted_search_finds_what_the_whole_search_finds() {
+        // A small LCG: palettes of 2 to 255 colours (some repeated, some
+        // sharing a green) and colours all over the cube.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        for size in [2usize, 3, 16, 100, 255] {
+            let mut palette: Vec<[u8; 3]> = (0..size)
+                .map(|_| [next() as u8, (next() % 8 * 32) as u8, next() as u8])
+                .collect();
+            palette[size - 1] = palette[0];
+            let m = Mapper::new(palette.clone());
+            for _ in 0..20_000 {
+                let c = [next() % 256, next() % 256, next() % 256].map(|v| v as i32);
+                assert_eq!(nearest(&m.by_green, c), brute(&palette, c), "{size} colours, {c:?}");
+            }
+        }
     }
 }
