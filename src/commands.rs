@@ -188,11 +188,17 @@ pub fn check_report(tl: &Timeline) -> Result<String> {
     ))
 }
 
-/// The line that ends a render.
+/// The line that ends a render: what was written and where the time went
+/// (loading the face, the GIF's palette, rendering frames, encoding).
 pub fn summary_line(tl: &Timeline, s: &Summary) -> String {
+    let palette = if s.palette_seconds > 0.0 {
+        format!("palette {:.2} s, ", s.palette_seconds)
+    } else {
+        String::new()
+    };
     format!(
         "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
-         (frames {:.0}/s, encoding {:.0}/s){}",
+         (load {:.2} s, {palette}frames {:.2} s = {:.0}/s, encoding {:.2} s = {:.0}/s){}",
         tl.output().display(),
         s.frames,
         s.width,
@@ -200,7 +206,10 @@ pub fn summary_line(tl: &Timeline, s: &Summary) -> String {
         tl.duration(),
         s.bytes as f64 / 1024.0,
         s.total_seconds,
+        s.load_seconds,
+        s.render_seconds,
         s.frames as f64 / s.render_seconds.max(1e-9),
+        s.encode_seconds,
         s.frames as f64 / s.encode_seconds.max(1e-9),
         s.note.as_ref().map(|n| format!("; {n}")).unwrap_or_default(),
     )

@@ -43,6 +43,11 @@ pub struct Summary {
     pub width: u32,
     pub height: u32,
     pub bytes: u64,
+    /// Seconds spent loading the face (picture, points, mesh).
+    pub load_seconds: f64,
+    /// Seconds spent on the GIF's clip palette (its sample frames and the
+    /// palette), while the first frames render beside it (0 for others).
+    pub palette_seconds: f64,
     /// Seconds spent rendering frames (warp + mouth) and encoding, summed
     /// over threads' wall time per window.
     pub render_seconds: f64,
@@ -160,6 +165,7 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
 pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Result<Summary> {
     let start = Instant::now();
     let subject = load_subject(tl)?;
+    let load_s = start.elapsed().as_secs_f64();
     if tl.format != Format::PngSequence {
         // Early, before any work (checked again before the output moves
         // into place; a folder's frames are checked by its sink).
@@ -177,27 +183,54 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         quality: tl.quality,
     };
     let draw = |v: &FapVector| -> (RgbaImage, Limited) { subject.render(&profiles.rig, v) };
+    let chunks: Vec<&[FapVector]> = faps.chunks(window(w, h)).collect();
+    let (mut render_s, mut encode_s, mut palette_s) = (0.0, 0.0, 0.0);
+    // The first window's frames, when they were rendered beside the palette.
+    let mut first: Option<Vec<(RgbaImage, Limited)>> = None;
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
-            // The GIF encoder chooses which frames its palette is built from.
-            let samples: Vec<RgbaImage> = gif::palette_frames(faps.len())
-                .par_iter()
-                .map(|&i| draw(&faps[i]).0)
-                .collect();
-            Box::new(GifSink::for_clip(&tl.output, &clip, &samples, subject.image())?)
+            // The GIF encoder chooses which frames its palette is built
+            // from; the palette (k-means, on one thread) is built while the
+            // other threads render the first window.
+            let t = Instant::now();
+            let (sink, frames) = rayon::join(
+                || {
+                    let samples: Vec<RgbaImage> = gif::palette_frames(faps.len())
+                        .par_iter()
+                        .map(|&i| draw(&faps[i]).0)
+                        .collect();
+                    let sink = GifSink::for_clip(&tl.output, &clip, &samples, subject.image());
+                    (sink, t.elapsed().as_secs_f64())
+                },
+                || {
+                    let t = Instant::now();
+                    let frames: Vec<(RgbaImage, Limited)> = chunks[0].par_iter().map(draw).collect();
+                    (frames, t.elapsed().as_secs_f64())
+                },
+            );
+            palette_s = sink.1;
+            render_s += frames.1;
+            first = Some(frames.0);
+            Box::new(sink.0?)
         }
         Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
         Format::Webp => Box::new(crate::encode::webp::sink(&tl.output, &clip)?),
         Format::Webm => Box::new(crate::encode::webm::sink(&tl.output, &clip)?),
         Format::PngSequence => Box::new(PngSequenceSink::create(&tl.output)?),
     };
-    let (mut render_s, mut encode_s, mut held) = (0.0, 0.0, 1.0f32);
+    let mut held = 1.0f32;
     let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
-    for chunk in faps.chunks(window(w, h)) {
+    for chunk in chunks {
         crate::cancel::check()?;
-        let t = Instant::now();
-        let frames: Vec<(RgbaImage, Limited)> = chunk.par_iter().map(draw).collect();
-        render_s += t.elapsed().as_secs_f64();
+        let frames: Vec<(RgbaImage, Limited)> = match first.take() {
+            Some(f) => f,
+            None => {
+                let t = Instant::now();
+                let f = chunk.par_iter().map(draw).collect();
+                render_s += t.elapsed().as_secs_f64();
+                f
+            }
+        };
         for (k, f) in frames.iter().enumerate() {
             if f.1.scale < 1.0 {
                 frames_held += 1;
@@ -226,6 +259,8 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         bytes: finished.bytes,
         note: finished.note,
         warnings,
+        load_seconds: load_s,
+        palette_seconds: palette_s,
         render_seconds: render_s,
         encode_seconds: encode_s,
         total_seconds: start.elapsed().as_secs_f64(),

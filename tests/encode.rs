@@ -357,3 +357,39 @@ fn a_loop_whose_end_does_not_flow_into_its_start_is_warned_of() {
         );
     }
 }
+
+/// The summary says where the time went: loading, the GIF's palette (only
+/// for a GIF), frames and encoding, each part of the whole and the parts
+/// together no more than it (the palette overlaps the first frames).
+#[test]
+fn the_summary_accounts_for_every_stage() {
+    let dir = tempfile::tempdir().unwrap();
+    for (ext, palette) in [("gif", true), ("png", false)] {
+        let out = dir.path().join(format!("clip.{ext}"));
+        let tl = clip(&out);
+        let s = render(&tl, &common::profiles(), &Silent).unwrap();
+        assert_eq!(s.palette_seconds > 0.0, palette, "{ext}: palette {}", s.palette_seconds);
+        for (stage, t) in [
+            ("load", s.load_seconds),
+            ("frames", s.render_seconds),
+            ("encoding", s.encode_seconds),
+        ] {
+            assert!(
+                t > 0.0 && t <= s.total_seconds,
+                "{ext}: {stage} {t} of {}",
+                s.total_seconds
+            );
+        }
+        let parts = s.load_seconds + s.palette_seconds.max(s.render_seconds) + s.encode_seconds;
+        assert!(
+            parts <= s.total_seconds * 1.01,
+            "{ext}: {parts} s of parts in {} s",
+            s.total_seconds
+        );
+        let line = mien::commands::summary_line(&tl, &s);
+        for word in ["load ", "frames ", "encoding "] {
+            assert!(line.contains(word), "{line}");
+        }
+        assert_eq!(line.contains("palette "), palette, "{line}");
+    }
+}

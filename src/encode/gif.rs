@@ -192,12 +192,10 @@ pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
 /// byte budget pulls (fewer colours, smaller LZW and deflate streams).
 pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
     let wanted = size.clamp(2, 255);
-    let mut counts: std::collections::HashMap<[u8; 3], u32> = std::collections::HashMap::new();
     let mut colours: Vec<Srgb<u8>> = Vec::new();
     for img in samples {
         for p in img.pixels().filter(|p| p.0[3] >= ALPHA_CUT) {
             colours.push(Srgb::new(p.0[0], p.0[1], p.0[2]));
-            *counts.entry([p.0[0], p.0[1], p.0[2]]).or_default() += 1;
         }
     }
     if colours.is_empty() {
@@ -215,7 +213,15 @@ pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
         .into_iter()
         .map(|c| [c.red, c.green, c.blue])
         .collect();
-    // Top up, in a fixed order (sorted colours) so the result is repeatable.
+    if palette.len() >= wanted as usize {
+        return palette;
+    }
+    // Top up (k-means found fewer colours than wanted: a flat drawing), in a
+    // fixed order (sorted colours) so the result is repeatable.
+    let mut counts: std::collections::HashMap<[u8; 3], u32> = std::collections::HashMap::new();
+    for c in &colours {
+        *counts.entry([c.red, c.green, c.blue]).or_default() += 1;
+    }
     let mut uniq: Vec<([u8; 3], u32)> = counts.into_iter().collect();
     uniq.sort_unstable();
     let dist = |a: [u8; 3], b: [u8; 3]| {
