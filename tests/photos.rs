@@ -26,12 +26,7 @@ fn viseme(name: &str) -> FapVector {
         .faps
 }
 
-fn expression(name: &str) -> FapVector {
-    common::profiles()
-        .expression(name, mien::error::Place::new("t", ""))
-        .unwrap()
-        .faps
-}
+use common::expression;
 
 fn render(s: &Subject, faps: &FapVector) -> (Pose, RgbaImage) {
     let pose = s.pose(&common::profiles().rig, faps);

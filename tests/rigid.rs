@@ -33,12 +33,7 @@ fn grace(glasses: bool) -> Subject {
     .unwrap()
 }
 
-fn expression(name: &str) -> FapVector {
-    common::profiles()
-        .expression(name, mien::error::Place::new("t", ""))
-        .unwrap()
-        .faps
-}
+use common::expression;
 
 fn render(s: &Subject, faps: &FapVector) -> RgbaImage {
     s.render(&common::profiles().rig, faps).0

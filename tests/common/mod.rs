@@ -140,6 +140,14 @@ pub fn mien(args: &[&str]) -> Output {
     Command::new(bin()).args(args).output().expect("run mien")
 }
 
+/// The built-in expression profile `name`'s FAP vector.
+pub fn expression(name: &str) -> mien::motion::fap::FapVector {
+    profiles()
+        .expression(name, mien::error::Place::new("t", ""))
+        .unwrap()
+        .faps
+}
+
 /// The repository.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
