@@ -82,7 +82,7 @@ impl ApngSink {
 
 impl FrameSink for ApngSink {
     /// Each frame stores only what changed since the one before
-    /// ([`lossless_part`]); the parts of a window are made in parallel.
+    /// (`lossless_part`); the parts of a window are made in parallel.
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
         use rayon::prelude::*;
         let w = self.writer.as_mut().expect("push after finish");

@@ -144,7 +144,7 @@ impl Rigid {
 /// mirrored across the run's two ends (the nearer end weighs more), so the
 /// skin on either side of a thin frame is continued into it. Where a
 /// mirrored pixel is off the picture or rigid itself, a smooth push-pull
-/// fill ([`push_pull`]) stands in for it. Every other pixel is left exactly
+/// fill (`push_pull`) stands in for it. Every other pixel is left exactly
 /// as it was.
 pub fn fill(picture: &RgbaImage, rigid: &Rigid) -> RgbaImage {
     let (w, h) = (picture.width() as usize, picture.height() as usize);
