@@ -390,6 +390,8 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
 pub struct PackJob {
     pub face: PathBuf,
     pub landmarks: PathBuf,
+    /// A file of regions that must not bend (docs/points.md).
+    pub rigid: Option<PathBuf>,
     pub preset: String,
     /// Expression names; empty with no timelines means all.
     pub expressions: Vec<String>,
@@ -448,10 +450,21 @@ pub fn pack(
             .read_to_end(&mut face_bytes)
             .map_err(|e| Error::io(&face, "cannot read", e))?;
     }
-    let landmark_bytes = if crate::face::finder::is_auto(&landmarks) {
+    let mut landmark_bytes = if crate::face::finder::is_auto(&landmarks) {
         b"auto".to_vec()
     } else {
         crate::input::read_text(&landmarks, "the landmark file", limits)?.into_bytes()
+    };
+    // The rigid regions are part of the points: a sticker is made again
+    // when they change.
+    let rigid = match &job.rigid {
+        Some(r) => {
+            let r = std::path::absolute(r).map_err(|e| Error::io(r, "cannot find", e))?;
+            landmark_bytes.extend(b"\nrigid:\n");
+            landmark_bytes.extend(crate::input::read_text(&r, "the rigid regions file", limits)?.into_bytes());
+            Some(r)
+        }
+        None => None,
     };
     let preset_text = format!("{preset:?}");
     let mut items = Vec::new();
@@ -464,7 +477,7 @@ pub fn pack(
         profiles.expression(&name, Place::new("--expressions", name.clone()))?;
         items.push(PackItem {
             timeline: PathBuf::from(format!("{name} (a mien pack sticker).toml")),
-            text: sticker::expression_timeline(&face, &landmarks, &name),
+            text: sticker::expression_timeline(&face, &landmarks, rigid.as_deref(), &name),
             emoji: sticker::emoji_for(&name).into(),
             name,
         });
@@ -574,6 +587,7 @@ pub fn pack(
         (Some(side), Some(max)) => Some(pack_tray(
             &face,
             &landmarks,
+            rigid.as_deref(),
             side,
             max,
             &job.out,
@@ -604,6 +618,7 @@ pub fn pack(
 fn pack_tray(
     face: &Path,
     landmarks: &Path,
+    rigid: Option<&Path>,
     side: u32,
     max: u64,
     out: &Path,
@@ -614,14 +629,9 @@ fn pack_tray(
     up_to_date: &dyn Fn(&crate::sticker::PackEntry) -> Option<crate::sticker::PackEntry>,
     report: &mut dyn FnMut(String),
 ) -> Result<crate::sticker::PackEntry> {
-    let lm = if crate::face::finder::is_auto(landmarks) {
-        crate::face::finder::AUTO.to_string()
-    } else {
-        landmarks.to_string_lossy().into_owned()
-    };
     let text = format!(
-        "face = {:?}\nlandmarks = {lm:?}\nfps = 25\nduration = 0.04\nsize = {side}\n[[keys]]\nat = 0.0\nexpression = \"smile\"\n",
-        face.to_string_lossy()
+        "{}fps = 25\nduration = 0.04\nsize = {side}\n[[keys]]\nat = 0.0\nexpression = \"smile\"\n",
+        crate::sticker::face_lines(face, landmarks, rigid)
     );
     let entry = crate::sticker::PackEntry {
         file: "tray.png".into(),

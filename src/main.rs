@@ -175,6 +175,7 @@ fn run(cli: Cli) -> Result<()> {
             let job = commands::PackJob {
                 face: a.face,
                 landmarks: a.landmarks,
+                rigid: a.rigid,
                 preset: a.preset,
                 expressions,
                 timelines: a.timelines,

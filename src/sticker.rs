@@ -742,15 +742,25 @@ pub fn emoji_for(expression: &str) -> &'static str {
     }
 }
 
-/// The timeline of one expression's sticker: neutral, into the expression,
-/// held, back to neutral, so the loop's end meets its start.
-pub fn expression_timeline(face: &Path, landmarks: &Path, expression: &str) -> String {
+/// A generated timeline's first lines: its face, its points and (if any)
+/// its rigid regions.
+pub fn face_lines(face: &Path, landmarks: &Path, rigid: Option<&Path>) -> String {
     let lm = if crate::face::finder::is_auto(landmarks) {
         crate::face::finder::AUTO.to_string()
     } else {
         landmarks.to_string_lossy().into_owned()
     };
-    let head = format!("face = {:?}\nlandmarks = {lm:?}\n", face.to_string_lossy());
+    let mut head = format!("face = {:?}\nlandmarks = {lm:?}\n", face.to_string_lossy());
+    if let Some(r) = rigid {
+        head += &format!("rigid = {:?}\n", r.to_string_lossy());
+    }
+    head
+}
+
+/// The timeline of one expression's sticker: neutral, into the expression,
+/// held, back to neutral, so the loop's end meets its start.
+pub fn expression_timeline(face: &Path, landmarks: &Path, rigid: Option<&Path>, expression: &str) -> String {
+    let head = face_lines(face, landmarks, rigid);
     loop_timeline(&head, &format!("expression = {expression:?}"))
 }
 

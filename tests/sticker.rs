@@ -641,3 +641,55 @@ fn apng_and_gif_presets_fit_a_cartoon_and_a_photo() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// `mien pack --rigid`: the expression stickers keep the glasses straight
+/// (the bytes differ from a pack without them), a rerun with the same
+/// regions is up to date, and editing the regions file makes the sticker
+/// again.
+#[test]
+fn a_pack_takes_rigid_regions_and_remakes_a_sticker_when_they_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::root();
+    let out = dir.path().join("pack");
+    let glasses = dir.path().join("glasses.json");
+    std::fs::copy(root.join("tests/photos/grace_hopper-glasses.json"), &glasses).unwrap();
+    let face = root.join("tests/photos/grace_hopper.jpg");
+    let pts = root.join("tests/photos/grace_hopper.pts");
+    let run = |rigid: bool| {
+        let mut args = vec![
+            "pack",
+            "--face",
+            face.to_str().unwrap(),
+            "--landmarks",
+            pts.to_str().unwrap(),
+            "--preset",
+            "slack-emoji",
+            "--expressions",
+            "surprise",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        if rigid {
+            args.extend(["--rigid", glasses.to_str().unwrap()]);
+        }
+        let o = common::mien(&args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let said = String::from_utf8_lossy(&o.stdout).into_owned() + &common::stderr(&o);
+        (said, std::fs::read(out.join("surprise.gif")).unwrap())
+    };
+    let (_, plain) = run(false);
+    let (said, straight) = run(true);
+    assert!(said.contains("made surprise.gif"), "{said}");
+    assert_ne!(plain, straight, "the regions change the sticker");
+    let (said, again) = run(true);
+    assert!(said.contains("up to date: surprise.gif"), "{said}");
+    assert_eq!(again, straight);
+    // Dropping the lens holes makes the glasses' region whole: a new sticker.
+    let text = std::fs::read_to_string(&glasses).unwrap();
+    let cut = text.find(",\n      \"holes\"").unwrap();
+    let end = text.rfind("\n    }").unwrap();
+    std::fs::write(&glasses, format!("{}{}", &text[..cut], &text[end..])).unwrap();
+    let (said, whole) = run(true);
+    assert!(said.contains("made surprise.gif"), "{said}");
+    assert_ne!(whole, straight);
+}

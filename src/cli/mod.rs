@@ -129,7 +129,8 @@ pub enum Command {
       mien pack --face me.jpg --preset whatsapp -o out/pack/                      # all 14 expressions\n  \
       mien pack --face me.jpg --preset whatsapp --expressions smile,laugh,kiss -o out/pack/\n  \
       mien pack --face me.jpg --preset whatsapp --timelines my-stickers/ -o out/pack/\n  \
-      mien pack --face me.jpg --preset telegram -o out/tg/                        # .webm stickers\n\n\
+      mien pack --face me.jpg --preset telegram -o out/tg/                        # .webm stickers\n  \
+      mien pack --face me.jpg --landmarks me.pts --rigid glasses.json --preset signal -o out/signal/\n\n\
       Each expression becomes a 2 s loop: neutral, into the expression, held, back. The folder gets \
       one file a sticker (.webp, .webm, .png or .gif, as the preset says), tray.png where the platform \
       wants one (WhatsApp's 96×96 tray icon) and manifest.json (file, emoji, bytes). Run it again and \
@@ -300,6 +301,9 @@ pub struct PackArgs {
     /// Its points: .pts, .json, or auto (found in the picture).
     #[arg(long, default_value = "auto")]
     pub landmarks: PathBuf,
+    /// Regions that must not bend, such as glasses (docs/points.md, "Rigid regions").
+    #[arg(long, value_name = "FILE")]
+    pub rigid: Option<PathBuf>,
     /// The messenger (profiles/presets.toml), e.g. whatsapp.
     #[arg(long)]
     pub preset: String,
