@@ -39,9 +39,7 @@ impl FaceFiles {
             landmarks.set_mirrored(true);
         }
         if let Some(file) = &self.rigid {
-            let mut regions = landmarks.rigid().to_vec();
-            regions.extend(crate::face::load_rigid(file, image.dimensions(), limits)?);
-            landmarks.set_rigid(regions);
+            crate::face::add_rigid_file(&mut landmarks, file, image.dimensions(), limits)?;
         }
         let points = crate::face::finder::points_name(&self.face, &self.landmarks);
         let subject = Subject::new(image, landmarks, &self.face, &points)?;

@@ -128,9 +128,7 @@ pub fn load_subject(tl: &Timeline) -> Result<Subject> {
         landmarks.set_mirrored(true);
     }
     if let Some(file) = &tl.rigid {
-        let mut regions = landmarks.rigid().to_vec();
-        regions.extend(crate::face::load_rigid(file, image.dimensions(), &tl.limits)?);
-        landmarks.set_rigid(regions);
+        crate::face::add_rigid_file(&mut landmarks, file, image.dimensions(), &tl.limits)?;
     }
     let Some(size) = tl.size else {
         // The clip is the picture's size: within the output limit too.

@@ -126,17 +126,21 @@ impl Mapper {
     }
 }
 
-/// The palette entry nearest to `c` (squared distance, weighted 3:4:2 for
+/// Squared distance between two colours, weighted 3:4:2 for R, G, B as the
+/// eye weighs them.
+fn distance(a: [i32; 3], b: [i32; 3]) -> i32 {
+    let d = [0, 1, 2].map(|k| a[k] - b[k]);
+    3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2]
+}
+
+/// The palette entry nearest to `c` (squared [`distance`], weighted 3:4:2 for
 /// R, G, B as the eye weighs them; of equal ones, the lowest index), from
 /// the palette sorted by green (`by_green`: colour, index): the search
 /// starts at `c`'s green and walks outward both ways, and stops on a side
 /// once green alone puts every further entry farther than the best yet.
 /// Exact: the same entry a search of the whole palette finds.
 fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
-    let dist = |p: [i32; 3]| {
-        let d = [0, 1, 2].map(|k| c[k] - p[k]);
-        3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2]
-    };
+    let dist = |p: [i32; 3]| distance(c, p);
     let start = by_green.partition_point(|&(p, _)| p[1] < c[1]);
     let mut best = (i32::MAX, u8::MAX);
     let (mut up, mut down) = (start, start);
@@ -224,10 +228,7 @@ pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
     }
     let mut uniq: Vec<([u8; 3], u32)> = counts.into_iter().collect();
     uniq.sort_unstable();
-    let dist = |a: [u8; 3], b: [u8; 3]| {
-        let d = [0, 1, 2].map(|k| a[k] as i64 - b[k] as i64);
-        3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2]
-    };
+    let dist = |a: [u8; 3], b: [u8; 3]| distance(a.map(i32::from), b.map(i32::from)) as i64;
     let mut miss: Vec<i64> = uniq
         .iter()
         .map(|(c, _)| palette.iter().map(|p| dist(*c, *p)).min().unwrap_or(i64::MAX))
@@ -493,8 +494,7 @@ mod tests {
     fn brute(palette: &[[u8; 3]], c: [i32; 3]) -> u8 {
         let mut best = (i32::MAX, 0u8);
         for (i, p) in palette.iter().enumerate() {
-            let d = [0, 1, 2].map(|k| c[k] - p[k] as i32);
-            let dist = 3 * d[0] * d[0] + 4 * d[1] * d[1] + 2 * d[2] * d[2];
+            let dist = distance(c, p.map(i32::from));
             if dist < best.0 {
                 best = (dist, i as u8);
             }

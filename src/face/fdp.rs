@@ -147,6 +147,19 @@ pub fn load_rigid(path: &Path, size: (u32, u32), limits: &crate::limits::Limits)
     Ok(regions)
 }
 
+/// Adds the regions of the rigid regions file `path` to `landmarks` (after
+/// those its own file gave), for a picture of `size`.
+pub fn add_rigid_file(
+    landmarks: &mut Landmarks,
+    path: &Path,
+    size: (u32, u32),
+    limits: &crate::limits::Limits,
+) -> Result<()> {
+    let more = load_rigid(path, size, limits)?;
+    landmarks.rigid.extend(more);
+    Ok(())
+}
+
 /// Parses mien's FDP JSON. Point 1 (forehead) may be left out: it is estimated.
 pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32, u32)>)> {
     let text = crate::input::strip_bom(text);

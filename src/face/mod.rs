@@ -15,7 +15,7 @@ mod fdp;
 pub mod finder;
 mod ibug;
 
-pub use fdp::{FdpFile, FdpPoint, FdpRigid, ImageSize, load_rigid, parse_fdp_json, rigid_regions};
+pub use fdp::{FdpFile, FdpPoint, FdpRigid, ImageSize, add_rigid_file, load_rigid, parse_fdp_json, rigid_regions};
 pub use ibug::{BROW_THICKNESS, from_ibug, parse_pts, to_pts};
 
 // Curves through feature points: the mesh densifies lines with them
@@ -59,6 +59,13 @@ pub struct RigidRegion {
 }
 
 impl RigidRegion {
+    /// The outline's bounding box: its least and greatest corner.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        let lo = self.outline.iter().fold(Vec2::splat(f32::MAX), |m, &p| m.min(p));
+        let hi = self.outline.iter().fold(Vec2::splat(f32::MIN), |m, &p| m.max(p));
+        (lo, hi)
+    }
+
     /// The same region moved by `f`.
     pub fn map(&self, f: &impl Fn(Vec2) -> Vec2) -> RigidRegion {
         RigidRegion {
@@ -319,8 +326,7 @@ type Problem = (String, String, &'static str);
 /// Every rigid region at least partly on the picture.
 pub(crate) fn rigid_inside(regions: &[RigidRegion], width: u32, height: u32) -> std::result::Result<(), Problem> {
     for (i, r) in regions.iter().enumerate() {
-        let lo = r.outline.iter().fold(Vec2::splat(f32::MAX), |m, &p| m.min(p));
-        let hi = r.outline.iter().fold(Vec2::splat(f32::MIN), |m, &p| m.max(p));
+        let (lo, hi) = r.bounds();
         if hi.x <= 0.0 || hi.y <= 0.0 || lo.x >= width as f32 || lo.y >= height as f32 {
             return Err((
                 format!("key `rigid[{i}].outline`"),

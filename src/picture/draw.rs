@@ -36,6 +36,11 @@ pub fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     p.distance(a + ab * t)
 }
 
+/// A colour's luma (Rec. 601 weights), 0–255.
+pub fn luma(c: [u8; 4]) -> f32 {
+    0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32
+}
+
 /// Even-odd point-in-polygon.
 pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
     let mut c = false;

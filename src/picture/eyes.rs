@@ -15,7 +15,7 @@
 use glam::Vec2;
 use image::RgbaImage;
 
-use super::draw::{bbox, blend, signed_distance, smooth_open};
+use super::draw::{bbox, blend, luma, signed_distance, smooth_open};
 use super::mesh::Mesh;
 use super::warp::{Source, sample};
 
@@ -60,13 +60,10 @@ fn rotate(rot: Vec2, v: Vec2) -> Vec2 {
 /// line of its skin at [`NO_LASHES_SHADE`] of its light instead, so a shut
 /// eye still reads as a shut eye rather than as no eye.
 pub fn lash_colours(source: &Source, mesh: &Mesh, covers: &[([u8; 4], [u8; 4]); 2]) -> [[u8; 4]; 2] {
-    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
-    let mut k = 0;
-    mesh.eyes().clone().map(|(upper, _)| {
-        let lid: Vec<Vec2> = upper.iter().map(|&i| mesh.vertices()[i as usize]).collect();
+    std::array::from_fn(|k| {
+        let lid: Vec<Vec2> = mesh.eyes()[k].0.iter().map(|&i| mesh.vertices()[i as usize]).collect();
         let lash = lash_colour(source, &lid);
         let skin = covers[k].0;
-        k += 1;
         if luma(lash) > LASHES_DARKER * luma(skin) {
             let mut c = skin.map(|v| (v as f32 * NO_LASHES_SHADE).round() as u8);
             c[3] = 255;

@@ -17,7 +17,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
-use crate::picture::draw::{bbox, blend, signed_distance};
+use crate::picture::draw::{bbox, blend, luma, signed_distance};
 use crate::picture::mesh::Mesh;
 use crate::picture::warp::{self, Source};
 
@@ -43,6 +43,9 @@ pub struct Palette {
     /// darker than the lips), so it is as fine-grained as the face around
     /// it (0 on a flat drawing).
     pub grain: f32,
+    /// The luma of the lips' deepened colour (the tongue's, before its
+    /// 80 %): where the grain is at full size.
+    pub lip_luma: f32,
 }
 
 /// The most grain the painted interior gets ([`Palette::grain`]).
@@ -56,10 +59,7 @@ pub fn grain(face: &Face, image: &RgbaImage) -> f32 {
     let l = &face.landmarks;
     let lip: Vec<Vec2> = [59u8, 60, 61, 62, 63, 64, 65, 66].iter().map(|&id| l.get(id)).collect();
     let (w, h) = image.dimensions();
-    let luma = |x: u32, y: u32| {
-        let c = image.get_pixel(x, y).0;
-        0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32
-    };
+    let luma = |x: u32, y: u32| luma(image.get_pixel(x, y).0);
     let (x0, y0, x1, y1) = bbox(image, &lip, 0.0);
     let (mut sum, mut n) = (0.0f32, 0u32);
     for y in y0.max(1)..y1.min(h - 1) {
@@ -189,12 +189,15 @@ impl Palette {
             c
         };
         let scaled = |c: [f32; 3], k: f32| [(c[0] * k) as u8, (c[1] * k) as u8, (c[2] * k).min(255.0) as u8, 255];
+        // The lips' colour, deepened, at 80 %.
+        let tongue = scaled(deep, 0.8);
         Palette {
             cavity: scaled(deep, 0.25),
-            tongue: scaled(deep, 0.8),
+            tongue,
             teeth: scaled(white, 0.94),
             shows_teeth,
             grain: grain(face, image),
+            lip_luma: (crate::picture::draw::luma(tongue) / 0.8).max(1.0),
         }
     }
 }
@@ -392,9 +395,6 @@ pub fn paint(
         jaw: p(9) - face.landmarks.get(9),
         reach: teeth_band,
     });
-    let luma = |c: [u8; 4]| 0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32;
-    // The tongue is the lips' deepened colour at 80 %.
-    let lip_luma = (luma(palette.tongue) / 0.8).max(1.0);
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
     for y in y0..y1 {
@@ -430,7 +430,7 @@ pub fn paint(
                 // Grain fixed to the face (cells of its own frame): uniform
                 // noise up to the face's RMS at the lips' brightness, less
                 // in the dark (as a photo's noise is).
-                let lit = (luma(colour) / lip_luma).clamp(0.2, 1.5);
+                let lit = (luma(colour) / palette.lip_luma).clamp(0.2, 1.5);
                 let n = cell_noise(q.x.floor() as i32, q.y.floor() as i32) * palette.grain * lit;
                 for c in &mut colour[..3] {
                     *c = (*c as f32 + n).round().clamp(0.0, 255.0) as u8;

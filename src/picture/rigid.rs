@@ -9,8 +9,9 @@
 //!    an outline and in none of its holes, grown by one pixel so the
 //!    antialiased edge the picture drew around the region is kept too.
 //! 2. [`fill`] makes the picture the warp samples: the region's pixels are
-//!    filled in from the pixels around them (a push-pull pyramid), so skin
-//!    that moves near the region never drags a copy of it along.
+//!    filled in from the skin around them (mirrored across the region,
+//!    keeping its grain), so skin that moves near the region never drags a
+//!    copy of it along.
 //! 3. [`Rigid::paint`], every frame, copies the region's own pixels back
 //!    over the frame, last, so nothing drawn before (lids, the mouth,
 //!    creases) shows through it.
@@ -22,20 +23,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::RigidRegion as Region;
-
-/// Whether `p` lies inside the closed polygon `poly` (even-odd rule).
-fn inside(poly: &[Vec2], p: Vec2) -> bool {
-    let mut inside = false;
-    let mut j = poly.len().wrapping_sub(1);
-    for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[j]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
-            inside = !inside;
-        }
-        j = i;
-    }
-    inside
-}
+use crate::picture::draw::inside;
 
 /// The pixels of a picture that are rigid, as runs along rows.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,8 +45,7 @@ impl Rigid {
             if r.outline.len() < 3 {
                 continue;
             }
-            let lo = r.outline.iter().fold(Vec2::splat(f32::MAX), |m, &p| m.min(p));
-            let hi = r.outline.iter().fold(Vec2::splat(f32::MIN), |m, &p| m.max(p));
+            let (lo, hi) = r.bounds();
             let (x0, y0) = (lo.x.floor().max(0.0) as usize, lo.y.floor().max(0.0) as usize);
             let (x1, y1) = (
                 (hi.x.ceil().max(0.0) as usize).min(w),
@@ -67,7 +54,7 @@ impl Rigid {
             for y in y0..y1 {
                 for x in x0..x1 {
                     let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                    if inside(&r.outline, c) && !r.holes.iter().any(|hole| inside(hole, c)) {
+                    if inside(c, &r.outline) && !r.holes.iter().any(|hole| inside(c, hole)) {
                         mask[y * w + x] = true;
                         any = true;
                     }
