@@ -169,7 +169,7 @@ pub struct Fitted {
 }
 
 /// Lossy qualities below this are tried only at the lowest frame rate.
-pub const QUALITY_FLOOR: u8 = 40;
+pub const QUALITY_FLOOR: u8 = 30;
 
 /// The palette sizes an APNG or GIF fit steps through, best first (below
 /// 32 only at the lowest frame rate, as for WebP's quality floor).
@@ -189,7 +189,6 @@ fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], se
     };
     match (format, setting) {
         ("webm", _) => crate::encode::webm::encode_frames(target, &lossy, frames),
-        ("webp", _) => Ok(crate::encode::webp::encode_frames(target, &lossy, frames)?.0),
         ("apng", Setting::Colours(n)) => {
             crate::encode::apng::encode_fitted(target, clip, frames, crate::encode::apng::Level::Palette(n))
         }
@@ -302,10 +301,22 @@ struct Levels<'a> {
     worst: i32,
     setting: &'a (dyn Fn(i32) -> Setting + Sync),
     level: &'a dyn Fn(Setting) -> Option<i32>,
-    encode: &'a (dyn Fn(i32) -> Result<Vec<u8>> + Sync),
-    /// What a file's size is multiplied by before it is held against the
-    /// budget (1 but for WebP's half-size search).
-    scale: f64,
+    encode: &'a (dyn Fn(i32) -> Result<Trial> + Sync),
+}
+
+/// What coding a level gave: its file, or only its size (an estimate).
+struct Trial {
+    size: usize,
+    bytes: Option<Vec<u8>>,
+}
+
+impl From<Vec<u8>> for Trial {
+    fn from(bytes: Vec<u8>) -> Trial {
+        Trial {
+            size: bytes.len(),
+            bytes: Some(bytes),
+        }
+    }
 }
 
 /// The level at which a file's size meets `goal` (a log size), predicted
@@ -335,8 +346,8 @@ fn predict(points: &[(f64, f64)], goal: f64) -> f64 {
 /// that meets the budget from the sizes known so far ([`predict`]; sizes
 /// from higher frame rates, scaled by frame count, help the first guess)
 /// and encodes it and its better neighbour side by side on two threads,
-/// until the best fitting level is pinned: a fitting level whose better
-/// neighbour is over, or level 0. 1–3 rounds, where a binary search over
+/// until the best fitting level is pinned (a fitting level whose better
+/// neighbour is over, or level 0) or `rounds` have run. 1–3 rounds, where a binary search over
 /// 64 levels takes 6 encodings one after another. `b`: what is known
 /// already (WebP's first rounds, [`webp_search`]).
 fn level_search(
@@ -345,11 +356,12 @@ fn level_search(
     fps: f64,
     tried: &mut Vec<(f64, Setting, usize)>,
     mut b: Bracket,
+    rounds: usize,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
     let worst = levels.worst;
     let goal = (budget as f64 * 0.97).ln();
     let x = |c: f64| (c + 1.0).ln();
-    for _ in 0..6 {
+    for _ in 0..rounds {
         if b.pinned() || b.over >= worst {
             break;
         }
@@ -441,22 +453,23 @@ impl Bracket {
         fps: f64,
         tried: &mut Vec<(f64, Setting, usize)>,
     ) -> Result<()> {
-        let encoded: Vec<Result<Vec<u8>>> = round.par_iter().map(|&l| (levels.encode)(l)).collect();
-        for (&l, bytes) in round.iter().zip(encoded) {
-            let bytes = bytes?;
-            let size = (bytes.len() as f64 * levels.scale) as usize;
-            tried.push((fps, (levels.setting)(l), size));
-            self.learn(l, size, bytes, budget);
+        let encoded: Vec<Result<Trial>> = round.par_iter().map(|&l| (levels.encode)(l)).collect();
+        for (&l, trial) in round.iter().zip(encoded) {
+            let trial = trial?;
+            tried.push((fps, (levels.setting)(l), trial.size));
+            self.learn(l, trial.size, trial.bytes, budget);
         }
         Ok(())
     }
 
-    fn learn(&mut self, l: i32, size: usize, bytes: Vec<u8>, budget: u64) {
+    /// Learns level `l`'s size, and its file if it is the best that fits
+    /// (an estimate's level becomes the best with no file).
+    fn learn(&mut self, l: i32, size: usize, bytes: Option<Vec<u8>>, budget: u64) {
         self.sizes.insert(l, size);
         if size as u64 <= budget {
             if l < self.fit {
                 self.fit = l;
-                self.best = Some((l, bytes));
+                self.best = bytes.map(|b| (l, b));
             }
         } else {
             self.over = self.over.max(l);
@@ -486,22 +499,28 @@ fn crf_search(
             Setting::Quality(q) => Some(crf_of(f32::from(q)) as i32),
             _ => None,
         },
-        encode: &|c| encode("webm", target, clip, frames, setting(c)),
-        scale: 1.0,
+        encode: &|c| Ok(encode("webm", target, clip, frames, setting(c))?.into()),
     };
-    level_search(&levels, budget, clip.fps.get(), tried, Bracket::new(levels.worst))
+    level_search(
+        &levels,
+        budget,
+        clip.fps.get(),
+        tried,
+        Bracket::new(levels.worst),
+        FULL_ROUNDS,
+    )
 }
 
 /// WebP's fit: the highest lossy quality within the budget, or lossless
 /// when quality 100 fits and lossless does too (lossless costs about six
 /// lossy encodings, and is hardly ever under 0.86 × quality 100's size).
 ///
-/// A clip of 128 pixels or more a side is first fitted at half size (a
-/// quarter of the pixels), its sizes scaled by [`HALF_SIZE_RATIO`]: a half
-/// size file's size is a near constant fraction of the full one's, so that
-/// level and a neighbour are the full size search's first round, which
-/// pins the answer unless the ratio was off; then [`level_search`] goes on
-/// from the levels known.
+/// A file's size is the sum of its frames' ([`crate::encode::webp::Fitting`]),
+/// so a clip of [`SAMPLED_FROM`] stored frames or more is first fitted by
+/// estimates from every [`SAMPLE_EVERY`]th frame (scaled by a ratio of
+/// whole files to estimates, 1 at first); that level and a neighbour are
+/// the whole file's first round, which pins the answer unless the ratio was
+/// off; then [`level_search`] goes on from the levels known.
 fn webp_search(
     target: &Path,
     clip: &ClipInfo,
@@ -511,6 +530,8 @@ fn webp_search(
     tried: &mut Vec<(f64, Setting, usize)>,
 ) -> Result<Option<(Vec<u8>, Setting)>> {
     let fps = clip.fps.get();
+    let fitting = crate::encode::webp::Fitting::new(target, clip, frames)?;
+    let quality = |l: i32| (100 - l) as f32;
     let setting = |l: i32| Setting::Quality((100 - l) as u8);
     let level = |s: Setting| match s {
         Setting::Quality(q) => Some(100 - q as i32),
@@ -521,52 +542,47 @@ fn webp_search(
         worst,
         setting: &setting,
         level: &level,
-        encode: &|l| encode("webp", target, clip, frames, setting(l)),
-        scale: 1.0,
+        encode: &|l| Ok(fitting.encode(Some(quality(l)))?.into()),
     };
     let mut b = Bracket::new(worst);
-    if clip.width >= 128 && clip.height >= 128 {
-        let (w, h) = (clip.width / 2, clip.height / 2);
-        let half: Vec<RgbaImage> = frames.par_iter().map(|f| image::imageops::thumbnail(f, w, h)).collect();
-        let small = ClipInfo {
-            width: w,
-            height: h,
-            ..clip.clone()
-        };
-        // The half-size clip fitted into the budget with its sizes scaled
-        // by `ratio`, starting from the half-size sizes known: log sizes
-        // by level.
+    if frames.windows(2).filter(|w| w[0] != w[1]).count() + 1 >= SAMPLED_FROM {
+        // The estimates fitted into the budget, scaled by `ratio`,
+        // starting from those known: log sizes by level.
         let mut curve: std::collections::BTreeMap<i32, f64> = Default::default();
-        let half_search = |ratio: f64, curve: &mut std::collections::BTreeMap<i32, f64>| -> Result<()> {
-            let half_levels = Levels {
+        let sample_search = |ratio: f64, curve: &mut std::collections::BTreeMap<i32, f64>| -> Result<()> {
+            let sampled = Levels {
                 worst,
                 setting: &setting,
                 level: &level,
-                encode: &|l| encode("webp", target, &small, &half, setting(l)),
-                scale: ratio,
+                encode: &|l| {
+                    Ok(Trial {
+                        size: (fitting.estimate(quality(l), SAMPLE_EVERY)? as f64 * ratio) as usize,
+                        bytes: None,
+                    })
+                },
             };
             let mut known = Bracket::new(worst);
             for (&l, &ln) in curve.iter() {
-                known.learn(l, (ln.exp() * ratio) as usize, Vec::new(), budget);
+                known.learn(l, (ln.exp() * ratio) as usize, None, budget);
             }
-            let mut half_tried = Vec::new();
-            level_search(&half_levels, budget, fps, &mut half_tried, known)?;
-            for (_, s, n) in half_tried {
+            let mut sample_tried = Vec::new();
+            level_search(&sampled, budget, fps, &mut sample_tried, known, SAMPLE_ROUNDS)?;
+            for (_, s, n) in sample_tried {
                 if let Some(l) = level(s) {
                     curve.insert(l, (n as f64 / ratio).ln());
                 }
             }
             Ok(())
         };
-        half_search(HALF_SIZE_RATIO, &mut curve)?;
-        let mut ratio = HALF_SIZE_RATIO;
-        // Rounds guided by the half-size curve × the ratio (measured on the
+        sample_search(1.0, &mut curve)?;
+        let mut ratio = 1.0;
+        // Rounds guided by the estimates × the ratio (measured on the
         // levels encoded last; when that is more than 3 % off, the
-        // half-size search runs again): the first level predicted to fit, and a
-        // neighbour: the next worse one if that level is predicted within
-        // 3 % of the budget (it may be over), else the better one (which
-        // may fit); once the best fitting level is the one predicted, the
-        // two better ones.
+        // estimates are searched again): the first level predicted to fit,
+        // and a neighbour: the next worse one if that level is predicted
+        // within 1.5 % of the budget (it may be over), else the better one
+        // (which may fit); once the best fitting level is the one
+        // predicted, the two better ones.
         for _ in 0..3 {
             if b.pinned() || b.over >= worst {
                 break;
@@ -577,7 +593,7 @@ fn webp_search(
                 .unwrap_or(worst);
             let pair = if c >= b.fit {
                 [b.fit - 1, b.fit - 2]
-            } else if estimate(c) > budget as f64 * 0.97 {
+            } else if estimate(c) > budget as f64 * 0.985 {
                 [c, c + 1]
             } else {
                 [c - 1, c]
@@ -597,22 +613,35 @@ fn webp_search(
             let was = ratio;
             ratio = measured.iter().sum::<f64>() / measured.len() as f64;
             if (ratio / was - 1.0).abs() > 0.03 && !b.pinned() {
-                // Far off: the half-size curve near the budget again.
-                half_search(ratio, &mut curve)?;
+                // Far off: the estimates near the budget again.
+                sample_search(ratio, &mut curve)?;
             }
         }
     } else {
         b.run(&levels, &[0], budget, fps, tried)?;
     }
     if b.fit == 0 {
-        let lossless = encode("webp", target, clip, frames, Setting::Lossless)?;
+        let lossless = fitting.encode(None)?;
         tried.push((fps, Setting::Lossless, lossless.len()));
         if lossless.len() as u64 <= budget {
             return Ok(Some((lossless, Setting::Lossless)));
         }
     }
-    level_search(&levels, budget, fps, tried, b)
+    level_search(&levels, budget, fps, tried, b, FULL_ROUNDS)
 }
+
+/// Rounds of a search that pins the answer.
+const FULL_ROUNDS: usize = 6;
+
+/// Rounds of estimates before a WebP's first whole file: enough to bracket
+/// the budget between four levels, not to pin it.
+const SAMPLE_ROUNDS: usize = 2;
+
+/// Clips that store this many frames or more are fitted by estimates first.
+const SAMPLED_FROM: usize = 12;
+
+/// The estimates code the first stored frame and every this many after.
+const SAMPLE_EVERY: usize = 4;
 
 /// The log size at `l` from a curve of log sizes by level: interpolated
 /// between the nearest known levels, or extrapolated from the two nearest
@@ -634,12 +663,6 @@ fn log_interpolate(curve: &std::collections::BTreeMap<i32, f64>, l: i32) -> f64 
         (None, None) => f64::INFINITY,
     }
 }
-
-/// About how many times bigger a WebP is than the same clip at half size,
-/// at the same quality: measured 1.84–1.91 on the sample cartoon, 2.15–2.24
-/// on it with its background and on a photo at qualities 100–96, 2.09 on
-/// the photo at 80. The search measures the clip's own as it goes.
-const HALF_SIZE_RATIO: f64 = 2.2;
 
 /// Renders `tl` (already at the preset's size) at each frame rate the
 /// preset allows and fits it into the budget.
@@ -851,8 +874,7 @@ mod tests {
             worst: 60,
             setting: &setting,
             level: &level,
-            encode: &|l| Ok(vec![0; size_at(l)]),
-            scale: 1.0,
+            encode: &|l| Ok(vec![0; size_at(l)].into()),
         };
         assert!(
             (0..60).all(|l| size_at(l + 1) < size_at(l)),
@@ -861,7 +883,7 @@ mod tests {
         let mut rounds = Vec::new();
         for budget in (150_000..1_100_000).step_by(7_919) {
             let mut tried = Vec::new();
-            let found = level_search(&levels, budget, 25.0, &mut tried, Bracket::new(60)).unwrap();
+            let found = level_search(&levels, budget, 25.0, &mut tried, Bracket::new(60), FULL_ROUNDS).unwrap();
             let truth = (0..=60).find(|&l| size_at(l) as u64 <= budget);
             assert_eq!(found.as_ref().and_then(|f| level(f.1)), truth, "budget {budget}");
             if let Some((bytes, _)) = found {

@@ -281,8 +281,21 @@ fn webp_stores_a_still_once_and_bytes_do_not_depend_on_threads() {
     assert_eq!(summary.frames, 30);
     let (decoded, loops, _) = common::decode_webp(&out);
     assert_eq!(loops, 0, "loops forever by default");
-    assert_eq!(decoded.len(), 1);
-    assert_eq!((decoded[0].0, decoded[0].1), (0, 1200));
+    // The picture is stored once; the second half of its time is a
+    // one-pixel frame that changes nothing (one whole frame alone would
+    // become a still picture).
+    assert_eq!(decoded.len(), 2);
+    assert_eq!((decoded[0].0, decoded[0].1, decoded[1].1), (0, 600, 1200));
+    assert_eq!(decoded[0].2, decoded[1].2);
+    let bytes = std::fs::read(&out).unwrap();
+    let frames: Vec<&[u8]> = common::riff_chunks(&bytes)
+        .into_iter()
+        .filter(|c| &c.0 == b"ANMF")
+        .map(|c| c.1)
+        .collect();
+    let side = |f: &[u8], at: usize| 1 + (f[at] as u32 | (f[at + 1] as u32) << 8 | (f[at + 2] as u32) << 16);
+    assert_eq!((side(frames[0], 6), side(frames[0], 9)), (64, 64));
+    assert_eq!((side(frames[1], 6), side(frames[1], 9)), (1, 1));
     let bytes = |threads: usize| {
         let out = dir.path().join(format!("t{threads}.webp"));
         let tl = clip(&out);

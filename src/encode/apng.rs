@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
+use super::part::{Clear, Part};
 use super::{ClipInfo, Finished, FrameSink};
 use crate::clip::{Fps, Repeat};
 use crate::encode::write as output;
@@ -18,7 +19,6 @@ pub struct ApngSink {
     target: PathBuf,
     out: Option<output::Output>,
     writer: Option<png::Writer<BufWriter<File>>>,
-    size: (u32, u32),
     delay: (u16, u16),
     /// The frame before the next one pushed (none before the first).
     last: Option<RgbaImage>,
@@ -73,7 +73,6 @@ impl ApngSink {
             target: target.into(),
             out: Some(out),
             writer: Some(writer),
-            size: (clip.width, clip.height),
             delay: frame_delay(clip.fps),
             last: None,
         })
@@ -86,17 +85,16 @@ impl FrameSink for ApngSink {
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
         use rayon::prelude::*;
         let w = self.writer.as_mut().expect("push after finish");
-        let size = self.size;
         let last = self.last.take();
         let parts: Vec<Part> = (0..frames.len())
             .into_par_iter()
             .map(|i| {
                 let prev = if i == 0 { last.as_ref() } else { Some(&frames[i - 1]) };
-                lossless_part(prev, &frames[i], 1, size)
+                lossless_part(prev, &frames[i])
             })
             .collect();
         for p in &parts {
-            write_part(w, p, self.delay).map_err(|e| png_err(&self.target, e))?;
+            write_part(w, p, 1, self.delay).map_err(|e| png_err(&self.target, e))?;
         }
         self.last = frames.into_iter().last().or(last);
         Ok(())
@@ -120,84 +118,36 @@ pub enum Level {
     Palette(u16),
 }
 
-/// One stored frame: where it goes, what it holds, how long it shows.
-struct Part {
-    rect: (u32, u32, u32, u32),
-    data: Vec<u8>,
-    /// Draw over what is there (unchanged pixels stored transparent), or
-    /// replace the rectangle.
-    over: bool,
-    /// How many clip frames it shows for (identical successors merged).
+/// One stored frame and how many clip frames it shows for (identical
+/// successors merged).
+struct Stored {
+    part: Part,
     span: u16,
 }
 
-/// The bounding box of the pixels that differ between `a` and `b`.
-fn changed_rect(a: &RgbaImage, b: &RgbaImage) -> Option<(u32, u32, u32, u32)> {
-    let w = a.width() as usize;
-    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for (y, (ra, rb)) in a
-        .as_raw()
-        .chunks_exact(w * 4)
-        .zip(b.as_raw().chunks_exact(w * 4))
-        .enumerate()
-    {
-        if ra == rb {
-            continue;
-        }
-        let px = |r: &[u8], x: usize| [r[4 * x], r[4 * x + 1], r[4 * x + 2], r[4 * x + 3]];
-        let first = (0..w).find(|&x| px(ra, x) != px(rb, x)).expect("the rows differ");
-        let last = (0..w).rev().find(|&x| px(ra, x) != px(rb, x)).expect("the rows differ");
-        x0 = x0.min(first);
-        x1 = x1.max(last + 1);
-        y0 = y0.min(y);
-        y1 = y1.max(y + 1);
-    }
-    (x1 > x0).then(|| (x0 as u32, y0 as u32, (x1 - x0) as u32, (y1 - y0) as u32))
-}
-
 /// Lossless parts: each stores the rectangle that changed (RGBA).
-fn lossless_parts(frames: &[RgbaImage], kept: &[(usize, u16)], size: (u32, u32)) -> Vec<Part> {
+fn lossless_parts(frames: &[RgbaImage], kept: &[(usize, u16)]) -> Vec<Stored> {
     use rayon::prelude::*;
     kept.par_iter()
         .enumerate()
-        .map(|(n, &(i, span))| lossless_part((n > 0).then(|| &frames[kept[n - 1].0]), &frames[i], span, size))
+        .map(|(n, &(i, span))| Stored {
+            part: lossless_part((n > 0).then(|| &frames[kept[n - 1].0]), &frames[i]),
+            span,
+        })
         .collect()
 }
 
-/// The part that turns `prev` (none: the first frame) into `cur`: the
-/// rectangle that changed (a single pixel when nothing did), drawn over
-/// what is there with unchanged pixels transparent when every changed
-/// pixel is opaque, else replacing it.
-fn lossless_part(prev: Option<&RgbaImage>, cur: &RgbaImage, span: u16, (w, h): (u32, u32)) -> Part {
-    let rect = match prev {
-        None => (0, 0, w, h),
-        Some(p) => changed_rect(p, cur).unwrap_or((0, 0, 1, 1)),
-    };
-    let (x0, y0, rw, rh) = rect;
-    // Unchanged pixels may be left transparent only if what does
-    // change is opaque (drawn over, a translucent pixel would mix).
-    let unchanged = |x: u32, y: u32| prev.is_some_and(|p| p.get_pixel(x, y) == cur.get_pixel(x, y));
-    let cells = (y0..y0 + rh).flat_map(|y| (x0..x0 + rw).map(move |x| (x, y)));
-    let over = prev.is_some()
-        && cells
-            .clone()
-            .all(|(x, y)| unchanged(x, y) || cur.get_pixel(x, y)[3] == 255);
-    let mut data = Vec::with_capacity((rw * rh * 4) as usize);
-    for (x, y) in cells {
-        if over && unchanged(x, y) {
-            data.extend_from_slice(&[0; 4]);
-        } else {
-            data.extend_from_slice(&cur.get_pixel(x, y).0);
-        }
-    }
-    Part { rect, data, over, span }
+/// The part that turns `prev` (none: the first frame) into `cur`.
+fn lossless_part(prev: Option<&RgbaImage>, cur: &RgbaImage) -> Part {
+    super::part::part(prev, cur, false, Clear::Pixels, 0).unwrap_or_else(Part::nothing)
 }
 
-/// Writes `p` as the next frame of `wr`, shown for `p.span` frames of
+/// Writes `p` as the next frame of `wr`, shown for `span` frames of
 /// `delay` (numerator, denominator seconds).
 fn write_part<W: std::io::Write>(
     wr: &mut png::Writer<W>,
     p: &Part,
+    span: u16,
     (num, den): (u16, u16),
 ) -> std::result::Result<(), png::EncodingError> {
     let (x0, y0, rw, rh) = p.rect;
@@ -211,7 +161,7 @@ fn write_part<W: std::io::Write>(
         png::BlendOp::Source
     })?;
     wr.set_dispose_op(png::DisposeOp::None)?;
-    let total = num as u32 * p.span as u32;
+    let total = num as u32 * span as u32;
     let (n, d) = if total <= u16::MAX as u32 {
         (total as u16, den)
     } else {
@@ -226,7 +176,7 @@ fn write_part<W: std::io::Write>(
 /// whose noise would change pixels that did not move), then compared with
 /// what is on screen *as indices*: a pixel whose colour moved but maps to
 /// the same entry is not stored again. Identical frames merge.
-fn palette_parts(m: &super::gif::Mapper, frames: &[RgbaImage], kept: &[(usize, u16)]) -> Vec<Part> {
+fn palette_parts(m: &super::gif::Mapper, frames: &[RgbaImage], kept: &[(usize, u16)]) -> Vec<Stored> {
     use rayon::prelude::*;
     let (w, h) = frames[0].dimensions();
     let clear = super::gif::TRANSPARENT;
@@ -234,14 +184,16 @@ fn palette_parts(m: &super::gif::Mapper, frames: &[RgbaImage], kept: &[(usize, u
         .par_iter()
         .map(|&(i, _)| m.dither_by(&frames[i], (0, 0, w, h), 0.0))
         .collect();
-    let mut parts: Vec<Part> = Vec::new();
+    let mut parts: Vec<Stored> = Vec::new();
     let mut screen: Vec<u8> = Vec::new();
     for (idx, &(_, span)) in indexed.iter().zip(kept) {
         if screen.is_empty() {
-            parts.push(Part {
-                rect: (0, 0, w, h),
-                data: idx.clone(),
-                over: false,
+            parts.push(Stored {
+                part: Part {
+                    rect: (0, 0, w, h),
+                    data: idx.clone(),
+                    over: false,
+                },
                 span,
             });
             screen = idx.clone();
@@ -277,10 +229,12 @@ fn palette_parts(m: &super::gif::Mapper, frames: &[RgbaImage], kept: &[(usize, u
         for k in cells() {
             screen[k] = idx[k];
         }
-        parts.push(Part {
-            rect: (x0, y0, rw, rh),
-            data,
-            over,
+        parts.push(Stored {
+            part: Part {
+                rect: (x0, y0, rw, rh),
+                data,
+                over,
+            },
             span,
         });
     }
@@ -314,7 +268,7 @@ pub fn encode_fitted(target: &Path, clip: &ClipInfo, frames: &[RgbaImage], level
         }
     }
     let parts = match &mapper {
-        None => lossless_parts(frames, &kept, (w, h)),
+        None => lossless_parts(frames, &kept),
         Some(m) => palette_parts(m, frames, &kept),
     };
     let err = |e| png_err(target, e);
@@ -347,7 +301,7 @@ pub fn encode_fitted(target: &Path, clip: &ClipInfo, frames: &[RgbaImage], level
         let mut wr = enc.write_header().map_err(err)?;
         let delay = frame_delay(clip.fps);
         for p in &parts {
-            write_part(&mut wr, p, delay).map_err(err)?;
+            write_part(&mut wr, &p.part, p.span, delay).map_err(err)?;
         }
         wr.finish().map_err(err)?;
     }

@@ -1,10 +1,10 @@
-//! libwebp's animation encoder, called directly through `libwebp-sys2` (its
-//! C sources built by the crate). `webp-animation`'s encoder does not pass
-//! libwebp's `method` on and sets lossy coding to one segment (libwebp's
-//! default is four), so mien sets up the `WebPConfig` itself: lossy from
-//! libwebp's default preset at a quality, lossless at a method and effort.
+//! libwebp's encoder and muxer, called directly through `libwebp-sys2` (its
+//! C sources built by the crate): each frame's rectangle is coded as a
+//! still WebP ([`encode_still`], so frames can be coded in parallel) and the
+//! muxer puts them in one animation ([`assemble`]). mien sets up the
+//! `WebPConfig` itself: lossy from libwebp's default preset at a quality
+//! (four segments, method 4, as `cwebp -q`), lossless at a method and effort.
 
-use std::ffi::CStr;
 use std::os::raw::c_int;
 use std::ptr;
 
@@ -41,97 +41,128 @@ fn config(coding: Coding) -> Result<sys::WebPConfig, String> {
     Ok(c)
 }
 
-/// An animation being encoded.
-pub struct AnimEncoder {
-    enc: *mut sys::WebPAnimEncoder,
-    config: sys::WebPConfig,
-    size: (u32, u32),
+/// One frame of an animation: a still WebP of its rectangle, where it
+/// goes, how long it shows, and whether it is drawn over what is there.
+pub struct Frame {
+    pub webp: Vec<u8>,
+    pub at: (u32, u32),
+    pub duration_ms: i32,
+    pub over: bool,
 }
 
-// SAFETY: the encoder is owned by this value alone and libwebp keeps no
-// thread-local state, so it may move to another thread (ThreadedSink).
-unsafe impl Send for AnimEncoder {}
+/// libwebp's memory writer, as the safe function pointer its picture holds.
+extern "C" fn write_to_memory(data: *const u8, size: usize, picture: *const sys::WebPPicture) -> c_int {
+    // SAFETY: libwebp calls this with its own data and a picture whose
+    // `custom_ptr` is the WebPMemoryWriter set in `encode_still`.
+    unsafe { sys::WebPMemoryWrite(data, size, picture) }
+}
 
-impl AnimEncoder {
-    /// An encoder for `size` frames; `loop_count` 0 repeats forever.
-    pub fn new(size: (u32, u32), loop_count: i32, coding: Coding) -> Result<Self, String> {
-        let config = config(coding)?;
-        // SAFETY: plain data, initialised by libwebp.
-        let mut opts: sys::WebPAnimEncoderOptions = unsafe { std::mem::zeroed() };
-        if unsafe { sys::WebPAnimEncoderOptionsInit(&mut opts) } == 0 {
-            return Err("libwebp's version does not match its headers".into());
-        }
-        opts.anim_params.loop_count = loop_count;
-        // SAFETY: `opts` is initialised; the sizes were checked (≤ 16383).
-        let enc = unsafe { sys::WebPAnimEncoderNew(size.0 as c_int, size.1 as c_int, &opts) };
-        if enc.is_null() {
-            return Err(format!("libwebp cannot make a {}×{} animation", size.0, size.1));
-        }
-        Ok(Self { enc, config, size })
+/// Encodes a `w` × `h` RGBA picture (stride 4w) as a still WebP.
+pub fn encode_still(rgba: &[u8], (w, h): (u32, u32), coding: Coding) -> Result<Vec<u8>, String> {
+    assert_eq!(rgba.len(), w as usize * h as usize * 4, "picture of the wrong size");
+    let config = config(coding)?;
+    // SAFETY: plain data, initialised by libwebp, freed below.
+    let mut pic: sys::WebPPicture = unsafe { std::mem::zeroed() };
+    if unsafe { sys::WebPPictureInit(&mut pic) } == 0 {
+        return Err("libwebp's version does not match its headers".into());
     }
-
-    fn error(&self) -> String {
-        // SAFETY: libwebp returns a string owned by the encoder (or null).
-        let p = unsafe { sys::WebPAnimEncoderGetError(self.enc) };
-        if p.is_null() {
-            "libwebp failed".into()
-        } else {
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
+    let mut writer: sys::WebPMemoryWriter = unsafe { std::mem::zeroed() };
+    // SAFETY: `writer` is valid and writable.
+    unsafe { sys::WebPMemoryWriterInit(&mut writer) };
+    pic.use_argb = 1;
+    pic.width = w as c_int;
+    pic.height = h as c_int;
+    pic.writer = Some(write_to_memory);
+    pic.custom_ptr = (&mut writer as *mut sys::WebPMemoryWriter).cast();
+    // SAFETY: `rgba` holds w × h RGBA pixels of stride 4w; libwebp copies
+    // them into the picture, which it allocates. `writer` outlives the
+    // encoding, which writes into memory it owns.
+    let imported = unsafe { sys::WebPPictureImportRGBA(&mut pic, rgba.as_ptr(), (w * 4) as c_int) };
+    let encoded = imported != 0 && unsafe { sys::WebPEncode(&config, &mut pic) } != 0;
+    let code = pic.error_code;
+    // SAFETY: `pic` was initialised; freeing an unallocated one is a no-op.
+    unsafe { sys::WebPPictureFree(&mut pic) };
+    let bytes = if writer.mem.is_null() {
+        Vec::new()
+    } else {
+        // SAFETY: libwebp wrote `size` bytes at `mem`.
+        unsafe { std::slice::from_raw_parts(writer.mem, writer.size) }.to_vec()
+    };
+    // SAFETY: frees what the writer allocated (or nothing).
+    unsafe { sys::WebPMemoryWriterClear(&mut writer) };
+    if imported == 0 {
+        return Err("libwebp is out of memory".into());
     }
-
-    /// Adds an RGBA frame that starts at `at_ms`.
-    pub fn add(&mut self, rgba: &[u8], at_ms: i32) -> Result<(), String> {
-        let (w, h) = self.size;
-        assert_eq!(rgba.len(), w as usize * h as usize * 4, "frame of the wrong size");
-        // SAFETY: plain data, initialised by libwebp, freed below.
-        let mut pic: sys::WebPPicture = unsafe { std::mem::zeroed() };
-        if unsafe { sys::WebPPictureInit(&mut pic) } == 0 {
-            return Err("libwebp's version does not match its headers".into());
-        }
-        pic.use_argb = 1;
-        pic.width = w as c_int;
-        pic.height = h as c_int;
-        // SAFETY: `rgba` holds w × h RGBA pixels of stride 4w; libwebp
-        // copies them into the picture, which it allocates.
-        let imported = unsafe { sys::WebPPictureImportRGBA(&mut pic, rgba.as_ptr(), (w * 4) as c_int) };
-        let added = imported != 0 && unsafe { sys::WebPAnimEncoderAdd(self.enc, &mut pic, at_ms, &self.config) } != 0;
-        // SAFETY: `pic` was initialised; freeing an unallocated one is a no-op.
-        unsafe { sys::WebPPictureFree(&mut pic) };
-        if imported == 0 {
-            return Err("libwebp is out of memory".into());
-        }
-        if !added {
-            return Err(self.error());
-        }
-        Ok(())
+    if !encoded {
+        return Err(format!("libwebp could not encode a {w}×{h} frame (error {code})"));
     }
+    Ok(bytes)
+}
 
-    /// Ends the last frame at `end_ms` and returns the file's bytes.
-    pub fn finish(self, end_ms: i32) -> Result<Vec<u8>, String> {
-        // SAFETY: a null frame flushes the encoder, as libwebp documents.
-        if unsafe { sys::WebPAnimEncoderAdd(self.enc, ptr::null_mut(), end_ms, ptr::null()) } == 0 {
-            return Err(self.error());
+/// An animated WebP of `frames` on a `size` canvas, played `loop_count`
+/// times (0: forever), on a transparent background.
+pub fn assemble(size: (u32, u32), loop_count: i32, frames: &[Frame]) -> Result<Vec<u8>, String> {
+    // SAFETY: a new mux, deleted below.
+    let mux = unsafe { sys::WebPMuxNew() };
+    if mux.is_null() {
+        return Err("libwebp is out of memory".into());
+    }
+    let result = (|| {
+        let check = |e: sys::WebPMuxError, what: &str| {
+            if e == sys::WEBP_MUX_OK {
+                Ok(())
+            } else {
+                Err(format!("libwebp could not {what} (mux error {e})"))
+            }
+        };
+        for f in frames {
+            let info = sys::WebPMuxFrameInfo {
+                bitstream: sys::WebPData {
+                    bytes: f.webp.as_ptr(),
+                    size: f.webp.len(),
+                },
+                x_offset: f.at.0 as c_int,
+                y_offset: f.at.1 as c_int,
+                duration: f.duration_ms,
+                id: sys::WEBP_CHUNK_ANMF,
+                dispose_method: sys::WEBP_MUX_DISPOSE_NONE,
+                blend_method: if f.over {
+                    sys::WEBP_MUX_BLEND
+                } else {
+                    sys::WEBP_MUX_NO_BLEND
+                },
+                pad: [0],
+            };
+            // SAFETY: `info` points at bytes that live until the mux is
+            // assembled (copy_data 0: the mux refers to them).
+            check(unsafe { sys::WebPMuxPushFrame(mux, &info, 0) }, "add a frame")?;
         }
+        let params = sys::WebPMuxAnimParams { bgcolor: 0, loop_count };
+        // SAFETY: `mux` is valid; the parameters are plain data.
+        check(
+            unsafe { sys::WebPMuxSetAnimationParams(mux, &params) },
+            "set the loop count",
+        )?;
+        check(
+            unsafe { sys::WebPMuxSetCanvasSize(mux, size.0 as c_int, size.1 as c_int) },
+            "set the canvas size",
+        )?;
         let mut data = sys::WebPData {
             bytes: ptr::null(),
             size: 0,
         };
         // SAFETY: `data` is written by libwebp and freed with WebPDataClear.
-        if unsafe { sys::WebPAnimEncoderAssemble(self.enc, &mut data) } == 0 {
-            return Err(self.error());
-        }
+        check(
+            unsafe { sys::WebPMuxAssemble(mux, &mut data) },
+            "assemble the animation",
+        )?;
         let bytes = unsafe { std::slice::from_raw_parts(data.bytes, data.size) }.to_vec();
         unsafe { sys::WebPDataClear(&mut data) };
         Ok(bytes)
-    }
-}
-
-impl Drop for AnimEncoder {
-    fn drop(&mut self) {
-        // SAFETY: `enc` came from WebPAnimEncoderNew and is deleted once.
-        unsafe { sys::WebPAnimEncoderDelete(self.enc) };
-    }
+    })();
+    // SAFETY: `mux` came from WebPMuxNew and is deleted once.
+    unsafe { sys::WebPMuxDelete(mux) };
+    result
 }
 
 #[cfg(test)]
