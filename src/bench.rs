@@ -94,3 +94,111 @@ pub fn finder(runs: usize) -> Result<(f64, f64)> {
     }
     Ok((best, first))
 }
+
+/// Seconds to copy one whole frame of the sample face (RGBA, 512²): the
+/// floor no renderer can go under, measured in the same run (best of 3
+/// runs of `frames` copies).
+pub fn copy_floor(frames: usize) -> f64 {
+    let side = sample::SIZE;
+    let src = image::RgbaImage::from_fn(side, side, |x, y| image::Rgba([x as u8, y as u8, 7, 255]));
+    let mut dst = image::RgbaImage::new(side, side);
+    (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..frames.max(1) {
+                dst.copy_from_slice(std::hint::black_box(&src));
+                std::hint::black_box(&mut dst);
+            }
+            t.elapsed().as_secs_f64() / frames.max(1) as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// One encoder's figures: its name, seconds for the clip (from the first
+/// frame pushed to the file in place, a GIF's palette included) and bytes.
+#[derive(Debug, Clone)]
+pub struct Encoding {
+    pub format: &'static str,
+    pub seconds: f64,
+    pub bytes: u64,
+}
+
+/// The clip the encoders are timed on: `frames` frames of the sample face
+/// at 25 fps, neutral → laugh → surprise → neutral, rendered beforehand.
+pub fn clip_frames(frames: usize) -> Result<Vec<image::RgbaImage>> {
+    use rayon::prelude::*;
+    let profiles = Profiles::builtin()?;
+    let subject = Subject::new(
+        sample::draw(),
+        sample::landmarks(),
+        Path::new("<sample>"),
+        Path::new("<sample>"),
+    )?;
+    let key = |n: &str| profiles.expression(n, Place::new("bench", "")).map(|p| p.faps);
+    let keys = [key("neutral")?, key("laugh")?, key("surprise")?, key("neutral")?];
+    let n = frames.max(2);
+    Ok((0..n)
+        .into_par_iter()
+        .map(|i| {
+            let t = i as f32 / (n - 1) as f32 * 3.0;
+            let k = (t.floor() as usize).min(2);
+            let faps = keys[k].lerp(&keys[k + 1], t - k as f32);
+            subject.render(&profiles.rig, &faps).0
+        })
+        .collect())
+}
+
+/// Times each encoder on `frames` (pushed in windows of 25, as a render
+/// does), writing into `dir`: GIF, APNG, WebP lossless and at quality 75,
+/// and WebM at its default quality (when built with it).
+pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>> {
+    use crate::encode::{ClipInfo, FrameSink};
+    let (w, h) = frames[0].dimensions();
+    let clip = |quality: Option<f32>| ClipInfo {
+        width: w,
+        height: h,
+        frames: frames.len(),
+        fps: crate::clip::Fps::new(25.0).expect("25 fps is valid"),
+        repeat: crate::clip::Repeat::Forever,
+        quality,
+    };
+    let mut formats: Vec<(&'static str, &str, Option<f32>)> = vec![
+        ("GIF", "gif", None),
+        ("APNG", "png", None),
+        ("WebP lossless", "webp", None),
+        ("WebP quality 75", "webp", Some(75.0)),
+    ];
+    if cfg!(feature = "webm") {
+        formats.push(("WebM quality 75", "webm", Some(75.0)));
+    }
+    let mut out = Vec::new();
+    for (k, (format, ext, quality)) in formats.into_iter().enumerate() {
+        crate::cancel::check()?;
+        let file = dir.join(format!("bench-{k}.{ext}"));
+        let c = clip(quality);
+        let t = Instant::now();
+        let mut sink: Box<dyn FrameSink> = match ext {
+            "gif" => {
+                let samples: Vec<image::RgbaImage> = crate::encode::gif::palette_frames(frames.len())
+                    .into_iter()
+                    .map(|i| frames[i].clone())
+                    .collect();
+                Box::new(crate::encode::gif::GifSink::for_clip(&file, &c, &samples, &frames[0])?)
+            }
+            "png" => Box::new(crate::encode::apng::ApngSink::create(&file, &c)?),
+            "webp" => Box::new(crate::encode::webp::sink(&file, &c)?),
+            _ => Box::new(crate::encode::webm::sink(&file, &c)?),
+        };
+        for window in frames.chunks(25) {
+            crate::cancel::check()?;
+            sink.push(window.to_vec())?;
+        }
+        let bytes = sink.finish()?.bytes;
+        out.push(Encoding {
+            format,
+            seconds: t.elapsed().as_secs_f64(),
+            bytes,
+        });
+    }
+    Ok(out)
+}

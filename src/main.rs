@@ -240,14 +240,44 @@ fn run(cli: Cli) -> Result<()> {
                 mien::sample::SIZE,
                 a.frames
             );
+            let mut warp_mean = f64::NAN;
             mien::bench::warp(a.frames, |run| {
                 let mut line = format!("  {} thread{}:", run.threads, if run.threads == 1 { " " } else { "s" });
                 for (name, s) in &run.seconds {
                     line += &format!(" {name} {:.3} ms", s * 1000.0);
                 }
                 let mean = run.mean();
+                if run.threads == 1 {
+                    warp_mean = mean;
+                }
                 say!("{line}; mean {:.3} ms = {:.0} frames/s", mean * 1000.0, 1.0 / mean);
             })?;
+            let floor = mien::bench::copy_floor(a.frames);
+            say!(
+                "  floor: copying a whole {0}×{0} frame takes {1:.4} ms ({2:.0}× under 1 thread's mean)",
+                mien::sample::SIZE,
+                floor * 1000.0,
+                warp_mean / floor
+            );
+            const CLIP: usize = 75;
+            let frames = mien::bench::clip_frames(CLIP)?;
+            let dir = tempfile::Builder::new()
+                .prefix(".mien-bench-")
+                .tempdir()
+                .map_err(|e| mien::Error::io(std::env::temp_dir(), "cannot make a temporary folder", e))?;
+            say!(
+                "encoders on a {CLIP}-frame {0}×{0} clip of the sample face at 25 fps (neutral → laugh → surprise → neutral, rendered first), all cores:",
+                mien::sample::SIZE
+            );
+            for e in mien::bench::encoders(&frames, dir.path())? {
+                say!(
+                    "  {}: {:.3} s = {:.0} frames/s, {} bytes",
+                    e.format,
+                    e.seconds,
+                    CLIP as f64 / e.seconds,
+                    e.bytes
+                );
+            }
             let (best, first) = mien::bench::finder(5)?;
             say!(
                 "landmark finder on the sample face (--landmarks auto): {:.1} ms (best of 5; the first call, loading the models: {:.1} ms)",
