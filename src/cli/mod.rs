@@ -153,7 +153,7 @@ pub enum Command {
       mien profiles\n  \
       mien profiles --profiles my-profiles/   # a copy of profiles/ you edited")]
     Profiles(ProfilesArg),
-    /// Measure warp speed (frames per second) on the built-in sample face.
+    /// Measure warp speed (frames per second) on the built-in sample face, the whole-frame copy floor, and each encoder on a 3 s clip.
     #[command(after_help = "Examples:\n  \
       mien bench\n  \
       mien bench --frames 1000")]
