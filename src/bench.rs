@@ -27,17 +27,22 @@ impl Run {
     }
 }
 
-/// Times `frames` frames per figure, calling `report` as each thread
-/// count finishes. Stops with [`Error::Cancelled`] on a signal.
-pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
-    let frames = frames.max(1);
-    let profiles = Profiles::builtin()?;
+/// The built-in profiles and the sample face.
+fn sample_subject() -> Result<(Profiles, Subject)> {
     let subject = Subject::new(
         sample::draw(),
         sample::landmarks(),
         Path::new("<sample>"),
         Path::new("<sample>"),
     )?;
+    Ok((Profiles::builtin()?, subject))
+}
+
+/// Times `frames` frames per figure, calling `report` as each thread
+/// count finishes. Stops with [`Error::Cancelled`] on a signal.
+pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
+    let frames = frames.max(1);
+    let (profiles, subject) = sample_subject()?;
     let mut poses = Vec::new();
     for n in EXPRESSIONS {
         let p = profiles.expression(n, Place::new("bench", ""))?;
@@ -127,13 +132,7 @@ pub struct Encoding {
 /// at 25 fps, neutral → laugh → surprise → neutral, rendered beforehand.
 pub fn clip_frames(frames: usize) -> Result<Vec<image::RgbaImage>> {
     use rayon::prelude::*;
-    let profiles = Profiles::builtin()?;
-    let subject = Subject::new(
-        sample::draw(),
-        sample::landmarks(),
-        Path::new("<sample>"),
-        Path::new("<sample>"),
-    )?;
+    let (profiles, subject) = sample_subject()?;
     let key = |n: &str| profiles.expression(n, Place::new("bench", "")).map(|p| p.faps);
     let keys = [key("neutral")?, key("laugh")?, key("surprise")?, key("neutral")?];
     let n = frames.max(2);
