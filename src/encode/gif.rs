@@ -99,9 +99,11 @@ impl Mapper {
         let mut out = Vec::with_capacity(w_us * h as usize);
         let mut err = vec![[0.0f32; 3]; w_us + 2];
         let mut next = vec![[0.0f32; 3]; w_us + 2];
-        for y in 0..h {
-            for x in 0..w_us {
-                let p = img.get_pixel(x0 + x as u32, y0 + y).0;
+        let stride = img.width() as usize * 4;
+        for y in 0..h as usize {
+            let at = (y0 as usize + y) * stride + x0 as usize * 4;
+            let row = &img.as_raw()[at..at + w_us * 4];
+            for (x, p) in row.chunks_exact(4).enumerate() {
                 if p[3] < ALPHA_CUT {
                     out.push(TRANSPARENT);
                     continue;
