@@ -51,6 +51,26 @@ pub(crate) struct Mapper {
     memo: Vec<AtomicU8>,
 }
 
+/// Each 8-bit value's bits spread three apart: the memo is indexed by
+/// colour in Morton order (the bits of red, green and blue interleaved), so
+/// that colours near each other in every channel share cache lines, as the
+/// colours of neighbouring pixels do. Indexed by red × 2¹⁶ + green × 2⁸ +
+/// blue instead, neighbouring pixels' colours fell on lines 256 or 65 536
+/// entries apart, and waiting for them was most of the dithering's time.
+const SPREAD: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut v = 0;
+    while v < 256 {
+        let mut bit = 0;
+        while bit < 8 {
+            t[v] |= ((v as u32 >> bit) & 1) << (3 * bit);
+            bit += 1;
+        }
+        v += 1;
+    }
+    t
+};
+
 /// Marks an empty memo entry (255 is the transparent index, never a colour).
 const UNSET: u8 = TRANSPARENT;
 
@@ -72,7 +92,8 @@ impl Mapper {
 
     fn lookup(&self, c: [i32; 3]) -> u8 {
         let c = c.map(|v| v.clamp(0, 255));
-        let slot = &self.memo[((c[0] << 16) | (c[1] << 8) | c[2]) as usize];
+        let spread = |v: i32| SPREAD[v as usize] as usize;
+        let slot = &self.memo[spread(c[0]) << 2 | spread(c[1]) << 1 | spread(c[2])];
         match slot.load(Ordering::Relaxed) {
             UNSET => {
                 let i = nearest(&self.by_green, c);
@@ -89,12 +110,27 @@ impl Mapper {
         &self.palette
     }
 
-    pub(crate) fn dither(&self, img: &RgbaImage, rect: (u32, u32, u32, u32)) -> Vec<u8> {
-        self.dither_by(img, rect, DIFFUSION)
+    pub(crate) fn dither(&self, img: &RgbaImage, rect: (u32, u32, u32, u32), changed: &[bool]) -> Vec<u8> {
+        self.dither_masked(img, rect, DIFFUSION, Some(changed))
     }
 
-    /// [`Self::dither`] with error diffusion `diffusion` (0: none).
-    pub(crate) fn dither_by(&self, img: &RgbaImage, (x0, y0, w, h): (u32, u32, u32, u32), diffusion: f32) -> Vec<u8> {
+    /// [`Self::dither`] with error diffusion `diffusion` (0: none), every
+    /// pixel mapped.
+    pub(crate) fn dither_by(&self, img: &RgbaImage, rect: (u32, u32, u32, u32), diffusion: f32) -> Vec<u8> {
+        self.dither_masked(img, rect, diffusion, None)
+    }
+
+    /// Palette indices for the rectangle, dithered; where `changed` (one
+    /// flag a pixel of `img`) is false the pixel is left transparent (what
+    /// is on screen shows) and, like a transparent pixel, neither takes nor
+    /// passes on error.
+    fn dither_masked(
+        &self,
+        img: &RgbaImage,
+        (x0, y0, w, h): (u32, u32, u32, u32),
+        diffusion: f32,
+        changed: Option<&[bool]>,
+    ) -> Vec<u8> {
         let w_us = w as usize;
         let mut out = Vec::with_capacity(w_us * h as usize);
         let mut err = vec![[0.0f32; 3]; w_us + 2];
@@ -103,8 +139,12 @@ impl Mapper {
         for y in 0..h as usize {
             let at = (y0 as usize + y) * stride + x0 as usize * 4;
             let row = &img.as_raw()[at..at + w_us * 4];
+            let flags = changed.map(|c| {
+                let at = (y0 as usize + y) * img.width() as usize + x0 as usize;
+                &c[at..at + w_us]
+            });
             for (x, p) in row.chunks_exact(4).enumerate() {
-                if p[3] < ALPHA_CUT {
+                if p[3] < ALPHA_CUT || flags.is_some_and(|f| !f[x]) {
                     out.push(TRANSPARENT);
                     continue;
                 }
@@ -407,13 +447,7 @@ impl GifSink {
             return Encoded::Same;
         }
         let (rw, rh) = (x1 - x0, y1 - y0);
-        let mut indices = self.mapper.dither(cur, (x0, y0, rw, rh));
-        for (k, idx) in indices.iter_mut().enumerate() {
-            let (x, y) = (x0 as usize + k % rw as usize, y0 as usize + k / rw as usize);
-            if !changed[y * w as usize + x] {
-                *idx = TRANSPARENT;
-            }
-        }
+        let indices = self.mapper.dither(cur, (x0, y0, rw, rh), &changed);
         // Every side and offset is at most the frame's, which `create`
         // checked fits a u16.
         let mut f = Frame::from_indexed_pixels(rw as u16, rh as u16, indices, Some(TRANSPARENT));
@@ -524,5 +558,55 @@ mod tests {
                 assert_eq!(nearest(&m.by_green, c), brute(&palette, c), "{size} colours, {c:?}");
             }
         }
+    }
+
+    #[test]
+    fn every_colour_has_its_own_memo_entry_and_lookups_are_exact() {
+        let mut seen = vec![false; 1 << 24];
+        for r in 0..256usize {
+            for g in 0..256usize {
+                for b in 0..256usize {
+                    let k = (SPREAD[r] as usize) << 2 | (SPREAD[g] as usize) << 1 | SPREAD[b] as usize;
+                    assert!(!seen[k], "two colours share entry {k}");
+                    seen[k] = true;
+                }
+            }
+        }
+        let palette = vec![[0, 0, 0], [250, 10, 10], [10, 240, 10], [30, 30, 230], [128, 128, 128]];
+        let m = Mapper::new(palette.clone());
+        for c in [
+            [0, 0, 0],
+            [255, 0, 0],
+            [200, 200, 200],
+            [12, 250, 3],
+            [40, 20, 250],
+            [128, 127, 129],
+        ] {
+            assert_eq!(m.lookup(c), brute(&palette, c), "{c:?}");
+            assert_eq!(m.lookup(c), brute(&palette, c), "{c:?}, from the memo");
+        }
+    }
+
+    #[test]
+    fn pixels_that_did_not_change_stay_transparent_and_pass_no_error() {
+        let palette = vec![[0, 0, 0], [255, 255, 255]];
+        let m = Mapper::new(palette);
+        // Mid grey: dithered, it alternates black and white.
+        let img = RgbaImage::from_pixel(8, 2, image::Rgba([128, 128, 128, 255]));
+        let all = m.dither_by(&img, (0, 0, 8, 2), 1.0);
+        assert!(all.contains(&0) && all.contains(&1), "{all:?}");
+        let mut changed = vec![true; 16];
+        for k in [1, 2, 9] {
+            changed[k] = false;
+        }
+        let masked = m.dither_masked(&img, (0, 0, 8, 2), 1.0, Some(&changed));
+        for (k, (&a, &c)) in masked.iter().zip(&changed).enumerate() {
+            assert_eq!(a == TRANSPARENT, !c, "pixel {k}: {masked:?}");
+        }
+        // No error crosses the unchanged pixels: the pixel after them starts
+        // afresh, as the row's first does.
+        assert_eq!(masked[3], masked[0]);
+        // All changed: the same as mapping every pixel.
+        assert_eq!(m.dither_masked(&img, (0, 0, 8, 2), 1.0, Some(&[true; 16])), all);
     }
 }
