@@ -563,10 +563,10 @@ mod tests {
     #[test]
     fn every_colour_has_its_own_memo_entry_and_lookups_are_exact() {
         let mut seen = vec![false; 1 << 24];
-        for r in 0..256usize {
-            for g in 0..256usize {
-                for b in 0..256usize {
-                    let k = (SPREAD[r] as usize) << 2 | (SPREAD[g] as usize) << 1 | SPREAD[b] as usize;
+        for &r in &SPREAD {
+            for &g in &SPREAD {
+                for &b in &SPREAD {
+                    let k = (r as usize) << 2 | (g as usize) << 1 | b as usize;
                     assert!(!seen[k], "two colours share entry {k}");
                     seen[k] = true;
                 }
