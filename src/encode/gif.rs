@@ -48,7 +48,7 @@ pub(crate) struct Mapper {
     palette: Vec<[u8; 3]>,
     /// The palette sorted by green, with each entry's index ([`nearest`]).
     by_green: Vec<([i32; 3], u8)>,
-    memo: Vec<AtomicU8>,
+    memo: Box<[AtomicU8]>,
 }
 
 /// Each 8-bit value's bits spread three apart: the memo is indexed by
@@ -71,12 +71,15 @@ const SPREAD: [u32; 256] = {
     t
 };
 
-/// Marks an empty memo entry (255 is the transparent index, never a colour).
-const UNSET: u8 = TRANSPARENT;
+/// Marks an empty memo entry; an entry holds its palette index + 1 (255,
+/// the transparent index, is never a colour's). Zero, so that the memo is
+/// allocated zeroed: the system maps its pages only as colours turn up
+/// (a clip touches a few MiB of the 16), instead of writing all 16 MiB.
+const UNSET: u8 = 0;
 
 impl Mapper {
     pub(crate) fn new(palette: Vec<[u8; 3]>) -> Mapper {
-        let memo = (0..1usize << 24).map(|_| AtomicU8::new(UNSET)).collect();
+        let memo = bytemuck::zeroed_slice_box::<AtomicU8>(1 << 24);
         let mut by_green: Vec<([i32; 3], u8)> = palette
             .iter()
             .enumerate()
@@ -97,10 +100,10 @@ impl Mapper {
         match slot.load(Ordering::Relaxed) {
             UNSET => {
                 let i = nearest(&self.by_green, c);
-                slot.store(i, Ordering::Relaxed);
+                slot.store(i + 1, Ordering::Relaxed);
                 i
             }
-            i => i,
+            i => i - 1,
         }
     }
 
