@@ -1,6 +1,7 @@
 //! Sticker presets: every preset is well formed; `--preset whatsapp` writes
 //! an animated WebP on the platform's canvas, within its frame-rate cap and
-//! byte budget, on a flat cartoon and on a detailed photo; a clip too long,
+//! byte budget, on a flat cartoon and on a detailed photo, every frame
+//! shown close to the render at its time with its alpha exact; a clip too long,
 //! a budget nothing fits and a format mien cannot fit yet are errors that
 //! write nothing.
 
@@ -80,11 +81,53 @@ fn check_whatsapp(timeline: &Path, out: &Path) -> String {
     said
 }
 
+/// The fitted WebP `webp` decoded against the lossless 512² render of
+/// `timeline` at `fps`, frame by frame at each frame's time: the lowest
+/// PSNR over opaque pixels, and the largest alpha difference.
+fn against_render(webp: &Path, timeline: &Path, fps: f64, dir: &Path) -> (f64, u8) {
+    let frames = dir.join(format!("{}-frames", webp.file_stem().unwrap().to_string_lossy()));
+    let o = mien(&[
+        "render",
+        timeline.to_str().unwrap(),
+        "--size",
+        "512",
+        "-o",
+        &format!("{}/", frames.display()),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (shown, _, _) = common::decode_webp(webp);
+    let (mut worst, mut alpha) = (f64::INFINITY, 0u8);
+    for i in 0.. {
+        let Ok(want) = image::open(frames.join(format!("frame_{:04}.png", i + 1))) else {
+            break;
+        };
+        let want = want.to_rgba8();
+        let t = (i as f64 * 1000.0 / fps).round() as i64;
+        let got = &shown
+            .iter()
+            .find(|(s, e, _)| *s <= t && t < *e)
+            .expect("a frame at every time")
+            .2;
+        worst = worst.min(common::psnr(&want, got));
+        for (p, q) in want.pixels().zip(got.pixels()) {
+            alpha = alpha.max(p.0[3].abs_diff(q.0[3]));
+        }
+    }
+    (worst, alpha)
+}
+
 #[test]
 fn whatsapp_fits_a_cartoon_and_a_photo() {
     let dir = tempfile::tempdir().unwrap();
-    let said = check_whatsapp(&root().join("timelines/hello.toml"), &dir.path().join("hello.webp"));
+    let hello = root().join("timelines/hello.toml");
+    let said = check_whatsapp(&hello, &dir.path().join("hello.webp"));
     assert!(said.contains("whatsapp") && said.contains("upload:"), "{said}");
+    // Lossy colour, exact alpha: every frame shown is close to the render
+    // at its time (frames drawn over the one before, unchanged pixels
+    // kept within the tolerance), and the cartoon's edges keep their alpha.
+    let (worst, alpha) = against_render(&dir.path().join("hello.webp"), &hello, 25.0, dir.path());
+    assert!(worst > 38.0, "hello: a frame at {worst:.2} dB");
+    assert_eq!(alpha, 0, "hello: alpha off");
     // A detailed photo compresses worse than a flat cartoon: it must fit too.
     let photo = dir.path().join("photo.toml");
     std::fs::write(
@@ -128,6 +171,9 @@ fn whatsapp_fits_a_cartoon_and_a_photo() {
     );
     let better = at(q + 1).len();
     assert!(better > 500_000, "quality {} is {better} bytes and fits", q + 1);
+    let (worst, alpha) = against_render(&fitted, &photo, 30.0, dir.path());
+    assert!(worst > 36.0, "photo: a frame at {worst:.2} dB");
+    assert_eq!(alpha, 0, "photo: alpha off");
 }
 
 #[test]
