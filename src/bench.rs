@@ -201,3 +201,73 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
     }
     Ok(out)
 }
+
+/// ffmpeg, when it is on the PATH, encoding the same frames (read from
+/// PNG files written first, not timed) as each of [`encoders`]' formats,
+/// the way its users do: GIF by palettegen and paletteuse, `-f apng`,
+/// libwebp_anim lossless and at quality 75, libvpx-vp9 at crf 16 with
+/// alpha. None when there is no ffmpeg; a format ffmpeg was built without
+/// is left out.
+pub fn ffmpeg_peers(frames: &[image::RgbaImage], dir: &Path) -> Result<Option<Vec<Encoding>>> {
+    let runs = |args: &[&str]| {
+        std::process::Command::new("ffmpeg")
+            .args(args)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !runs(&["-version"]) {
+        return Ok(None);
+    }
+    let input = dir.join("peer-frames");
+    std::fs::create_dir_all(&input).map_err(|e| Error::io(&input, "cannot make a folder", e))?;
+    for (i, f) in frames.iter().enumerate() {
+        crate::cancel::check()?;
+        let file = input.join(format!("frame_{:04}.png", i + 1));
+        f.save(&file)
+            .map_err(|e| Error::io(&file, "cannot write a frame", std::io::Error::other(e)))?;
+    }
+    let pattern = input.join("frame_%04d.png").to_string_lossy().into_owned();
+    let peers: [(&'static str, &str, &[&str]); 5] = [
+        (
+            "GIF",
+            "gif",
+            &["-filter_complex", "[0:v]split[a][b];[a]palettegen[p];[b][p]paletteuse"],
+        ),
+        ("APNG", "apng", &["-f", "apng", "-plays", "0"]),
+        (
+            "WebP lossless",
+            "webp",
+            &["-c:v", "libwebp_anim", "-lossless", "1", "-loop", "0"],
+        ),
+        (
+            "WebP quality 75",
+            "webp",
+            &["-c:v", "libwebp_anim", "-lossless", "0", "-q:v", "75", "-loop", "0"],
+        ),
+        (
+            "WebM quality 75",
+            "webm",
+            &["-c:v", "libvpx-vp9", "-crf", "16", "-b:v", "0", "-pix_fmt", "yuva420p"],
+        ),
+    ];
+    let mut out = Vec::new();
+    for (k, (format, ext, args)) in peers.into_iter().enumerate() {
+        crate::cancel::check()?;
+        let file = dir.join(format!("peer-{k}.{ext}"));
+        let file_s = file.to_string_lossy().into_owned();
+        let mut all = vec!["-v", "error", "-y", "-framerate", "25", "-i", &pattern];
+        all.extend_from_slice(args);
+        all.push(&file_s);
+        let t = Instant::now();
+        if !runs(&all) {
+            continue;
+        }
+        let seconds = t.elapsed().as_secs_f64();
+        let bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
+        out.push(Encoding { format, seconds, bytes });
+    }
+    Ok(Some(out))
+}

@@ -269,7 +269,8 @@ fn run(cli: Cli) -> Result<()> {
                 "encoders on a {CLIP}-frame {0}×{0} clip of the sample face at 25 fps (neutral → laugh → surprise → neutral, rendered first), all cores:",
                 mien::sample::SIZE
             );
-            for e in mien::bench::encoders(&frames, dir.path())? {
+            let ours = mien::bench::encoders(&frames, dir.path())?;
+            for e in &ours {
                 say!(
                     "  {}: {:.3} s = {:.0} frames/s, {} bytes",
                     e.format,
@@ -277,6 +278,25 @@ fn run(cli: Cli) -> Result<()> {
                     CLIP as f64 / e.seconds,
                     e.bytes
                 );
+            }
+            match mien::bench::ffmpeg_peers(&frames, dir.path())? {
+                None => say!("  (no ffmpeg on the PATH: its figures are left out)"),
+                Some(peers) => {
+                    say!("ffmpeg on the same frames (from PNG files), in the same run:");
+                    for p in peers {
+                        let mine = ours.iter().find(|e| e.format == p.format);
+                        let ratio = mine.map_or(String::new(), |m| {
+                            format!(" (mien {:.1}× as fast)", p.seconds / m.seconds)
+                        });
+                        say!(
+                            "  {}: {:.3} s = {:.0} frames/s, {} bytes{ratio}",
+                            p.format,
+                            p.seconds,
+                            CLIP as f64 / p.seconds,
+                            p.bytes
+                        );
+                    }
+                }
             }
             let (best, first) = mien::bench::finder(5)?;
             say!(
