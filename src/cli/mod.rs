@@ -153,7 +153,7 @@ pub enum Command {
       mien profiles\n  \
       mien profiles --profiles my-profiles/   # a copy of profiles/ you edited")]
     Profiles(ProfilesArg),
-    /// Measure warp speed (frames per second) on the built-in sample face, the whole-frame copy floor, and each encoder on a 3 s clip.
+    /// Measure warp speed (frames per second) on the built-in sample face, the whole-frame copy floor, and each encoder on a 3 s clip (beside ffmpeg on the same frames, when it is installed).
     #[command(after_help = "Examples:\n  \
       mien bench\n  \
       mien bench --frames 1000")]
