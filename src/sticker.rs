@@ -347,8 +347,8 @@ fn predict(points: &[(f64, f64)], goal: f64) -> f64 {
 /// from higher frame rates, scaled by frame count, help the first guess)
 /// and encodes it and its better neighbour side by side on two threads,
 /// until the best fitting level is pinned (a fitting level whose better
-/// neighbour is over, or level 0) or `rounds` have run. 1–3 rounds, where a binary search over
-/// 64 levels takes 6 encodings one after another. `b`: what is known
+/// neighbour is over, or level 0) or `rounds` have run. 1–3 rounds, where
+/// a binary search over 64 levels takes 6 encodings one after another. `b`: what is known
 /// already (WebP's first rounds, [`webp_search`]).
 fn level_search(
     levels: &Levels,

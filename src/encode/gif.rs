@@ -74,7 +74,8 @@ const SPREAD: [u32; 256] = {
 /// Marks an empty memo entry; an entry holds its palette index + 1 (255,
 /// the transparent index, is never a colour's). Zero, so that the memo is
 /// allocated zeroed: the system maps its pages only as colours turn up
-/// (a clip touches a few MiB of the 16), instead of writing all 16 MiB.
+/// instead of mien writing all 16 MiB (a flat drawing touches few of
+/// them; a dithered photo, most).
 const UNSET: u8 = 0;
 
 impl Mapper {

@@ -100,10 +100,14 @@ type Coded = (usize, (u32, u32), bool, Vec<u8>);
 
 /// Codes parts side by side: a part never depends on how the one before
 /// it was coded.
-fn code(target: &Path, parts: &[(usize, Part)], coding: Coding) -> Result<Vec<Coded>> {
+fn code<'p>(
+    target: &Path,
+    parts: impl IntoParallelIterator<Item = &'p (usize, Part)>,
+    coding: Coding,
+) -> Result<Vec<Coded>> {
     crate::cancel::check()?;
     parts
-        .par_iter()
+        .into_par_iter()
         .map(|(i, p)| {
             let webp = libwebp::encode_still(&p.data, (p.rect.2, p.rect.3), coding).map_err(|e| webp_err(target, e))?;
             Ok((*i, (p.rect.0, p.rect.1), p.over, webp))
@@ -231,6 +235,7 @@ type Found = Arc<OnceLock<Parts>>;
 pub struct Fitting<'a> {
     target: &'a Path,
     clip: &'a ClipInfo,
+    loop_count: i32,
     frames: &'a [RgbaImage],
     /// The parts by (lossless, tolerance), each found once.
     found: std::sync::Mutex<std::collections::HashMap<(bool, u8), Found>>,
@@ -243,10 +248,11 @@ fn coding_of(quality: Option<f32>) -> Coding {
 
 impl<'a> Fitting<'a> {
     pub fn new(target: &'a Path, clip: &'a ClipInfo, frames: &'a [RgbaImage]) -> Result<Fitting<'a>> {
-        options_for(target, clip, LOSSLESS)?;
+        let loop_count = options_for(target, clip, LOSSLESS)?.loop_count;
         Ok(Fitting {
             target,
             clip,
+            loop_count,
             frames,
             found: Default::default(),
         })
@@ -263,15 +269,11 @@ impl<'a> Fitting<'a> {
     /// The file at lossy `quality`, or lossless.
     pub fn encode(&self, quality: Option<f32>) -> Result<Vec<u8>> {
         let coding = coding_of(quality);
-        let options = options_for(
-            self.target,
-            &ClipInfo {
-                quality,
-                ..self.clip.clone()
-            },
-            LOSSLESS,
-        )?;
-        let coded = code(self.target, &self.parts(coding), coding)?;
+        let options = Options {
+            loop_count: self.loop_count,
+            coding,
+        };
+        let coded = code(self.target, &*self.parts(coding), coding)?;
         let size = (self.clip.width, self.clip.height);
         Ok(assemble(self.target, size, &options, self.clip.fps, coded, self.frames.len())?.data)
     }
@@ -282,13 +284,13 @@ impl<'a> Fitting<'a> {
     pub fn estimate(&self, quality: f32, every: usize) -> Result<usize> {
         let coding = coding_of(Some(quality));
         let parts = self.parts(coding);
-        let sample: Vec<(usize, Part)> = parts
+        let sample: Vec<&(usize, Part)> = parts
             .iter()
             .enumerate()
             .filter(|(n, _)| *n == 0 || n % every == every / 2)
-            .map(|(_, p)| p.clone())
+            .map(|(_, p)| p)
             .collect();
-        let coded = code(self.target, &sample, coding)?;
+        let coded = code(self.target, sample.par_iter().copied(), coding)?;
         let area = |p: &Part| (p.rect.2 * p.rect.3) as f64;
         let all: f64 = parts.iter().skip(1).map(|(_, p)| area(p)).sum();
         let sampled: f64 = sample.iter().skip(1).map(|(_, p)| area(p)).sum();
