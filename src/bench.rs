@@ -82,6 +82,64 @@ pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
     Ok(runs)
 }
 
+/// The warp alone with one kernel, on one thread: seconds per frame, the
+/// mean over [`EXPRESSIONS`] (best of 3 runs each).
+#[derive(Debug, Clone)]
+pub struct KernelRun {
+    pub kernel: crate::picture::warp::Kernel,
+    pub seconds: f64,
+}
+
+/// Times the warp alone (no mouth, eyes or creases) with each kernel this
+/// CPU runs, the portable one first, on one thread; and returns the mean
+/// number of pixels a frame of those expressions repaints (the pixels of
+/// the triangles that moved), for a time per moved pixel.
+pub fn kernels(frames: usize) -> Result<(Vec<KernelRun>, f64)> {
+    use crate::picture::warp::{self, Kernel};
+    let frames = frames.max(1);
+    let (profiles, subject) = sample_subject()?;
+    let mut poses = Vec::new();
+    for n in EXPRESSIONS {
+        let p = profiles.expression(n, Place::new("bench", ""))?;
+        poses.push(subject.pose(&profiles.rig, &p.faps));
+    }
+    let (w, h) = subject.image().dimensions();
+    let moved = poses
+        .iter()
+        .map(|p| warp::moved_pixels(subject.mesh(), p.vertices(), w as usize, h as usize))
+        .sum::<usize>() as f64
+        / poses.len() as f64;
+    let mut out = image::RgbaImage::new(w, h);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Error::io("bench", "cannot start the worker threads", std::io::Error::other(e)))?;
+    let mut runs = Vec::new();
+    for kernel in [Kernel::Portable, Kernel::Avx2].into_iter().filter(|k| k.available()) {
+        let mut total = 0.0;
+        for pose in &poses {
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                crate::cancel::check()?;
+                pool.install(|| {
+                    warp::warp_with(kernel, subject.source(), subject.mesh(), pose.vertices(), &mut out);
+                    let t = Instant::now();
+                    for _ in 0..frames {
+                        warp::warp_with(kernel, subject.source(), subject.mesh(), pose.vertices(), &mut out);
+                    }
+                    best = best.min(t.elapsed().as_secs_f64() / frames as f64);
+                });
+            }
+            total += best;
+        }
+        runs.push(KernelRun {
+            kernel,
+            seconds: total / poses.len() as f64,
+        });
+    }
+    Ok((runs, moved))
+}
+
 /// Times the landmark finder on the sample face (detection, meshing and
 /// refinement; the models loaded first): best of `runs`, in seconds, and
 /// the seconds the first call took with loading the models.

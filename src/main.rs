@@ -259,6 +259,23 @@ fn run(cli: Cli) -> Result<()> {
                 floor * 1000.0,
                 warp_mean / floor
             );
+            let (kernels, moved) = mien::bench::kernels(a.frames)?;
+            let mut line = "  warp alone, 1 thread, mean of the same expressions:".to_string();
+            for k in &kernels {
+                line += &format!(
+                    " {} {:.3} ms ({:.1} ns per moved pixel)",
+                    k.kernel.name(),
+                    k.seconds * 1000.0,
+                    k.seconds * 1e9 / moved
+                );
+            }
+            if let [portable, fast] = kernels.as_slice() {
+                line += &format!(", {:.2}× as fast", portable.seconds / fast.seconds);
+            }
+            say!(
+                "{line}; {moved:.0} of {} pixels moved",
+                mien::sample::SIZE * mien::sample::SIZE
+            );
             const CLIP: usize = 75;
             let frames = mien::bench::clip_frames(CLIP)?;
             let dir = tempfile::Builder::new()

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec2;
 use image::RgbaImage;
+use mien::Subject;
 use mien::motion::fap::FapVector;
 use mien::motion::profile::Profile;
 
@@ -162,6 +163,77 @@ fn every_pixel_is_painted_exactly_once() {
             }
         }
     }
+}
+
+/// The AVX2 warp and the portable one give the same bytes: on the sample
+/// face, a photo, both cartoon styles and a cut-out (alpha edges take the
+/// alpha-weighted loop), in every expression and viseme. Without AVX2 on
+/// this CPU there is nothing to compare: the test says so and passes.
+#[test]
+fn the_vector_warp_gives_the_portable_warps_bytes() {
+    use mien::picture::warp::{Kernel, warp_with};
+    if !Kernel::Avx2.available() {
+        eprintln!("no AVX2 on this CPU: only the portable warp runs");
+        return;
+    }
+    let root = common::root();
+    let photo = Subject::load(
+        &root.join("tests/photos/astronaut.jpg"),
+        &root.join("tests/photos/astronaut.pts"),
+    )
+    .unwrap();
+    // The sample face cut out: transparent outside an ellipse round the head.
+    let mut cut = mien::sample::draw();
+    let (cw, ch) = (cut.width() as f32, cut.height() as f32);
+    for (x, y, p) in cut.enumerate_pixels_mut() {
+        let (dx, dy) = ((x as f32 - cw / 2.0) / (0.42 * cw), (y as f32 - ch / 2.0) / (0.48 * ch));
+        if dx * dx + dy * dy > 1.0 {
+            p.0[3] = 0;
+        }
+    }
+    let cut = Subject::new(
+        cut,
+        mien::sample::landmarks(),
+        Path::new("cut.png"),
+        Path::new("cut.json"),
+    )
+    .unwrap();
+    let subjects = [
+        ("sample", common::sample_subject()),
+        ("astronaut", photo),
+        ("line art", common::cartoon_subject(mien::cartoons::Style::LineArt)),
+        ("flat", common::cartoon_subject(mien::cartoons::Style::Flat)),
+        ("cut-out", cut),
+    ];
+    let profiles = common::profiles();
+    let mut moved = 0;
+    for (name, s) in &subjects {
+        for p in profiles.expressions.iter().chain(&profiles.visemes) {
+            let pose = s.pose(&profiles.rig, &p.faps);
+            let (w, h) = s.image().dimensions();
+            let run = |k: Kernel| {
+                let mut out = RgbaImage::new(w, h);
+                warp_with(k, s.source(), s.mesh(), pose.vertices(), &mut out);
+                out
+            };
+            let (portable, vector) = (run(Kernel::Portable), run(Kernel::Avx2));
+            moved += usize::from(portable.as_raw() != s.image().as_raw());
+            if let Some(i) = portable.as_raw().iter().zip(vector.as_raw()).position(|(a, b)| a != b) {
+                let px = i / 4;
+                panic!(
+                    "{name}, {}: pixel ({}, {}) channel {}: portable {}, AVX2 {}",
+                    p.name,
+                    px % w as usize,
+                    px / w as usize,
+                    i % 4,
+                    portable.as_raw()[i],
+                    vector.as_raw()[i]
+                );
+            }
+        }
+    }
+    // Not a comparison of untouched copies: the poses did move pixels.
+    assert!(moved > 60, "only {moved} poses moved anything");
 }
 
 #[test]

@@ -125,7 +125,7 @@ impl Mapper {
     }
 
     /// Palette indices for the rectangle, dithered; where `changed` (one
-    /// flag a pixel of `img`) is false the pixel is left transparent (what
+    /// flag a pixel of the rectangle, row by row) is false the pixel is left transparent (what
     /// is on screen shows) and, like a transparent pixel, neither takes nor
     /// passes on error.
     fn dither_masked(
@@ -143,10 +143,7 @@ impl Mapper {
         for y in 0..h as usize {
             let at = (y0 as usize + y) * stride + x0 as usize * 4;
             let row = &img.as_raw()[at..at + w_us * 4];
-            let flags = changed.map(|c| {
-                let at = (y0 as usize + y) * img.width() as usize + x0 as usize;
-                &c[at..at + w_us]
-            });
+            let flags = changed.map(|c| &c[y * w_us..(y + 1) * w_us]);
             for (x, p) in row.chunks_exact(4).enumerate() {
                 if p[3] < ALPHA_CUT || flags.is_some_and(|f| !f[x]) {
                     out.push(TRANSPARENT);
@@ -212,6 +209,53 @@ fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
         }
     }
     best.1
+}
+
+/// A pixel's four bytes as one little-endian word (alpha on top).
+#[inline(always)]
+fn word(p: &[u8]) -> u32 {
+    u32::from_le_bytes([p[0], p[1], p[2], p[3]])
+}
+
+/// Whether two pixels look the same: equal, or both transparent.
+#[inline(always)]
+fn same(a: &[u8], b: &[u8]) -> bool {
+    // As one word each: comparing the 4-byte slices called memcmp per pixel.
+    let (a, b) = (word(a), word(b));
+    a == b || ((a >> 24) < ALPHA_CUT as u32 && (b >> 24) < ALPHA_CUT as u32)
+}
+
+/// The rectangle (x0, y0, x1, y1), ends exclusive, holding every pixel of
+/// `cur` that does not look the same ([`same`]) as in `prev`; `None` when
+/// none changed. Rows whose bytes are equal are skipped whole (a
+/// vectorised compare); in the others, the scan stops at the first changed
+/// pixel from either end.
+fn changed_rect(prev: &RgbaImage, cur: &RgbaImage) -> Option<(u32, u32, u32, u32)> {
+    let w = cur.width() as usize;
+    let (mut x0, mut y0, mut x1, mut y1) = (w, usize::MAX, 0, 0);
+    for (y, (a, b)) in prev
+        .as_raw()
+        .chunks_exact(w * 4)
+        .zip(cur.as_raw().chunks_exact(w * 4))
+        .enumerate()
+    {
+        if a == b {
+            continue;
+        }
+        let mut pairs = a.chunks_exact(4).zip(b.chunks_exact(4));
+        let Some(first) = pairs.position(|(p, q)| !same(p, q)) else {
+            continue;
+        };
+        let last = (first..w)
+            .rev()
+            .find(|&x| !same(&a[x * 4..x * 4 + 4], &b[x * 4..x * 4 + 4]))
+            .unwrap_or(first);
+        x0 = x0.min(first);
+        x1 = x1.max(last + 1);
+        y0 = y0.min(y);
+        y1 = y + 1;
+    }
+    (x1 > x0).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
 }
 
 /// The transparent index.
@@ -428,28 +472,26 @@ impl GifSink {
     fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, cleared_before: bool, clear_after: bool) -> Encoded {
         let (w, h) = cur.dimensions();
         let whole = prev.is_none() || cleared_before || clear_after;
-        // Which pixels changed since the previous frame (all, for a whole frame).
-        let changed: Vec<bool> = match prev {
-            Some(p) if !whole => p
-                .as_raw()
-                .chunks_exact(4)
-                .zip(cur.as_raw().chunks_exact(4))
-                .map(|(a, b)| a != b && !(a[3] < ALPHA_CUT && b[3] < ALPHA_CUT))
-                .collect(),
-            _ => vec![true; w as usize * h as usize],
+        let (x0, y0, x1, y1) = match prev {
+            Some(p) if !whole => match changed_rect(p, cur) {
+                Some(r) => r,
+                None => return Encoded::Same,
+            },
+            _ => (0, 0, w, h),
         };
-        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
-        for (y, row) in changed.chunks_exact(w as usize).enumerate() {
-            if let (Some(first), Some(last)) = (row.iter().position(|&c| c), row.iter().rposition(|&c| c)) {
-                x0 = x0.min(first as u32);
-                x1 = x1.max(last as u32 + 1);
-                y0 = y0.min(y as u32);
-                y1 = y1.max(y as u32 + 1);
+        // Which pixels of the rectangle changed (all, for a whole frame).
+        let changed: Vec<bool> = match prev {
+            Some(p) if !whole => {
+                let mut changed = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                for y in y0..y1 {
+                    let span = (y * w + x0) as usize * 4..(y * w + x1) as usize * 4;
+                    let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
+                    changed.extend(a.chunks_exact(4).zip(b.chunks_exact(4)).map(|(a, b)| !same(a, b)));
+                }
+                changed
             }
-        }
-        if x1 <= x0 {
-            return Encoded::Same;
-        }
+            _ => vec![true; ((x1 - x0) * (y1 - y0)) as usize],
+        };
         let (rw, rh) = (x1 - x0, y1 - y0);
         let indices = self.mapper.dither(cur, (x0, y0, rw, rh), &changed);
         // Every side and offset is at most the frame's, which `create`

@@ -27,13 +27,20 @@ pub fn blend(px: &mut [u8], colour: [u8; 4], coverage: f32) {
 
 /// Distance from `p` to segment a–b.
 pub fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    segment_distance_squared(p, a, b).sqrt()
+}
+
+/// [`segment_distance`] squared: a polygon's nearest edge is found without
+/// a square root per edge (the root is monotonic and correctly rounded, so
+/// the root of the least square is the least root, bit for bit).
+fn segment_distance_squared(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;
     let t = if ab.length_squared() > 0.0 {
         ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    p.distance(a + ab * t)
+    p.distance_squared(a + ab * t)
 }
 
 /// A colour's luma (Rec. 601 weights), 0–255.
@@ -58,8 +65,9 @@ pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
 /// Signed distance to a closed polygon's outline: negative inside.
 pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     let d = (0..poly.len())
-        .map(|i| segment_distance(p, poly[i], poly[(i + 1) % poly.len()]))
-        .fold(f32::INFINITY, f32::min);
+        .map(|i| segment_distance_squared(p, poly[i], poly[(i + 1) % poly.len()]))
+        .fold(f32::INFINITY, f32::min)
+        .sqrt();
     if inside(p, poly) { -d } else { d }
 }
 

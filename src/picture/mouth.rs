@@ -247,6 +247,10 @@ pub fn opening(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// How far a point of a pixel-sized cell can lie from its centre (half the
+/// diagonal, √½), with a margin for the float rounding of the distances.
+const CELL_REACH: f32 = 0.7072 + 0.01;
+
 /// The teeth a neutral picture shows, measured once per face: the drawn gap
 /// between the inner lips and its two lines, as heights across the face
 /// from the gap's centre. In a posed frame the upper half of the gap
@@ -258,6 +262,10 @@ pub struct Teeth {
     gap: Vec<Vec2>,
     lo: Vec2,
     hi: Vec2,
+    /// The gap's signed distance at the centre of each pixel-sized cell of
+    /// the box, row by row, `columns` a row ([`Teeth::cover`]).
+    cells: Vec<f32>,
+    columns: usize,
     centre: Vec2,
     h_axis: Vec2,
     up: Vec2,
@@ -266,6 +274,28 @@ pub struct Teeth {
 }
 
 impl Teeth {
+    /// How much of the pixel at `s` (inside the box) the gap covers:
+    /// 0.5 − its signed distance, clamped to 0–1. A point lies within
+    /// [`CELL_REACH`] of its cell's centre and the distance changes no
+    /// faster than the point moves, so where the cell's distance is at
+    /// least that far past ±0.5 the clamp's result is known without
+    /// measuring (the same, bit for bit): only pixels near the gap's
+    /// outline walk it.
+    fn cover(&self, s: Vec2) -> f32 {
+        let c = s - self.lo;
+        let (i, j) = (c.x.max(0.0) as usize, c.y.max(0.0) as usize);
+        let rows = self.cells.len() / self.columns.max(1);
+        if let Some(&d) = (i < self.columns && j < rows).then(|| &self.cells[j * self.columns + i]) {
+            if d - CELL_REACH >= 0.5 {
+                return 0.0;
+            }
+            if d + CELL_REACH <= -0.5 {
+                return 1.0;
+            }
+        }
+        (0.5 - signed_distance(s, &self.gap)).clamp(0.0, 1.0)
+    }
+
     pub fn of(face: &Face, mesh: &Mesh) -> Teeth {
         let l = &face.landmarks;
         let (h_axis, up) = (face.axes.horizontal, face.axes.up);
@@ -284,10 +314,20 @@ impl Teeth {
         let gap = mesh.cavity(rest);
         let lo = gap.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::ONE;
         let hi = gap.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::ONE;
+        let cells_across = |a: f32, b: f32| if b >= a { (b - a).ceil() as usize + 1 } else { 0 };
+        let (columns, rows) = (cells_across(lo.x, hi.x), cells_across(lo.y, hi.y));
+        let cells = (0..rows * columns)
+            .map(|k| {
+                let centre = lo + Vec2::new((k % columns) as f32 + 0.5, (k / columns) as f32 + 0.5);
+                signed_distance(centre, &gap)
+            })
+            .collect();
         Teeth {
             gap,
             lo,
             hi,
+            cells,
+            columns,
             centre,
             h_axis,
             up,
@@ -339,7 +379,7 @@ impl Kept<'_> {
             }
             let mid = 0.5 * (self.teeth.upper.at(f.x) + self.teeth.lower.at(f.x));
             let half = if upper_half { f.y - mid } else { mid - f.y };
-            let w = (0.5 - signed_distance(s, &self.teeth.gap)).clamp(0.0, 1.0) * (half + 0.5).clamp(0.0, 1.0);
+            let w = self.teeth.cover(s) * (half + 0.5).clamp(0.0, 1.0);
             if w > 0.0 {
                 mix(colour, warp::sample(self.source, s), w);
             }
@@ -544,5 +584,37 @@ fn row_coverage(poly: &[Vec2], y: u32, x0: u32, cover: &mut [f32]) {
 fn mix(a: &mut [u8; 4], b: [u8; 4], t: f32) {
     for k in 0..4 {
         a[k] = (a[k] as f32 + (b[k] as f32 - a[k] as f32) * t + 0.5) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    /// The shortcut through the cells gives, at every point of the box
+    /// (a grid finer than the cells, and the cells' own edges), what
+    /// measuring the distance gives, bit for bit; most of the points lie
+    /// where the clamp gives 0 or 1, as the shortcut needs.
+    #[test]
+    fn the_gaps_cells_give_the_measured_cover() {
+        // The sample face's points, as the repository ships them.
+        let text = include_str!("../../faces/sample.json");
+        let (landmarks, _) = crate::face::parse_fdp_json(text, Path::new("sample.json")).unwrap();
+        let face = Face::new(landmarks, 512, 512, Path::new("sample.json")).unwrap();
+        let mesh = Mesh::build(&face);
+        let teeth = Teeth::of(&face, &mesh);
+        let (mut known, mut all) = (0, 0);
+        let size = teeth.hi - teeth.lo;
+        for j in 0..=(size.y * 8.0) as i32 {
+            for i in 0..=(size.x * 8.0) as i32 {
+                let s = teeth.lo + Vec2::new(i as f32 / 8.0, j as f32 / 8.0);
+                let exact = (0.5 - signed_distance(s, &teeth.gap)).clamp(0.0, 1.0);
+                assert_eq!(teeth.cover(s).to_bits(), exact.to_bits(), "at {s}");
+                all += 1;
+                known += usize::from(exact == 0.0 || exact == 1.0);
+            }
+        }
+        assert!(known * 2 > all, "{known} of {all} points past the outline's band");
     }
 }

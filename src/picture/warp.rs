@@ -25,6 +25,51 @@ use rayon::prelude::*;
 
 use crate::picture::mesh::Mesh;
 
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx2;
+
+/// Which span loops the warp runs. Both give the same bytes (the vector
+/// loops do the portable loops' integer arithmetic lane by lane); the
+/// portable ones are the reference and the fallback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// One pixel at a time, in 16-bit lanes of a `u64`: any CPU.
+    Portable,
+    /// Eight pixels at a time with AVX2 (x86-64 CPUs since 2013).
+    Avx2,
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU runs (detected at run time).
+    pub fn best() -> Kernel {
+        if Kernel::Avx2.available() {
+            Kernel::Avx2
+        } else {
+            Kernel::Portable
+        }
+    }
+
+    /// Whether this CPU can run it.
+    pub fn available(self) -> bool {
+        match self {
+            Kernel::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 => false,
+        }
+    }
+
+    /// Its name, as `mien bench` prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Avx2 => "AVX2",
+        }
+    }
+}
+
 /// Rows per parallel work item.
 const BAND: usize = 16;
 
@@ -97,8 +142,16 @@ impl Source {
 }
 
 /// Warps `source` into `out` (same size) for the posed vertices `posed`
-/// (one per mesh vertex, as [`Mesh::posed_vertices`] gives).
+/// (one per mesh vertex, as [`Mesh::posed_vertices`] gives), with the
+/// fastest [`Kernel`] this CPU has.
 pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
+    warp_with(Kernel::best(), source, mesh, posed, out);
+}
+
+/// [`warp`] with the given span loops; a kernel this CPU cannot run
+/// ([`Kernel::available`]) falls back to the portable one.
+pub fn warp_with(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
+    let kernel = if kernel.available() { kernel } else { Kernel::Portable };
     let src = &source.image;
     assert_eq!(
         src.dimensions(),
@@ -145,11 +198,7 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
             let first = band * BAND;
             let last = (first + BAND).min(h);
             for &k in bucket {
-                let j = &jobs[k as usize];
-                for y in j.y0.max(first)..j.y1.min(last) {
-                    let row = &mut rows[(y - first) * w * 4..(y - first + 1) * w * 4];
-                    fill_row(j, y, w, h, src_px, sharp, row);
-                }
+                fill_rows(kernel, &jobs[k as usize], (first, last), (w, h), src_px, sharp, rows);
             }
         });
 }
@@ -197,6 +246,19 @@ fn job(s: [Vec2; 3], d: [Vec2; 3], h: usize) -> Option<Job> {
     })
 }
 
+/// `(x.ceil().max(0.0) as usize).min(limit)`, without the call to libm's
+/// `ceilf` that the x86-64 baseline (no SSE4.1 rounding) makes of `ceil`: a
+/// span's ends are found twice per row of every moved triangle. `limit`
+/// is below 2⁶³ (an image side).
+#[inline(always)]
+fn ceil_index(x: f32, limit: usize) -> usize {
+    // Truncation toward zero (saturating), then up by one where that fell
+    // below x (a positive fraction); NaN truncates to 0, as `ceil` then
+    // `max` give.
+    let t = x as i64;
+    (t.saturating_add(i64::from((t as f32) < x)).max(0) as u64).min(limit as u64) as usize
+}
+
 /// Where the edge a–b crosses the horizontal line `yc`, if its half-open
 /// y-range [low, high) holds `yc`. Endpoints are ordered the same way for
 /// both triangles that share the edge, so both get the same float.
@@ -224,9 +286,27 @@ fn span(d: &[Vec2; 3], y: usize, w: usize) -> Option<(usize, usize, f32)> {
         return None;
     }
     let (xl, xr) = (xs[0].min(xs[1]), xs[0].max(xs[1]));
-    let x0 = ((xl - 0.5).ceil().max(0.0) as usize).min(w);
-    let x1 = ((xr - 0.5).ceil().max(0.0) as usize).min(w);
+    let x0 = ceil_index(xl - 0.5, w);
+    let x1 = ceil_index(xr - 0.5, w);
     (x0 < x1).then_some((x0, x1, yc))
+}
+
+/// How many pixels the warp repaints for `posed`: those whose centres lie
+/// in a triangle that moved (the rest keep the input's copy).
+pub fn moved_pixels(mesh: &Mesh, posed: &[Vec2], w: usize, h: usize) -> usize {
+    mesh.triangles
+        .iter()
+        .filter_map(|t| {
+            let (s, d) = (t.map(|i| mesh.vertices[i as usize]), t.map(|i| posed[i as usize]));
+            (s != d).then(|| job(s, d, h)).flatten()
+        })
+        .map(|j| {
+            (j.y0..j.y1)
+                .filter_map(|y| span(&j.d, y, w))
+                .map(|(x0, x1, _)| x1 - x0)
+                .sum::<usize>()
+        })
+        .sum()
 }
 
 /// How many posed triangles claim each pixel (row-major), by the same rule
@@ -252,32 +332,111 @@ pub fn coverage(mesh: &Mesh, posed: &[Vec2], w: usize, h: usize) -> Vec<u8> {
     count
 }
 
-fn fill_row(j: &Job, y: usize, w: usize, h: usize, src: &[u32], sharp: &[u32], row: &mut [u8]) {
-    let Some((x0, x1, yc)) = span(&j.d, y, w) else {
-        return;
-    };
+/// A row's span of a triangle: its pixels `[x0, x1)` of row `y` and the
+/// source position of the first, 16.16 fixed point in pixel-index space.
+#[derive(Debug, Clone, Copy, Default)]
+struct Located {
+    y: usize,
+    x0: usize,
+    x1: usize,
+    u: i64,
+    v: i64,
+}
+
+/// Where row `y` crosses triangle `j`, if it has pixels there.
+#[inline(always)]
+fn locate(j: &Job, y: usize, w: usize) -> Option<Located> {
+    let (x0, x1, yc) = span(&j.d, y, w)?;
     // Source position of the first pixel centre in pixel-index space (the
     // centre of pixel i is at i + 0.5), then stepped in 16.16 fixed point: over
     // a 4096-pixel span the rounding drifts by under 0.04 px.
     let xc = x0 as f32 + 0.5;
     let sx = j.m[0] * xc + j.m[1] * yc + j.o.x - 0.5;
     let sy = j.m[2] * xc + j.m[3] * yc + j.o.y - 0.5;
+    const ONE: f32 = 65536.0;
+    Some(Located {
+        y,
+        x0,
+        x1,
+        u: (sx * ONE) as i64,
+        v: (sy * ONE) as i64,
+    })
+}
+
+/// The per-pixel step of a triangle's source position along a row, 16.16.
+fn steps(j: &Job) -> (i64, i64) {
+    const ONE: f32 = 65536.0;
+    ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64)
+}
+
+/// Fills the rows of triangle `j` that lie in `rows[first..last)` (`rows`
+/// holds those rows of the output). Every row's span is found first and
+/// then painted: finding them is a chain of dependent float steps per row,
+/// and the rows' chains overlap when they do not wait for painting.
+#[allow(clippy::too_many_arguments)]
+fn fill_rows(
+    kernel: Kernel,
+    j: &Job,
+    (first, last): (usize, usize),
+    (w, h): (usize, usize),
+    src: &[u32],
+    sharp: &[u32],
+    rows: &mut [u8],
+) {
+    let mut found = [Located::default(); BAND];
+    let mut n = 0;
+    for y in j.y0.max(first)..j.y1.min(last) {
+        if let Some(l) = locate(j, y, w) {
+            found[n] = l;
+            n += 1;
+        }
+    }
+    let (du, dv) = steps(j);
+    for l in &found[..n] {
+        let at = (l.y - first) * w * 4;
+        fill_span(
+            kernel,
+            j.uniform,
+            l,
+            (du, dv),
+            (w, h),
+            src,
+            sharp,
+            &mut rows[at + l.x0 * 4..at + l.x1 * 4],
+        );
+    }
+}
+
+/// Paints one located span into `row` (its pixels).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fill_span(
+    kernel: Kernel,
+    uniform: bool,
+    l: &Located,
+    (du, dv): (i64, i64),
+    (w, h): (usize, usize),
+    src: &[u32],
+    sharp: &[u32],
+    row: &mut [u8],
+) {
     // In range: a picture is at most MAX_IMAGE_SIDE (32 767) a side
     // (`Subject::new` refuses more), so (w − 1) << 16 and every clamped
     // position fit an i32.
-    const ONE: f32 = 65536.0;
-    let (u, v) = ((sx * ONE) as i64, (sy * ONE) as i64);
-    let (du, dv) = ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64);
+    let (u, v) = (l.u, l.v);
     let (max_u, max_v) = (((w - 1) as i64) << 16, ((h - 1) as i64) << 16);
-    let n = (x1 - x0) as i64;
-    let row = &mut row[x0 * 4..x1 * 4];
+    let n = (l.x1 - l.x0) as i64;
     let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
     let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
     if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
-        if j.uniform {
-            sharp_loop(src, sharp, w, row, u as i32, v as i32, du as i32, dv as i32);
-        } else {
-            span_loop(src, w, row, u as i32, v as i32, du as i32, dv as i32);
+        let (u, v, du, dv) = (u as i32, v as i32, du as i32, dv as i32);
+        match (kernel, uniform) {
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx2, true) => avx2::sharp_span(src, sharp, w, row, u, v, du, dv),
+            #[cfg(target_arch = "x86_64")]
+            (Kernel::Avx2, false) => avx2::span(src, w, row, u, v, du, dv),
+            (_, true) => sharp_loop(src, sharp, w, row, u, v, du, dv),
+            (_, false) => span_loop(src, w, row, u, v, du, dv),
         }
     } else {
         let (mut u, mut v) = (u, v);
@@ -495,6 +654,77 @@ fn bilinear(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Spans of every length from 1 to 40 (so every tail the lane mask
+    /// takes), at random positions and steps (backwards, steep, sub-pixel),
+    /// on a random picture half opaque and half of random alphas: the AVX2
+    /// loops write the portable loops' bytes.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_loops_write_the_portable_loops_bytes() {
+        if !Kernel::Avx2.available() {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        }
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        let (w, h) = (67usize, 41usize);
+        let mut src: Vec<u32> = (0..w * h)
+            .map(|i| {
+                let a: u32 = if i % w < w / 2 {
+                    255
+                } else {
+                    [0, 255, next() % 256][next() as usize % 3]
+                };
+                (next() & 0x00FF_FFFF) | (a << 24)
+            })
+            .collect();
+        src.resize(w * h + w + 1, 0);
+        let sharp = sharpened(&src, w, h);
+        let (max_u, max_v) = (((w - 1) << 16) as u32, ((h - 1) << 16) as u32);
+        let (mut mixed, mut uniform) = (0, 0);
+        for trial in 0..6000 {
+            let n = 1 + trial % 40;
+            let (u0, v0) = ((next() % (max_u + 1)) as i32, (next() % (max_v + 1)) as i32);
+            let (u1, v1) = ((next() % (max_u + 1)) as i32, (next() % (max_v + 1)) as i32);
+            let steps = (n as i32 - 1).max(1);
+            let (du, dv) = ((u1 - u0) / steps, (v1 - v0) / steps);
+            let (mut a, mut b) = (vec![0u8; 4 * n], vec![1u8; 4 * n]);
+            sharp_loop(&src, &sharp, w, &mut a, u0, v0, du, dv);
+            avx2::sharp_span(&src, &sharp, w, &mut b, u0, v0, du, dv);
+            assert_eq!(a, b, "sharp, {n} px from ({u0}, {v0}) by ({du}, {dv})");
+            span_loop(&src, w, &mut a, u0, v0, du, dv);
+            avx2::span(&src, w, &mut b, u0, v0, du, dv);
+            assert_eq!(a, b, "bilinear, {n} px from ({u0}, {v0}) by ({du}, {dv})");
+            let (x, y) = ((u0 >> 16) as usize, (v0 >> 16) as usize);
+            let alphas = [0, 1, w, w + 1].map(|d| src[y * w + x + d] >> 24);
+            if alphas.iter().all(|&a| a == alphas[0]) {
+                uniform += 1;
+            } else {
+                mixed += 1;
+            }
+        }
+        // Both of the alpha-weighted loop's paths were taken.
+        assert!(mixed > 500 && uniform > 500, "{mixed} mixed, {uniform} uniform");
+    }
+
+    #[test]
+    fn ceil_index_is_ceil() {
+        let mut xs = vec![f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e30, -1e30];
+        for i in -2000..2000 {
+            let x = i as f32 / 16.0;
+            xs.extend([x, x.next_up(), x.next_down()]);
+        }
+        xs.extend((0..24).flat_map(|e| [(1u32 << e) as f32 + 0.5, 8_388_607.5, 16_777_217.0]));
+        for x in xs {
+            for limit in [0, 1, 512, 1 << 20, 1 << 40] {
+                assert_eq!(ceil_index(x, limit), (x.ceil().max(0.0) as usize).min(limit), "{x}");
+            }
+        }
+    }
 
     #[test]
     fn affine_maps_destination_vertices_onto_source_vertices() {

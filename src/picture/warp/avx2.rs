@@ -1,0 +1,264 @@
+//! The warp's two span loops in AVX2, eight pixels at a time.
+//!
+//! They do the portable loops' integer arithmetic exactly: each pixel's
+//! channels sit in 16-bit lanes (red and blue of one `u32`, green and alpha
+//! of another), every product and sum fits its lane (at most 255 × 256 +
+//! 128), weights and the sharpened mix's amount are computed from the same
+//! 8-bit fractions, and the clamp to the four neighbours' range is taken
+//! byte by byte. So the bytes are the portable loops' bytes; a test renders
+//! real faces both ways and compares them.
+//!
+//! A span's last few pixels (fewer than eight) are gathered and stored
+//! under a lane mask. In the alpha-weighted loop, the pixels whose four
+//! neighbours' alphas differ are left to the portable sampler.
+
+use std::arch::x86_64::*;
+
+/// Red and blue (or, shifted by 8, green and alpha) of a packed pixel.
+const CHANNELS: i32 = 0x00FF_00FF;
+/// Rounding before the shift by 8, in both 16-bit lanes.
+const HALF: i32 = 0x0080_0080;
+
+/// The position of eight consecutive pixels of a span: 16.16 fixed point,
+/// pixel-index space.
+struct Steps {
+    u: __m256i,
+    v: __m256i,
+    du8: __m256i,
+    dv8: __m256i,
+}
+
+impl Steps {
+    #[target_feature(enable = "avx2")]
+    fn new(u: i32, v: i32, du: i32, dv: i32) -> Steps {
+        let k = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        Steps {
+            u: _mm256_add_epi32(_mm256_set1_epi32(u), _mm256_mullo_epi32(k, _mm256_set1_epi32(du))),
+            v: _mm256_add_epi32(_mm256_set1_epi32(v), _mm256_mullo_epi32(k, _mm256_set1_epi32(dv))),
+            // Wrapping: after a span's last eight the positions are unused.
+            du8: _mm256_set1_epi32(du.wrapping_mul(8)),
+            dv8: _mm256_set1_epi32(dv.wrapping_mul(8)),
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn advance(&mut self) {
+        self.u = _mm256_add_epi32(self.u, self.du8);
+        self.v = _mm256_add_epi32(self.v, self.dv8);
+    }
+}
+
+/// The four neighbours of eight samples and their bilinear weights, each
+/// weight in both 16-bit lanes of its `u32`.
+struct Neighbours {
+    px: [__m256i; 4],
+    wts: [__m256i; 4],
+    fx: __m256i,
+    fy: __m256i,
+}
+
+/// All ones in the first `m` 32-bit lanes (m ≤ 8).
+#[target_feature(enable = "avx2")]
+fn first(m: usize) -> __m256i {
+    _mm256_cmpgt_epi32(_mm256_set1_epi32(m as i32), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7))
+}
+
+/// Writes the first `m` pixels of `px` to `out` (at least `4 m` bytes).
+#[target_feature(enable = "avx2")]
+fn store(out: &mut [u8], px: __m256i, m: usize) {
+    assert!(out.len() >= 4 * m && m <= 8);
+    // SAFETY: the lanes written, the first m, lie in `out` (just checked).
+    unsafe {
+        if m == 8 {
+            _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, px)
+        } else {
+            _mm256_maskstore_epi32(out.as_mut_ptr() as *mut i32, first(m), px)
+        }
+    }
+}
+
+/// Panics unless every pixel the span's samples read lies in `len`: the
+/// positions are affine in the pixel index, so their ends bound them.
+fn check(len: usize, w: usize, n: usize, u: i32, v: i32, du: i32, dv: i32) {
+    let ends = |a: i32, d: i32| {
+        let b = a as i64 + d as i64 * (n as i64 - 1);
+        (b.min(a as i64), b.max(a as i64))
+    };
+    let ((u0, u1), (v0, v1)) = (ends(u, du), ends(v, dv));
+    assert!(u0 >= 0 && v0 >= 0, "warp: a span starts outside the image");
+    let (x, y) = ((u1 >> 16) as usize, (v1 >> 16) as usize);
+    assert!(
+        x < w && y * w + x + w + 1 < len,
+        "warp: a span reads past the padded image"
+    );
+}
+
+/// Gathers the four neighbours of the eight positions in `s` from `src`
+/// (row stride `w`), in the lanes whose `lanes` mask is set (the others
+/// are 0), and works out their weights as [`super::neighbours`] does.
+///
+/// # Safety
+/// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in the
+/// lanes set, must lie in `src` ([`check`]).
+#[target_feature(enable = "avx2")]
+unsafe fn neighbours(src: *const u32, w: usize, s: &Steps, lanes: __m256i) -> Neighbours {
+    let byte = _mm256_set1_epi32(0xFF);
+    let fx = _mm256_and_si256(_mm256_srli_epi32(s.u, 8), byte);
+    let fy = _mm256_and_si256(_mm256_srli_epi32(s.v, 8), byte);
+    let idx = _mm256_add_epi32(
+        _mm256_mullo_epi32(_mm256_srli_epi32(s.v, 16), _mm256_set1_epi32(w as i32)),
+        _mm256_srli_epi32(s.u, 16),
+    );
+    let src = src as *const i32;
+    let zero = _mm256_setzero_si256();
+    // SAFETY: the caller vouches for every index of the lanes read (see
+    // above); the others are not read.
+    let px = unsafe {
+        [
+            _mm256_mask_i32gather_epi32::<4>(zero, src, idx, lanes),
+            _mm256_mask_i32gather_epi32::<4>(zero, src.add(1), idx, lanes),
+            _mm256_mask_i32gather_epi32::<4>(zero, src.add(w), idx, lanes),
+            _mm256_mask_i32gather_epi32::<4>(zero, src.add(w + 1), idx, lanes),
+        ]
+    };
+    // fx · fy ≤ 255²: the 16-bit product is exact (the high lanes are 0).
+    let w11 = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi16(fx, fy), _mm256_set1_epi32(128)), 8);
+    let w00 = _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(256), w11), _mm256_add_epi32(fx, fy));
+    let both = |x: __m256i| _mm256_or_si256(x, _mm256_slli_epi32(x, 16));
+    let wts = [
+        both(w00),
+        both(_mm256_sub_epi32(fx, w11)),
+        both(_mm256_sub_epi32(fy, w11)),
+        both(w11),
+    ];
+    Neighbours { px, wts, fx, fy }
+}
+
+/// The bilinear sample of `n`, as (red, blue) and (green, alpha) 16-bit
+/// lanes, each at most 255 (as [`super::weigh`]).
+#[target_feature(enable = "avx2")]
+fn weigh(n: &Neighbours) -> (__m256i, __m256i) {
+    let mask = _mm256_set1_epi32(CHANNELS);
+    let (mut rb, mut ga) = (_mm256_set1_epi32(HALF), _mm256_set1_epi32(HALF));
+    for (p, wt) in n.px.iter().zip(&n.wts) {
+        rb = _mm256_add_epi16(rb, _mm256_mullo_epi16(_mm256_and_si256(*p, mask), *wt));
+        ga = _mm256_add_epi16(ga, _mm256_mullo_epi16(_mm256_srli_epi16(*p, 8), *wt));
+    }
+    (_mm256_srli_epi16(rb, 8), _mm256_srli_epi16(ga, 8))
+}
+
+/// (red, blue) and (green, alpha) lanes packed back into pixels.
+#[target_feature(enable = "avx2")]
+fn pack(rb: __m256i, ga: __m256i) -> __m256i {
+    _mm256_or_si256(rb, _mm256_slli_epi16(ga, 8))
+}
+
+/// [`super::BETWEEN`] of each fraction: 4 f (256 − f) / 256, rounded, which
+/// is (f (256 − f) + 32) >> 6 (at most 16 416, so a 16-bit product serves).
+#[target_feature(enable = "avx2")]
+fn between(f: __m256i) -> __m256i {
+    let g = _mm256_sub_epi32(_mm256_set1_epi32(256), f);
+    _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi16(f, g), _mm256_set1_epi32(32)), 6)
+}
+
+/// [`super::sharp_loop`], eight pixels at a time (the last few masked).
+/// Panics without AVX2.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn sharp_span(src: &[u32], sharp: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv: i32) {
+    assert!(
+        is_x86_feature_detected!("avx2"),
+        "warp: the AVX2 kernel on a CPU without it"
+    );
+    // SAFETY: the CPU has AVX2 (just checked; std caches the answer).
+    unsafe { sharp_span_avx2(src, sharp, w, row, u, v, du, dv) }
+}
+
+/// [`super::span_loop`], eight pixels at a time (the last few masked): the
+/// plain bilinear sample where a pixel's four neighbours share one alpha,
+/// else [`super::bilinear`]'s alpha-weighted one. Panics without AVX2.
+pub(super) fn span(src: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv: i32) {
+    assert!(
+        is_x86_feature_detected!("avx2"),
+        "warp: the AVX2 kernel on a CPU without it"
+    );
+    // SAFETY: the CPU has AVX2 (just checked; std caches the answer).
+    unsafe { span_avx2(src, w, row, u, v, du, dv) }
+}
+
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn sharp_span_avx2(src: &[u32], sharp: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv: i32) {
+    let n = row.len() / 4;
+    if n == 0 {
+        return;
+    }
+    check(src.len().min(sharp.len()), w, n, u, v, du, dv);
+    let mut s = Steps::new(u, v, du, dv);
+    let half = _mm256_set1_epi32(HALF);
+    for k in (0..n).step_by(8) {
+        let m = (n - k).min(8);
+        let lanes = first(m);
+        // SAFETY: `check` bounded every index of the span's pixels, the
+        // lanes set.
+        let (a, b) = unsafe {
+            (
+                neighbours(src.as_ptr(), w, &s, lanes),
+                neighbours(sharp.as_ptr(), w, &s, lanes),
+            )
+        };
+        let [p0, p1, p2, p3] = a.px;
+        let lo = _mm256_min_epu8(_mm256_min_epu8(p0, p1), _mm256_min_epu8(p2, p3));
+        let hi = _mm256_max_epu8(_mm256_max_epu8(p0, p1), _mm256_max_epu8(p2, p3));
+        let k32 = _mm256_max_epi32(between(a.fx), between(a.fy));
+        let keep = _mm256_sub_epi32(_mm256_set1_epi32(256), k32);
+        let (kk, keep) = (
+            _mm256_or_si256(k32, _mm256_slli_epi32(k32, 16)),
+            _mm256_or_si256(keep, _mm256_slli_epi32(keep, 16)),
+        );
+        let ((a_rb, a_ga), (b_rb, b_ga)) = (weigh(&a), weigh(&b));
+        let mix = |x: __m256i, y: __m256i| {
+            let sum = _mm256_add_epi16(_mm256_mullo_epi16(x, keep), _mm256_mullo_epi16(y, kk));
+            _mm256_srli_epi16(_mm256_add_epi16(sum, half), 8)
+        };
+        let x = pack(mix(a_rb, b_rb), mix(a_ga, b_ga));
+        store(&mut row[k * 4..], _mm256_min_epu8(_mm256_max_epu8(x, lo), hi), m);
+        s.advance();
+    }
+}
+
+#[target_feature(enable = "avx2")]
+fn span_avx2(src: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv: i32) {
+    let n = row.len() / 4;
+    if n == 0 {
+        return;
+    }
+    check(src.len(), w, n, u, v, du, dv);
+    let mut s = Steps::new(u, v, du, dv);
+    for k in (0..n).step_by(8) {
+        let m = (n - k).min(8);
+        let lanes = first(m);
+        // SAFETY: `check` bounded every index of the span's pixels, the
+        // lanes set.
+        let a = unsafe { neighbours(src.as_ptr(), w, &s, lanes) };
+        let alpha = |p: __m256i| _mm256_srli_epi32(p, 24);
+        let a0 = alpha(a.px[0]);
+        let same = _mm256_and_si256(
+            _mm256_cmpeq_epi32(a0, alpha(a.px[1])),
+            _mm256_and_si256(
+                _mm256_cmpeq_epi32(a0, alpha(a.px[2])),
+                _mm256_cmpeq_epi32(a0, alpha(a.px[3])),
+            ),
+        );
+        let (rb, ga) = weigh(&a);
+        let out = &mut row[k * 4..];
+        store(out, pack(rb, ga), m);
+        let mixed = !_mm256_movemask_ps(_mm256_castsi256_ps(same)) & ((1 << m) - 1);
+        if mixed != 0 {
+            for lane in (0..m).filter(|l| mixed & (1 << l) != 0) {
+                let (lu, lv) = (u + du * (k + lane) as i32, v + dv * (k + lane) as i32);
+                out[lane * 4..lane * 4 + 4].copy_from_slice(&super::bilinear(src, w, lu, lv));
+            }
+        }
+        s.advance();
+    }
+}
