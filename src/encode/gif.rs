@@ -301,6 +301,13 @@ pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
         // Single-threaded (quantette's `threads` feature is off): its parallel
         // k-means depends on the thread count, and a render must not.
         .quantize_method(QuantizeMethod::kmeans())
+        // Each distinct colour once, with its count: eight 512² samples
+        // hold about 2 million pixels but far fewer colours (the background
+        // repeats in all eight). Without it quantette held every pixel in
+        // Oklab (25 MB, the GIF render's peak memory) and took twice as
+        // long; the palette's quality is the same (40.129 dB on a 10 s
+        // photo clip either way).
+        .dedup(true)
         .input_slice(&colours)
         .map(|p| p.output_srgb8_palette().into_vec())
         .unwrap_or_default()
