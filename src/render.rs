@@ -183,33 +183,28 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     let draw = |v: &FapVector| -> (RgbaImage, Limited) { subject.render(&profiles.rig, v) };
     let chunks: Vec<&[FapVector]> = faps.chunks(window(w, h)).collect();
     let (mut render_s, mut encode_s, mut palette_s) = (0.0, 0.0, 0.0);
-    // The first window's frames, when they were rendered beside the palette.
-    let mut first: Option<Vec<(RgbaImage, Limited)>> = None;
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
             // The GIF encoder chooses which frames its palette is built
-            // from; the palette (k-means, on one thread) is built while the
-            // other threads render the first window.
+            // from. Each sample frame becomes its colours as soon as it is
+            // drawn (a few frames at a time), so the frames are never all
+            // held beside the colours; and the first window is rendered
+            // after the palette, not beside it (its frames took a window's
+            // memory at the render's peak to save the few milliseconds
+            // they take to draw).
             let t = Instant::now();
-            let (sink, frames) = rayon::join(
-                || {
-                    let samples: Vec<RgbaImage> = gif::palette_frames(faps.len())
-                        .par_iter()
-                        .map(|&i| draw(&faps[i]).0)
-                        .collect();
-                    let sink = GifSink::for_clip(&tl.output, &clip, &samples, subject.image());
-                    (sink, t.elapsed().as_secs_f64())
-                },
-                || {
-                    let t = Instant::now();
-                    let frames: Vec<(RgbaImage, Limited)> = chunks[0].par_iter().map(draw).collect();
-                    (frames, t.elapsed().as_secs_f64())
-                },
-            );
-            palette_s = sink.1;
-            render_s += frames.1;
-            first = Some(frames.0);
-            Box::new(sink.0?)
+            let picks = gif::palette_frames(faps.len());
+            let mut colours = Vec::with_capacity(picks.len() * w as usize * h as usize);
+            for batch in picks.chunks(rayon::current_num_threads().max(1)) {
+                let drawn: Vec<Vec<[u8; 3]>> = batch
+                    .par_iter()
+                    .map(|&i| gif::opaque_colours(&draw(&faps[i]).0))
+                    .collect();
+                drawn.into_iter().for_each(|c| colours.extend(c));
+            }
+            let sink = GifSink::for_colours(&tl.output, &clip, &colours, subject.image())?;
+            palette_s = t.elapsed().as_secs_f64();
+            Box::new(sink)
         }
         Format::Apng => Box::new(ApngSink::create(&tl.output, &clip)?),
         Format::Webp => Box::new(crate::encode::webp::sink(&tl.output, &clip)?),
@@ -220,15 +215,9 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
     for chunk in chunks {
         crate::cancel::check()?;
-        let frames: Vec<(RgbaImage, Limited)> = match first.take() {
-            Some(f) => f,
-            None => {
-                let t = Instant::now();
-                let f = chunk.par_iter().map(draw).collect();
-                render_s += t.elapsed().as_secs_f64();
-                f
-            }
-        };
+        let t = Instant::now();
+        let frames: Vec<(RgbaImage, Limited)> = chunk.par_iter().map(draw).collect();
+        render_s += t.elapsed().as_secs_f64();
         for (k, f) in frames.iter().enumerate() {
             if f.1.scale < 1.0 {
                 frames_held += 1;

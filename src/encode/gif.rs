@@ -285,13 +285,26 @@ pub fn clip_palette(samples: &[&RgbaImage]) -> Vec<[u8; 3]> {
 /// [`clip_palette`] with at most `colours` colours (2 to 255): the lever a
 /// byte budget pulls (fewer colours, smaller LZW and deflate streams).
 pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
+    let colours: Vec<[u8; 3]> = samples.iter().flat_map(|img| opaque_colours(img)).collect();
+    palette_of_colours(&colours, size)
+}
+
+/// The colours of `img`'s opaque pixels (those a GIF shows), in order: what
+/// [`palette_of_colours`] takes. A renderer can turn each sample frame into
+/// these as it is drawn and drop the frame.
+pub fn opaque_colours(img: &RgbaImage) -> Vec<[u8; 3]> {
+    img.pixels()
+        .filter(|p| p.0[3] >= ALPHA_CUT)
+        .map(|p| [p.0[0], p.0[1], p.0[2]])
+        .collect()
+}
+
+/// [`clip_palette_of`] from the sample frames' [`opaque_colours`], in order.
+pub fn palette_of_colours(colours: &[[u8; 3]], size: u16) -> Vec<[u8; 3]> {
     let wanted = size.clamp(2, 255);
-    let mut colours: Vec<Srgb<u8>> = Vec::new();
-    for img in samples {
-        for p in img.pixels().filter(|p| p.0[3] >= ALPHA_CUT) {
-            colours.push(Srgb::new(p.0[0], p.0[1], p.0[2]));
-        }
-    }
+    // The same bytes viewed as quantette's colour type (three u8s, no
+    // padding), not a copy: this list is the palette's largest allocation.
+    let colours: &[Srgb<u8>] = quantette::deps::palette::cast::from_array_slice(colours);
     if colours.is_empty() {
         return vec![[0, 0, 0]];
     }
@@ -308,7 +321,7 @@ pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
         // long; the palette's quality is the same (40.129 dB on a 10 s
         // photo clip either way).
         .dedup(true)
-        .input_slice(&colours)
+        .input_slice(colours)
         .map(|p| p.output_srgb8_palette().into_vec())
         .unwrap_or_default()
         .into_iter()
@@ -320,7 +333,7 @@ pub fn clip_palette_of(samples: &[&RgbaImage], size: u16) -> Vec<[u8; 3]> {
     // Top up (k-means found fewer colours than wanted: a flat drawing), in a
     // fixed order (sorted colours) so the result is repeatable.
     let mut counts: std::collections::HashMap<[u8; 3], u32> = std::collections::HashMap::new();
-    for c in &colours {
+    for c in colours {
         *counts.entry([c.red, c.green, c.blue]).or_default() += 1;
     }
     let mut uniq: Vec<([u8; 3], u32)> = counts.into_iter().collect();
@@ -398,6 +411,13 @@ impl GifSink {
         let refs: Vec<&RgbaImage> = samples.iter().collect();
         let has_alpha = source.pixels().any(|p| p.0[3] < ALPHA_CUT);
         Self::create(target, clip, clip_palette(&refs), has_alpha)
+    }
+
+    /// [`Self::for_clip`] from the samples' [`opaque_colours`], in order
+    /// (the frames themselves already dropped).
+    pub fn for_colours(target: &Path, clip: &ClipInfo, colours: &[[u8; 3]], source: &RgbaImage) -> Result<GifSink> {
+        let has_alpha = source.pixels().any(|p| p.0[3] < ALPHA_CUT);
+        Self::create(target, clip, palette_of_colours(colours, 255), has_alpha)
     }
 
     /// `palette` from [`clip_palette`]; `has_alpha` whether the clip has
