@@ -1,6 +1,7 @@
 //! Warp benchmarks (divan): one 512×512 frame of the sample face, posed with
-//! an open-mouth expression, on one thread and on all cores; and the mouth
-//! interior on its own. Run with `cargo bench`.
+//! an open-mouth expression, on one thread and on all cores; the warp alone
+//! with each span kernel; the mouth interior on its own; and a whole-frame
+//! copy, the floor. Run with `cargo bench`.
 
 use std::path::Path;
 
@@ -49,15 +50,34 @@ fn frame_all_cores(bencher: divan::Bencher) {
     frame_on(std::thread::available_parallelism().map_or(1, |n| n.get()), bencher);
 }
 
-/// The warp alone, one thread.
-#[divan::bench]
-fn warp_only_1_thread(bencher: divan::Bencher) {
+/// The warp alone, one thread, with each span kernel this CPU runs
+/// (`portable`, and `AVX2` where the CPU has it; the same bytes).
+#[divan::bench(args = ["portable", "AVX2"])]
+fn warp_only_1_thread(bencher: divan::Bencher, kernel: &str) {
+    use mien::picture::warp::{Kernel, warp_with};
+    let kernel = if kernel == "AVX2" {
+        Kernel::Avx2
+    } else {
+        Kernel::Portable
+    };
+    if !kernel.available() {
+        return;
+    }
     let (subject, pose, _) = setup();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
     bencher.bench_local(|| {
-        pool.install(|| mien::picture::warp::warp(subject.source(), subject.mesh(), pose.vertices(), &mut out))
+        pool.install(|| warp_with(kernel, subject.source(), subject.mesh(), pose.vertices(), &mut out))
     });
+}
+
+/// The floor, in the same run: copying a whole 512² RGBA frame.
+#[divan::bench]
+fn copy_whole_frame(bencher: divan::Bencher) {
+    let (subject, _, _) = setup();
+    let src = subject.image().clone();
+    let mut out = image::RgbaImage::new(src.width(), src.height());
+    bencher.bench_local(|| out.copy_from_slice(divan::black_box(&src)));
 }
 
 /// The mouth interior alone.
