@@ -38,16 +38,22 @@ fn sample_subject() -> Result<(Profiles, Subject)> {
     Ok((Profiles::builtin()?, subject))
 }
 
-/// Times `frames` frames per figure, calling `report` as each thread
-/// count finishes. Stops with [`Error::Cancelled`] on a signal.
-pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
-    let frames = frames.max(1);
+/// The sample face and its poses for [`EXPRESSIONS`], in order.
+fn sample_poses() -> Result<(Subject, Vec<crate::Pose>)> {
     let (profiles, subject) = sample_subject()?;
     let mut poses = Vec::new();
     for n in EXPRESSIONS {
         let p = profiles.expression(n, Place::new("bench", ""))?;
         poses.push(subject.pose(&profiles.rig, &p.faps));
     }
+    Ok((subject, poses))
+}
+
+/// Times `frames` frames per figure, calling `report` as each thread
+/// count finishes. Stops with [`Error::Cancelled`] on a signal.
+pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
+    let frames = frames.max(1);
+    let (subject, poses) = sample_poses()?;
     let mut out = image::RgbaImage::new(subject.image().width(), subject.image().height());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut runs = Vec::new();
@@ -97,12 +103,7 @@ pub struct KernelRun {
 pub fn kernels(frames: usize) -> Result<(Vec<KernelRun>, f64)> {
     use crate::picture::warp::{self, Kernel};
     let frames = frames.max(1);
-    let (profiles, subject) = sample_subject()?;
-    let mut poses = Vec::new();
-    for n in EXPRESSIONS {
-        let p = profiles.expression(n, Place::new("bench", ""))?;
-        poses.push(subject.pose(&profiles.rig, &p.faps));
-    }
+    let (subject, poses) = sample_poses()?;
     let (w, h) = subject.image().dimensions();
     let moved = poses
         .iter()
