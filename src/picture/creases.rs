@@ -13,6 +13,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
+use crate::picture::draw::Polyline;
 
 /// The creases, in the order [`depths`] gives them.
 pub const NAMES: [&str; COUNT] = [
@@ -213,35 +214,15 @@ pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame
             at.push(at.last().unwrap() + s[0].distance(s[1]));
         }
         let length = at.last().copied().unwrap_or(0.0).max(1e-3);
-        // Per segment: its start, its vector and that vector's squared
-        // length (floored), worked out once instead of once a pixel.
-        let segments: Vec<(Vec2, Vec2, f32)> = line
-            .pts
-            .windows(2)
-            .map(|s| (s[0], s[1] - s[0], (s[1] - s[0]).length_squared().max(1e-6)))
-            .collect();
+        let polyline = Polyline::new(&line.pts);
         for y in y0..y1 {
             for x in x0..x1 {
                 let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 // Nearest point of the polyline: distance and where along.
-                // A segment whose squared distance exceeds the best's square
-                // cannot be nearer (the root is monotonic), so only the
-                // others take a square root; the comparison itself stays on
-                // the roots, ties and all.
-                let (mut best, mut best_sq, mut along) = (f32::INFINITY, f32::INFINITY, 0.0);
-                for (k, &(a, ab, len_sq)) in segments.iter().enumerate() {
-                    let t = ((q - a).dot(ab) / len_sq).clamp(0.0, 1.0);
-                    let d_sq = q.distance_squared(a + ab * t);
-                    if d_sq > best_sq {
-                        continue;
-                    }
-                    let d = d_sq.sqrt();
-                    if d < best {
-                        best = d;
-                        best_sq = d_sq;
-                        along = (at[k] + t * ab.length()) / length;
-                    }
-                }
+                let Some((best, k, part)) = polyline.nearest(q) else {
+                    continue;
+                };
+                let along = (at[k] + part * polyline.vector(k).length()) / length;
                 if best > reach {
                     continue;
                 }

@@ -43,6 +43,50 @@ fn segment_distance_squared(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     p.distance_squared(a + ab * t)
 }
 
+/// An open polyline's segments, ready for nearest-point queries: each
+/// one's start, vector and squared length (floored at 1e-6), worked out
+/// once rather than once a pixel.
+pub struct Polyline {
+    segments: Vec<(Vec2, Vec2, f32)>,
+}
+
+impl Polyline {
+    pub fn new(points: &[Vec2]) -> Polyline {
+        let segments = points
+            .windows(2)
+            .map(|w| (w[0], w[1] - w[0], (w[1] - w[0]).length_squared().max(1e-6)))
+            .collect();
+        Polyline { segments }
+    }
+
+    /// The segment nearest to `p` (the first of equally near ones): its
+    /// distance, its index and how far along it the nearest point lies
+    /// (0–1); `None` for fewer than two points (or none nearer than
+    /// infinity). A segment farther
+    /// (squared) than the best yet cannot be nearer and takes no square
+    /// root; the comparison stays on the roots, ties and all.
+    pub fn nearest(&self, p: Vec2) -> Option<(f32, usize, f32)> {
+        let (mut best, mut best_sq, mut found) = ((f32::INFINITY, 0, 0.0), f32::INFINITY, false);
+        for (k, &(a, ab, len_sq)) in self.segments.iter().enumerate() {
+            let t = ((p - a).dot(ab) / len_sq).clamp(0.0, 1.0);
+            let d_sq = p.distance_squared(a + ab * t);
+            if d_sq > best_sq {
+                continue;
+            }
+            let d = d_sq.sqrt();
+            if d < best.0 {
+                (best, best_sq, found) = ((d, k, t), d_sq, true);
+            }
+        }
+        found.then_some(best)
+    }
+
+    /// Segment `k`'s vector, end minus start.
+    pub fn vector(&self, k: usize) -> Vec2 {
+        self.segments[k].1
+    }
+}
+
 /// A colour's luma (Rec. 601 weights), 0–255.
 pub fn luma(c: [u8; 4]) -> f32 {
     0.299 * c[0] as f32 + 0.587 * c[1] as f32 + 0.114 * c[2] as f32

@@ -15,7 +15,7 @@
 use glam::Vec2;
 use image::RgbaImage;
 
-use super::draw::{bbox, blend, luma, signed_distance, smooth_open};
+use super::draw::{Polyline, bbox, blend, luma, signed_distance, smooth_open};
 use super::mesh::Mesh;
 use super::warp::{Source, sample};
 
@@ -261,19 +261,14 @@ fn lash_line(out: &mut RgbaImage, lid: &[Vec2], colour: [u8; 4], width: f32, str
     }
     let total = length[length.len() - 1].max(1e-3);
     let (x0, y0, x1, y1) = bbox(out, &curve, thick + 1.0);
+    let line = Polyline::new(&curve);
     for y in y0..y1 {
         for x in x0..x1 {
             let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            let mut best = (f32::INFINITY, 0.0);
-            for (k, w) in curve.windows(2).enumerate() {
-                let ab = w[1] - w[0];
-                let t = ((p - w[0]).dot(ab) / ab.length_squared().max(1e-6)).clamp(0.0, 1.0);
-                let d = p.distance(w[0] + ab * t);
-                if d < best.0 {
-                    best = (d, (length[k] + t * (length[k + 1] - length[k])) / total);
-                }
-            }
-            let (d, along) = best;
+            let Some((d, k, t)) = line.nearest(p) else {
+                continue;
+            };
+            let along = (length[k] + t * (length[k + 1] - length[k])) / total;
             let half = 0.5 * thick * (std::f32::consts::PI * along).sin().sqrt();
             let cover = (half - d + 0.5).clamp(0.0, 1.0) * strength;
             if cover > 0.0 {
