@@ -225,39 +225,6 @@ fn same(a: &[u8], b: &[u8]) -> bool {
     a == b || ((a >> 24) < ALPHA_CUT as u32 && (b >> 24) < ALPHA_CUT as u32)
 }
 
-/// The rectangle (x0, y0, x1, y1), ends exclusive, holding every pixel of
-/// `cur` that does not look the same ([`same`]) as in `prev`; `None` when
-/// none changed. Rows whose bytes are equal are skipped whole (a
-/// vectorised compare); in the others, the scan stops at the first changed
-/// pixel from either end.
-fn changed_rect(prev: &RgbaImage, cur: &RgbaImage) -> Option<(u32, u32, u32, u32)> {
-    let w = cur.width() as usize;
-    let (mut x0, mut y0, mut x1, mut y1) = (w, usize::MAX, 0, 0);
-    for (y, (a, b)) in prev
-        .as_raw()
-        .chunks_exact(w * 4)
-        .zip(cur.as_raw().chunks_exact(w * 4))
-        .enumerate()
-    {
-        if a == b {
-            continue;
-        }
-        let mut pairs = a.chunks_exact(4).zip(b.chunks_exact(4));
-        let Some(first) = pairs.position(|(p, q)| !same(p, q)) else {
-            continue;
-        };
-        let last = (first..w)
-            .rev()
-            .find(|&x| !same(&a[x * 4..x * 4 + 4], &b[x * 4..x * 4 + 4]))
-            .unwrap_or(first);
-        x0 = x0.min(first);
-        x1 = x1.max(last + 1);
-        y0 = y0.min(y);
-        y1 = y + 1;
-    }
-    (x1 > x0).then_some((x0 as u32, y0 as u32, x1 as u32, y1 as u32))
-}
-
 /// The transparent index.
 pub const TRANSPARENT: u8 = 255;
 const ALPHA_CUT: u8 = 128;
@@ -500,8 +467,8 @@ impl GifSink {
         let (w, h) = cur.dimensions();
         let whole = prev.is_none() || cleared_before || clear_after;
         let (x0, y0, x1, y1) = match prev {
-            Some(p) if !whole => match changed_rect(p, cur) {
-                Some(r) => r,
+            Some(p) if !whole => match super::part::changed_rect_by(p, cur, |a, b| !same(a, b)) {
+                Some((x, y, rw, rh)) => (x, y, x + rw, y + rh),
                 None => return Encoded::Same,
             },
             _ => (0, 0, w, h),

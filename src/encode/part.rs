@@ -16,6 +16,14 @@ fn same(a: &[u8], b: &[u8], tolerance: u8) -> bool {
 
 /// The bounding box of the pixels of `b` that `a` may not stand for.
 pub fn changed_rect(a: &RgbaImage, b: &RgbaImage, tolerance: u8) -> Option<Rect> {
+    changed_rect_by(a, b, |p, q| !same(p, q, tolerance))
+}
+
+/// The bounding box of the pixels where `differs(pixel of a, pixel of b)`
+/// (RGBA bytes): rows whose bytes are equal are skipped whole (one slice
+/// compare), and in the others the scan stops at the first differing
+/// pixel from either end.
+pub fn changed_rect_by(a: &RgbaImage, b: &RgbaImage, differs: impl Fn(&[u8], &[u8]) -> bool) -> Option<Rect> {
     let w = a.width() as usize;
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
     for (y, (ra, rb)) in a
@@ -27,11 +35,11 @@ pub fn changed_rect(a: &RgbaImage, b: &RgbaImage, tolerance: u8) -> Option<Rect>
         if ra == rb {
             continue;
         }
-        let differs = |x: usize| !same(&ra[4 * x..4 * x + 4], &rb[4 * x..4 * x + 4], tolerance);
+        let differs = |x: usize| differs(&ra[4 * x..4 * x + 4], &rb[4 * x..4 * x + 4]);
         let Some(first) = (0..w).find(|&x| differs(x)) else {
             continue;
         };
-        let last = (0..w).rev().find(|&x| differs(x)).expect("a pixel differs");
+        let last = (first..w).rev().find(|&x| differs(x)).expect("a pixel differs");
         x0 = x0.min(first);
         x1 = x1.max(last + 1);
         y0 = y0.min(y);

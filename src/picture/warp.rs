@@ -70,6 +70,9 @@ impl Kernel {
     }
 }
 
+/// 1.0 in the sampler's 16.16 fixed point.
+const ONE: f32 = 65536.0;
+
 /// Rows per parallel work item.
 const BAND: usize = 16;
 
@@ -207,7 +210,6 @@ pub fn warp_with(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], o
 /// i + 0.5), sampled as the warp samples: bilinear, clamped to the image.
 pub fn sample(source: &Source, p: Vec2) -> [u8; 4] {
     let (w, h) = source.image.dimensions();
-    const ONE: f32 = 65536.0;
     let u = ((p.x - 0.5) * ONE).clamp(0.0, ((w - 1) as f32) * ONE) as i32;
     let v = ((p.y - 0.5) * ONE).clamp(0.0, ((h - 1) as f32) * ONE) as i32;
     bilinear(&source.packed, w as usize, u, v)
@@ -353,7 +355,6 @@ fn locate(j: &Job, y: usize, w: usize) -> Option<Located> {
     let xc = x0 as f32 + 0.5;
     let sx = j.m[0] * xc + j.m[1] * yc + j.o.x - 0.5;
     let sy = j.m[2] * xc + j.m[3] * yc + j.o.y - 0.5;
-    const ONE: f32 = 65536.0;
     Some(Located {
         y,
         x0,
@@ -365,7 +366,6 @@ fn locate(j: &Job, y: usize, w: usize) -> Option<Located> {
 
 /// The per-pixel step of a triangle's source position along a row, 16.16.
 fn steps(j: &Job) -> (i64, i64) {
-    const ONE: f32 = 65536.0;
     ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64)
 }
 
