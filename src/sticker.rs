@@ -210,7 +210,10 @@ fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], se
                 .collect();
             let palette = crate::encode::gif::clip_palette_of(&samples, n);
             let has_alpha = frames.iter().any(|f| f.pixels().any(|p| p[3] < 128));
-            let mut sink = Box::new(crate::encode::gif::GifSink::create(&file, clip, palette, has_alpha)?);
+            // A platform's frame-rate cap counts stored frames: none may be
+            // a short clearing one.
+            let mut sink =
+                Box::new(crate::encode::gif::GifSink::create(&file, clip, palette, has_alpha)?.frames_as_rendered());
             sink.push(frames.to_vec())?;
             sink.finish()?;
             crate::input::read_bytes(&file, "the fitted GIF", u64::MAX, "")

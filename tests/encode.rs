@@ -66,8 +66,10 @@ fn gif_decodes_back_to_the_rendered_frames() {
     assert_eq!(summary.frames, want.len());
     let (shown, delays, repeat) = decode_gif(&out);
     assert_eq!(repeat, gif::Repeat::Finite(2));
-    // Identical frames are merged into one with their delays added: expand
-    // the decoded frames back to one per rendered frame by time.
+    // Identical frames are merged into one with their delays added, and a
+    // frame may end in a short one that clears pixels turning transparent:
+    // expand the decoded frames back to one per rendered frame by time (the
+    // one showing when the rendered frame's time starts).
     let expected_delays = mien::encode::gif_delays(want.len(), tl.fps());
     assert_eq!(
         delays.iter().map(|&d| d as u32).sum::<u32>(),
@@ -76,7 +78,7 @@ fn gif_decodes_back_to_the_rendered_frames() {
     let mut per_frame = Vec::new();
     let (mut k, mut left) = (0usize, delays[0] as i32);
     for d in &expected_delays {
-        if left <= 0 {
+        while left <= 0 {
             k += 1;
             left += delays[k] as i32;
         }

@@ -8,9 +8,11 @@
 //!   did not change are transparent ("keep what is there"), which both stops
 //!   dither flicker and compresses well. A frame identical to the one before
 //!   is not stored: its delay is added to that one's.
-//! - Transparency from the image's alpha (alpha < 128 is transparent). When a
-//!   pixel turns transparent, the frame before is disposed to background and
-//!   both are stored whole — rare, since the background does not move.
+//! - Transparency from the image's alpha (alpha < 128 is transparent). A GIF
+//!   frame cannot make a pixel transparent: when pixels turn transparent
+//!   (a chin rising over a cut-out's empty background), their box is
+//!   cleared after the frame before shows, by a short trailing frame, and
+//!   the next frame draws that box anew ([`plan`]).
 //! - Delays rounded so the running total stays exact ([`super::gif_delays`]);
 //!   LZW compression runs in parallel (`make_lzw_pre_encoded`), frames are
 //!   written in order.
@@ -26,6 +28,7 @@ use quantette::{PaletteSize, Pipeline, QuantizeMethod};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 
+use super::part::Rect;
 use super::{ClipInfo, Finished, FrameSink, gif_delays};
 use crate::clip::Repeat;
 use crate::encode::write as output;
@@ -340,12 +343,6 @@ pub fn palette_frames(frames: usize) -> Vec<usize> {
     (0..8).map(|k| k * last / 7).collect()
 }
 
-/// An encoded frame, or a note that it repeats the one before.
-enum Encoded {
-    Same,
-    Frame(Box<Frame<'static>>),
-}
-
 pub struct GifSink {
     target: PathBuf,
     out: Option<output::Output>,
@@ -358,8 +355,11 @@ pub struct GifSink {
     carry: Option<RgbaImage>,
     /// The frame before `carry`, already encoded.
     before: Option<RgbaImage>,
-    /// Whether `carry` turns a pixel of `before` transparent.
-    carry_clears: bool,
+    /// The box cleared after `before` showed, which `carry` redraws
+    /// ([`plan`]).
+    cleared: Option<Rect>,
+    /// Whether a frame may end in a short one that clears ([`plan`]).
+    split: bool,
     /// The clip has transparent pixels at all.
     has_alpha: bool,
     /// Encoded and waiting: an identical successor adds to its delay.
@@ -422,7 +422,8 @@ impl GifSink {
             next: 0,
             carry: None,
             before: None,
-            carry_clears: false,
+            cleared: None,
+            split: true,
             has_alpha,
             pending: None,
             clear_at_end: has_alpha && clip.repeat != Repeat::Once,
@@ -430,64 +431,121 @@ impl GifSink {
         })
     }
 
-    fn write(&mut self, e: Encoded, index: usize) -> Result<()> {
+    /// The rectangle of `cur` that differs from `prev` (all of it for a
+    /// first frame; None if nothing does).
+    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> Option<Rect> {
+        match prev {
+            Some(p) => super::part::changed_rect_by(p, cur, |a, b| !same(a, b)),
+            None => Some((0, 0, cur.width(), cur.height())),
+        }
+    }
+
+    /// Queues frame `index` (None: it repeats the one before, whose delay
+    /// grows by its own); after it, for [`After::Trailing`], the frame that
+    /// clears its box, which takes [`TRAILING`] of the delay.
+    fn write(&mut self, e: Option<Box<Frame<'static>>>, after: After, index: usize) -> Result<()> {
         let delay = self.delays.get(index).copied().unwrap_or(4);
-        match e {
-            Encoded::Same => {
-                if let Some(p) = self.pending.as_mut() {
-                    p.delay = p.delay.saturating_add(delay);
-                }
+        let Some(mut f) = e else {
+            if let Some(p) = self.pending.as_mut() {
+                p.delay = p.delay.saturating_add(delay);
             }
-            Encoded::Frame(mut f) => {
-                f.delay = delay;
-                if let Some(p) = self.pending.replace(f) {
-                    let enc = self.encoder.as_mut().expect("write before finish");
-                    enc.write_lzw_pre_encoded_frame(&p)
-                        .map_err(|e| gif_err(&self.target, e))?;
-                }
-            }
+            return Ok(());
+        };
+        f.delay = delay;
+        if let After::Trailing((x, y, w, h)) = after {
+            f.delay = delay - TRAILING;
+            self.queue(f)?;
+            // Nothing drawn (every pixel transparent), then cleared.
+            let mut c = Frame::from_indexed_pixels(
+                w as u16,
+                h as u16,
+                vec![TRANSPARENT; (w * h) as usize],
+                Some(TRANSPARENT),
+            );
+            (c.left, c.top, c.delay, c.dispose) = (x as u16, y as u16, TRAILING, DisposalMethod::Background);
+            c.make_lzw_pre_encoded();
+            f = Box::new(c);
+        }
+        self.queue(f)
+    }
+
+    /// Writes the frame pending and keeps `f` in its place (its delay may
+    /// still grow).
+    fn queue(&mut self, f: Box<Frame<'static>>) -> Result<()> {
+        if let Some(p) = self.pending.replace(f) {
+            let enc = self.encoder.as_mut().expect("write before finish");
+            enc.write_lzw_pre_encoded_frame(&p)
+                .map_err(|e| gif_err(&self.target, e))?;
         }
         Ok(())
     }
 
-    /// Whether some pixel opaque in `a` is transparent in `b` (then the
-    /// frame showing `a` must be cleared before `b` draws).
-    fn turns_clear(&self, a: &RgbaImage, b: &RgbaImage) -> bool {
-        self.has_alpha
-            && a.as_raw()
-                .chunks_exact(4)
-                .zip(b.as_raw().chunks_exact(4))
-                .any(|(p, q)| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT)
+    /// Stores only rendered frames: pixels turning transparent are cleared
+    /// by disposing the frame before, never by a short frame of its own
+    /// ([`plan`]). For a platform that holds a GIF to a frame rate (the
+    /// stored frames can be larger).
+    pub fn frames_as_rendered(mut self) -> GifSink {
+        self.split = false;
+        self
     }
 
-    /// Encodes `cur` after `prev`; `cleared_before`: the frame before is
-    /// cleared to background (see [`Self::turns_clear`]), `clear_after`: this
-    /// one must be.
-    fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, cleared_before: bool, clear_after: bool) -> Encoded {
-        let (w, h) = cur.dimensions();
-        let whole = prev.is_none() || cleared_before || clear_after;
-        let (x0, y0, x1, y1) = match prev {
-            Some(p) if !whole => match super::part::changed_rect_by(p, cur, |a, b| !same(a, b)) {
-                Some((x, y, rw, rh)) => (x, y, x + rw, y + rh),
-                None => return Encoded::Same,
-            },
-            _ => (0, 0, w, h),
-        };
-        // Which pixels of the rectangle changed (all, for a whole frame).
+    /// Whether frame `index` lasts long enough to give [`TRAILING`] to a
+    /// clearing frame and keep as much itself (browsers show a delay under 2
+    /// hundredths as 10).
+    fn long(&self, index: usize) -> bool {
+        self.split && self.delays.get(index).is_some_and(|&d| d >= 2 * TRAILING)
+    }
+
+    /// The bounding box of the pixels opaque in `a` and transparent in `b`:
+    /// the frame showing `a` must store that box and be cleared to
+    /// background (disposed) before `b` draws, since `b` cannot clear them.
+    fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage) -> Option<Rect> {
+        if !self.has_alpha {
+            return None;
+        }
+        super::part::changed_rect_by(a, b, |p, q| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT)
+    }
+
+    /// Encodes `cur` after `prev` as the rectangle `rect` of its [`Step`];
+    /// `cleared`: the box cleared to background after the frame before
+    /// showed (every opaque pixel of `cur` there is drawn anew),
+    /// `clear_after`: this frame is cleared once it has shown.
+    fn encode(
+        &self,
+        prev: Option<&RgbaImage>,
+        cur: &RgbaImage,
+        rect: Rect,
+        cleared: Option<Rect>,
+        clear_after: bool,
+    ) -> Box<Frame<'static>> {
+        let (x0, y0, rw, rh) = rect;
+        let w = cur.width();
+        // Which pixels of the rectangle are drawn: all, for a first frame;
+        // else those that changed, and those the clear took away.
         let changed: Vec<bool> = match prev {
-            Some(p) if !whole => {
-                let mut changed = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
-                for y in y0..y1 {
-                    let span = (y * w + x0) as usize * 4..(y * w + x1) as usize * 4;
+            Some(p) => {
+                let mut changed = Vec::with_capacity((rw * rh) as usize);
+                for y in y0..y0 + rh {
+                    let span = (y * w + x0) as usize * 4..(y * w + x0 + rw) as usize * 4;
                     let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
+                    let from = changed.len();
                     changed.extend(a.chunks_exact(4).zip(b.chunks_exact(4)).map(|(a, b)| !same(a, b)));
+                    if let Some((cx, cy, cw, ch)) = cleared
+                        && (cy..cy + ch).contains(&y)
+                    {
+                        // Inside the cleared box the canvas is empty: every
+                        // pixel is drawn (a transparent one draws nothing).
+                        let row = &mut changed[from..];
+                        let lo = cx.max(x0) - x0;
+                        let hi = (cx + cw).min(x0 + rw) - x0;
+                        row[lo as usize..hi as usize].iter_mut().for_each(|c| *c = true);
+                    }
                 }
                 changed
             }
-            _ => vec![true; ((x1 - x0) * (y1 - y0)) as usize],
+            None => vec![true; (rw * rh) as usize],
         };
-        let (rw, rh) = (x1 - x0, y1 - y0);
-        let indices = self.mapper.dither(cur, (x0, y0, rw, rh), &changed);
+        let indices = self.mapper.dither(cur, rect, &changed);
         // Every side and offset is at most the frame's, which `create`
         // checked fits a u16.
         let mut f = Frame::from_indexed_pixels(rw as u16, rh as u16, indices, Some(TRANSPARENT));
@@ -499,8 +557,82 @@ impl GifSink {
             DisposalMethod::Keep
         };
         f.make_lzw_pre_encoded();
-        Encoded::Frame(Box::new(f))
+        Box::new(f)
     }
+}
+
+/// The smallest rectangle holding both (either may be absent).
+fn union(a: Option<Rect>, b: Option<Rect>) -> Option<Rect> {
+    match (a, b) {
+        (Some((ax, ay, aw, ah)), Some((bx, by, bw, bh))) => {
+            let (x0, y0) = (ax.min(bx), ay.min(by));
+            let (x1, y1) = ((ax + aw).max(bx + bw), (ay + ah).max(by + bh));
+            Some((x0, y0, x1 - x0, y1 - y0))
+        }
+        (a, b) => a.or(b),
+    }
+}
+
+/// Hundredths of a second of a frame's delay given to the frame that
+/// clears its box ([`After::Trailing`]).
+const TRAILING: u16 = 2;
+
+/// What follows a frame's showing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum After {
+    /// Nothing: the next frame draws over it.
+    Keep,
+    /// Its rectangle is cleared to background (disposed).
+    Dispose,
+    /// A frame drawing nothing over this box, then clearing it, takes the
+    /// last [`TRAILING`] hundredths of the delay.
+    Trailing(Rect),
+}
+
+/// How one frame is stored ([`plan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Step {
+    /// None: the frame repeats the one before.
+    rect: Option<Rect>,
+    /// The box cleared after the frame before, drawn anew.
+    cleared: Option<Rect>,
+    after: After,
+}
+
+/// How each frame of a run is stored. A GIF frame cannot make a pixel
+/// transparent, so the pixels frame k + 1 turns transparent (the box
+/// `clears[k]`, a chin rising over a cut-out's empty background) are
+/// cleared after frame k shows: by a trailing frame clearing just that box
+/// when frame k lasts long enough (`long[k]`), else by disposing frame k,
+/// whose rectangle then holds the box. The frame after redraws what was
+/// cleared. Disposing frame k instead every time, its successor would have
+/// to redraw all of its rectangle and then be disposed in turn: each
+/// rectangle holding the last, a few frames grow to the whole picture.
+/// `changed[k]`: the box where frame k differs from the one before;
+/// `cleared`: the box cleared before the run. Returns the steps and the box
+/// cleared after the run.
+fn plan(
+    changed: &[Option<Rect>],
+    clears: &[Option<Rect>],
+    long: &[bool],
+    mut cleared: Option<Rect>,
+) -> (Vec<Step>, Option<Rect>) {
+    let mut steps = Vec::with_capacity(changed.len());
+    for k in 0..changed.len() {
+        let own = union(changed[k], cleared);
+        let (rect, after) = match clears[k] {
+            None => (own, After::Keep),
+            Some(b) if long[k] && own.is_some() => (own, After::Trailing(b)),
+            Some(b) => (union(own, Some(b)), After::Dispose),
+        };
+        steps.push(Step { rect, cleared, after });
+        cleared = match after {
+            After::Keep => None,
+            After::Dispose => rect,
+            After::Trailing(b) => Some(b),
+        };
+    }
+    (steps, cleared)
 }
 
 impl FrameSink for GifSink {
@@ -511,29 +643,28 @@ impl FrameSink for GifSink {
         let n = all.len();
         let before = self.before.as_ref();
         let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
-        let frame = |k: usize| all.get(k).or(carry.as_ref()).expect("frame k ≤ n exists");
-        // clears[k]: frame k turns some pixel of the one before transparent;
-        // each pair is scanned once, for both frames' encoding.
-        let clears: Vec<bool> = (0..=n)
+        let next = |k: usize| all.get(k + 1).or(carry.as_ref()).expect("frame k + 1 ≤ n exists");
+        // clears[k]: the box of pixels frame k + 1 turns transparent.
+        let (changed, clears): (Vec<Option<Rect>>, Vec<Option<Rect>>) = (0..n)
+            .into_par_iter()
+            .map(|k| (self.changed(prev(k), &all[k]), self.turned_clear(&all[k], next(k))))
+            .unzip();
+        let long: Vec<bool> = (0..n).map(|k| self.long(self.next + k)).collect();
+        let (steps, cleared) = plan(&changed, &clears, &long, self.cleared);
+        let encoded: Vec<Option<Box<Frame<'static>>>> = (0..n)
             .into_par_iter()
             .map(|k| {
-                if k == 0 {
-                    self.carry_clears
-                } else {
-                    prev(k).is_some_and(|p| self.turns_clear(p, frame(k)))
-                }
+                let s = steps[k];
+                s.rect
+                    .map(|r| self.encode(prev(k), &all[k], r, s.cleared, s.after == After::Dispose))
             })
             .collect();
-        let encoded: Vec<Encoded> = (0..n)
-            .into_par_iter()
-            .map(|k| self.encode(prev(k), &all[k], clears[k], clears[k + 1]))
-            .collect();
-        for e in encoded {
+        for (e, s) in encoded.into_iter().zip(steps) {
             let i = self.next;
             self.next += 1;
-            self.write(e, i)?;
+            self.write(e, s.after, i)?;
         }
-        self.carry_clears = clears[n];
+        self.cleared = cleared;
         if let Some(last) = all.pop() {
             self.before = Some(last);
         }
@@ -543,11 +674,19 @@ impl FrameSink for GifSink {
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {
         if let Some(last) = self.carry.take() {
-            let clear_after = self.next + 1 == self.total && self.clear_at_end;
-            let e = self.encode(self.before.as_ref(), &last, self.carry_clears, clear_after);
+            let (w, h) = last.dimensions();
+            // A looping clip with transparency ends on an empty canvas, so
+            // that its first frame draws as it did the first time.
+            let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
+            let changed = self.changed(self.before.as_ref(), &last);
+            let (steps, _) = plan(&[changed], &[end], &[self.long(self.next)], self.cleared);
+            let s = steps[0];
+            let e = s
+                .rect
+                .map(|r| self.encode(self.before.as_ref(), &last, r, s.cleared, s.after == After::Dispose));
             let i = self.next;
             self.next += 1;
-            self.write(e, i)?;
+            self.write(e, s.after, i)?;
         }
         let mut enc = self.encoder.take().expect("finish once");
         if let Some(p) = self.pending.take() {
@@ -648,5 +787,161 @@ mod tests {
         assert_eq!(masked[3], masked[0]);
         // All changed: the same as mapping every pixel.
         assert_eq!(m.dither_masked(&img, (0, 0, 8, 2), 1.0, Some(&[true; 16])), all);
+    }
+
+    #[test]
+    fn a_clearing_frame_keeps_every_rectangle_to_what_changed() {
+        let b = |x| Some((x, x, 2, 2));
+        // Every frame changes a box and its successor turns another box
+        // transparent: with trailing clears, frame k stores its own change
+        // and the box cleared after frame k − 1, never more.
+        let changed = [b(0), b(10), b(20), b(30)];
+        let clears = [b(5), b(15), b(25), b(35)];
+        let (steps, cleared) = plan(&changed, &clears, &[true; 4], None);
+        assert_eq!(
+            steps[0],
+            Step {
+                rect: b(0),
+                cleared: None,
+                after: After::Trailing((5, 5, 2, 2))
+            }
+        );
+        for k in 1..4 {
+            assert_eq!(steps[k].cleared, clears[k - 1]);
+            assert_eq!(steps[k].rect, union(changed[k], clears[k - 1]));
+            assert_eq!(steps[k].after, After::Trailing(clears[k].unwrap()));
+        }
+        assert_eq!(cleared, b(35));
+        // Too short to split: each frame is disposed, so each must hold the
+        // box, and its successor redraws its whole rectangle.
+        let (steps, cleared) = plan(&changed, &clears, &[false; 4], None);
+        let mut last = None;
+        for k in 0..4 {
+            let want = union(union(changed[k], last), clears[k]);
+            assert_eq!(
+                steps[k],
+                Step {
+                    rect: want,
+                    cleared: last,
+                    after: After::Dispose
+                }
+            );
+            last = want;
+        }
+        assert_eq!(cleared, last);
+        // Nothing changes and nothing clears: the frame repeats.
+        let (steps, _) = plan(&[None], &[None], &[true], None);
+        assert_eq!(steps[0].rect, None);
+    }
+
+    /// Each frame of the GIF at `path` as it shows (disposal applied), with
+    /// its rectangle and delay.
+    fn shown(path: &Path) -> Vec<(RgbaImage, Rect, u16)> {
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::Indexed);
+        let mut d = opts.read_info(File::open(path).unwrap()).unwrap();
+        let pal = d.global_palette().unwrap().to_vec();
+        let mut canvas = RgbaImage::new(d.width() as u32, d.height() as u32);
+        let mut out = Vec::new();
+        while let Some(f) = d.read_next_frame().unwrap() {
+            let r = (f.left as u32, f.top as u32, f.width as u32, f.height as u32);
+            for (k, &i) in f.buffer.iter().enumerate() {
+                let (x, y) = (r.0 + k as u32 % r.2, r.1 + k as u32 / r.2);
+                if i != TRANSPARENT {
+                    let c = &pal[i as usize * 3..i as usize * 3 + 3];
+                    canvas.put_pixel(x, y, image::Rgba([c[0], c[1], c[2], 255]));
+                }
+            }
+            out.push((canvas.clone(), r, f.delay));
+            if f.dispose == DisposalMethod::Background {
+                for k in 0..r.2 * r.3 {
+                    canvas.put_pixel(r.0 + k % r.2, r.1 + k / r.2, image::Rgba([0; 4]));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_cut_out_shrinking_over_transparency_shows_exactly_and_stores_only_its_edge() {
+        // A disc on a transparent ground, shrinking a pixel a frame, with a
+        // small patch changing colour elsewhere: every frame turns a ring
+        // transparent.
+        let frames: Vec<RgbaImage> = (0..12u32)
+            .map(|k| {
+                RgbaImage::from_fn(96, 96, |x, y| {
+                    let (dx, dy) = (x as f32 - 48.0, y as f32 - 48.0);
+                    if (dx * dx + dy * dy).sqrt() < 40.0 - k as f32 {
+                        let patch = (44..48).contains(&x) && (44..48).contains(&y);
+                        image::Rgba(if patch {
+                            [k as u8 * 20, 0, 0, 255]
+                        } else {
+                            [40, 160, 90, 255]
+                        })
+                    } else {
+                        image::Rgba([0, 0, 0, 0])
+                    }
+                })
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        for (fps, split) in [(25.0, true), (60.0, true), (25.0, false)] {
+            let path = dir.path().join(format!("disc-{fps}-{split}.gif"));
+            let clip = ClipInfo {
+                width: 96,
+                height: 96,
+                frames: frames.len(),
+                fps: crate::clip::Fps::new(fps).unwrap(),
+                repeat: Repeat::Forever,
+                quality: None,
+            };
+            let palette = vec![[40, 160, 90], [0, 0, 0], [20, 0, 0], [220, 0, 0], [100, 0, 0]];
+            let mut sink = GifSink::create(&path, &clip, palette, true).unwrap();
+            if !split {
+                sink = sink.frames_as_rendered();
+            }
+            let mut sink: Box<dyn FrameSink> = Box::new(sink);
+            sink.push(frames[..5].to_vec()).unwrap();
+            sink.push(frames[5..].to_vec()).unwrap();
+            sink.finish().unwrap();
+            let shown = shown(&path);
+            // Expand to one decoded frame per rendered one, by time.
+            let delays = super::gif_delays(frames.len(), clip.fps);
+            let (mut k, mut left, mut at) = (0, shown[0].2 as i32, Vec::new());
+            for d in &delays {
+                while left <= 0 {
+                    k += 1;
+                    left += shown[k].2 as i32;
+                }
+                at.push(k);
+                left -= *d as i32;
+            }
+            for (i, f) in frames.iter().enumerate() {
+                let s = &shown[at[i]].0;
+                for (p, q) in f.pixels().zip(s.pixels()) {
+                    assert_eq!(
+                        p.0[3] >= ALPHA_CUT,
+                        q.0[3] == 255,
+                        "{fps} fps, frame {i}: transparency differs"
+                    );
+                }
+            }
+            let total: u32 = shown.iter().map(|s| s.2 as u32).sum();
+            assert_eq!(total, delays.iter().map(|&d| d as u32).sum::<u32>());
+            let area = |r: Rect| r.2 * r.3;
+            let biggest = shown[1..shown.len() - 1].iter().map(|s| area(s.1)).max().unwrap();
+            if split && fps == 25.0 {
+                // Each frame after the first stores the ring it uncovers and the
+                // one it must redraw (at most an 82-pixel square), not all
+                // 96 × 96; the clip ends on a whole clear, for the loop.
+                assert!(biggest <= 82 * 82, "{biggest} pixels");
+                assert_eq!(shown.last().unwrap().1, (0, 0, 96, 96));
+            } else {
+                // At 60 fps (delays of 1–2 hundredths), or asked not to, no
+                // frame is split: each is disposed and holds what the one
+                // before held.
+                assert_eq!(shown.len(), frames.len());
+            }
+        }
     }
 }
