@@ -14,8 +14,8 @@
 //!   cleared after the frame before shows, by a short trailing frame, and
 //!   the next frame draws that box anew ([`plan`]).
 //! - Delays rounded so the running total stays exact ([`super::gif_delays`]);
-//!   LZW compression runs in parallel (`make_lzw_pre_encoded`), frames are
-//!   written in order.
+//!   LZW compression ([`super::lzw`]) runs in parallel, frames are written
+//!   in order.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -139,34 +139,47 @@ impl Mapper {
         changed: Option<&[bool]>,
     ) -> Vec<u8> {
         let w_us = w as usize;
-        let mut out = Vec::with_capacity(w_us * h as usize);
-        let mut err = vec![[0.0f32; 3]; w_us + 2];
-        let mut next = vec![[0.0f32; 3]; w_us + 2];
+        let mut out = vec![TRANSPARENT; w_us * h as usize];
+        // Errors and colours as four lanes (the fourth unused), so that each
+        // step is one vector operation; every lane's arithmetic is the
+        // scalar sum's, in the same order.
+        type Lanes = [f32; 4];
+        let mut err: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
+        let mut next: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
+        let mut colours: [Lanes; 256] = [[0.0; 4]; 256];
+        for (c, p) in colours.iter_mut().zip(&self.palette) {
+            *c = [p[0] as f32, p[1] as f32, p[2] as f32, 0.0];
+        }
+        let all = vec![true; w_us];
         let stride = img.width() as usize * 4;
-        for y in 0..h as usize {
+        for (y, out) in out.chunks_exact_mut(w_us).enumerate() {
             let at = (y0 as usize + y) * stride + x0 as usize * 4;
             let row = &img.as_raw()[at..at + w_us * 4];
-            let flags = changed.map(|c| &c[y * w_us..(y + 1) * w_us]);
-            for (x, p) in row.chunks_exact(4).enumerate() {
-                if p[3] < ALPHA_CUT || flags.is_some_and(|f| !f[x]) {
-                    out.push(TRANSPARENT);
+            let flags = changed.map_or(&all[..], |c| &c[y * w_us..(y + 1) * w_us]);
+            for (x, ((p, &f), o)) in row.chunks_exact(4).zip(flags).zip(out.iter_mut()).enumerate() {
+                if p[3] < ALPHA_CUT || !f {
                     continue;
                 }
-                let want = [0, 1, 2].map(|k| p[k] as f32 + err[x + 1][k]);
+                let e1 = err[x + 1];
+                let want: Lanes = [p[0] as f32 + e1[0], p[1] as f32 + e1[1], p[2] as f32 + e1[2], 0.0];
                 // + 0.5 and truncate: rounding (lookup clamps negatives to 0).
-                let idx = self.lookup(want.map(|v| (v + 0.5) as i32));
-                let got = self.palette[idx as usize];
-                for k in 0..3 {
-                    let e = (want[k] - got[k] as f32) * diffusion;
-                    err[x + 2][k] += e * 7.0 / 16.0;
-                    next[x][k] += e * 3.0 / 16.0;
-                    next[x + 1][k] += e * 5.0 / 16.0;
-                    next[x + 2][k] += e / 16.0;
-                }
-                out.push(idx);
+                let idx = self.lookup([0, 1, 2].map(|k| (want[k] + 0.5) as i32));
+                let got = colours[idx as usize];
+                let e: Lanes = std::array::from_fn(|k| (want[k] - got[k]) * diffusion);
+                let add = |t: &mut Lanes, m: f32| {
+                    for k in 0..4 {
+                        t[k] += e[k] * m / 16.0;
+                    }
+                };
+                add(&mut err[x + 2], 7.0);
+                let n: &mut [Lanes; 3] = (&mut next[x..x + 3]).try_into().expect("three entries");
+                add(&mut n[0], 3.0);
+                add(&mut n[1], 5.0);
+                add(&mut n[2], 1.0);
+                *o = idx;
             }
             std::mem::swap(&mut err, &mut next);
-            next.iter_mut().for_each(|e| *e = [0.0; 3]);
+            next.iter_mut().for_each(|e| *e = [0.0; 4]);
         }
         out
     }
@@ -214,18 +227,17 @@ fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
     best.1
 }
 
-/// A pixel's four bytes as one little-endian word (alpha on top).
+/// Whether two pixels (as little-endian words, alpha on top) look different: not equal, and not
+/// both transparent. Branch-free: changed pixels are scattered.
 #[inline(always)]
-fn word(p: &[u8]) -> u32 {
-    u32::from_le_bytes([p[0], p[1], p[2], p[3]])
+fn differs(a: u32, b: u32) -> bool {
+    (a != b) & !(clear(a) & clear(b))
 }
 
-/// Whether two pixels look the same: equal, or both transparent.
+/// Whether a pixel (as a little-endian word) is transparent.
 #[inline(always)]
-fn same(a: &[u8], b: &[u8]) -> bool {
-    // As one word each: comparing the 4-byte slices called memcmp per pixel.
-    let (a, b) = (word(a), word(b));
-    a == b || ((a >> 24) < ALPHA_CUT as u32 && (b >> 24) < ALPHA_CUT as u32)
+fn clear(p: u32) -> bool {
+    (p >> 24) < ALPHA_CUT as u32
 }
 
 /// The transparent index.
@@ -432,11 +444,12 @@ impl GifSink {
     }
 
     /// The rectangle of `cur` that differs from `prev` (all of it for a
-    /// first frame; None if nothing does).
-    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> Option<Rect> {
+    /// first frame; None if nothing does), and the box of pixels `cur`
+    /// turns transparent ([`Self::compare`]).
+    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> (Option<Rect>, Option<Rect>) {
         match prev {
-            Some(p) => super::part::changed_rect_by(p, cur, |a, b| !same(a, b)),
-            None => Some((0, 0, cur.width(), cur.height())),
+            Some(p) => self.compare(p, cur),
+            None => (Some((0, 0, cur.width(), cur.height())), None),
         }
     }
 
@@ -463,7 +476,7 @@ impl GifSink {
                 Some(TRANSPARENT),
             );
             (c.left, c.top, c.delay, c.dispose) = (x as u16, y as u16, TRAILING, DisposalMethod::Background);
-            c.make_lzw_pre_encoded();
+            c.buffer = super::lzw::encode(&c.buffer).into();
             f = Box::new(c);
         }
         self.queue(f)
@@ -496,14 +509,18 @@ impl GifSink {
         self.split && self.delays.get(index).is_some_and(|&d| d >= 2 * TRAILING)
     }
 
-    /// The bounding box of the pixels opaque in `a` and transparent in `b`:
-    /// the frame showing `a` must store that box and be cleared to
-    /// background (disposed) before `b` draws, since `b` cannot clear them.
-    fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage) -> Option<Rect> {
-        if !self.has_alpha {
-            return None;
-        }
-        super::part::changed_rect_by(a, b, |p, q| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT)
+    /// What changes from `a` to `b`: the bounding box of the pixels that
+    /// differ ([`differs`]), and that of the pixels opaque in `a` and
+    /// transparent in `b` (the frame showing `a` must have those cleared
+    /// before `b` draws, since `b` cannot clear them; [`plan`]).
+    fn compare(&self, a: &RgbaImage, b: &RgbaImage) -> (Option<Rect>, Option<Rect>) {
+        let differ = super::part::changed_rect_by(a, b, |p, q| differs(u32::from_le_bytes(*p), u32::from_le_bytes(*q)));
+        let turned = if self.has_alpha && differ.is_some() {
+            super::part::changed_rect_by(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT))
+        } else {
+            None
+        };
+        (differ, turned)
     }
 
     /// Encodes `cur` after `prev` as the rectangle `rect` of its [`Step`];
@@ -524,18 +541,19 @@ impl GifSink {
         // else those that changed, and those the clear took away.
         let changed: Vec<bool> = match prev {
             Some(p) => {
-                let mut changed = Vec::with_capacity((rw * rh) as usize);
-                for y in y0..y0 + rh {
+                let mut changed = vec![false; (rw * rh) as usize];
+                for (y, row) in (y0..y0 + rh).zip(changed.chunks_exact_mut(rw as usize)) {
                     let span = (y * w + x0) as usize * 4..(y * w + x0 + rw) as usize * 4;
                     let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
-                    let from = changed.len();
-                    changed.extend(a.chunks_exact(4).zip(b.chunks_exact(4)).map(|(a, b)| !same(a, b)));
+                    let (a, b): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
+                    for ((c, a), b) in row.iter_mut().zip(a).zip(b) {
+                        *c = differs(u32::from_le_bytes(*a), u32::from_le_bytes(*b));
+                    }
                     if let Some((cx, cy, cw, ch)) = cleared
                         && (cy..cy + ch).contains(&y)
                     {
                         // Inside the cleared box the canvas is empty: every
                         // pixel is drawn (a transparent one draws nothing).
-                        let row = &mut changed[from..];
                         let lo = cx.max(x0) - x0;
                         let hi = (cx + cw).min(x0 + rw) - x0;
                         row[lo as usize..hi as usize].iter_mut().for_each(|c| *c = true);
@@ -556,7 +574,7 @@ impl GifSink {
         } else {
             DisposalMethod::Keep
         };
-        f.make_lzw_pre_encoded();
+        f.buffer = super::lzw::encode(&f.buffer).into();
         Box::new(f)
     }
 }
@@ -643,14 +661,14 @@ impl FrameSink for GifSink {
         let n = all.len();
         let before = self.before.as_ref();
         let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
-        let next = |k: usize| all.get(k + 1).or(carry.as_ref()).expect("frame k + 1 ≤ n exists");
-        // clears[k]: the box of pixels frame k + 1 turns transparent.
-        let (changed, clears): (Vec<Option<Rect>>, Vec<Option<Rect>>) = (0..n)
-            .into_par_iter()
-            .map(|k| (self.changed(prev(k), &all[k]), self.turned_clear(&all[k], next(k))))
-            .unzip();
+        let frame = |k: usize| all.get(k).or(carry.as_ref()).expect("frame k ≤ n exists");
+        // Each frame k ≤ n against the one before: where it changes
+        // (changed[k]) and the box it turns transparent, clears[k − 1].
+        let (changed, turned): (Vec<Option<Rect>>, Vec<Option<Rect>>) =
+            (0..=n).into_par_iter().map(|k| self.changed(prev(k), frame(k))).unzip();
+        let clears = &turned[1..];
         let long: Vec<bool> = (0..n).map(|k| self.long(self.next + k)).collect();
-        let (steps, cleared) = plan(&changed, &clears, &long, self.cleared);
+        let (steps, cleared) = plan(&changed[..n], clears, &long, self.cleared);
         let encoded: Vec<Option<Box<Frame<'static>>>> = (0..n)
             .into_par_iter()
             .map(|k| {
@@ -678,7 +696,7 @@ impl FrameSink for GifSink {
             // A looping clip with transparency ends on an empty canvas, so
             // that its first frame draws as it did the first time.
             let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
-            let changed = self.changed(self.before.as_ref(), &last);
+            let (changed, _) = self.changed(self.before.as_ref(), &last);
             let (steps, _) = plan(&[changed], &[end], &[self.long(self.next)], self.cleared);
             let s = steps[0];
             let e = s

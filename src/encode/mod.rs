@@ -6,6 +6,7 @@
 
 pub mod apng;
 pub mod gif;
+pub mod lzw;
 pub mod part;
 pub mod png_seq;
 pub mod threaded;

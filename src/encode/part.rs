@@ -10,8 +10,13 @@ pub type Rect = (u32, u32, u32, u32);
 
 /// Whether pixel `a` may stand for `b`: the same alpha, and each colour
 /// at most `tolerance` apart.
-fn same(a: &[u8], b: &[u8], tolerance: u8) -> bool {
-    a[3] == b[3] && (0..3).all(|c| a[c].abs_diff(b[c]) <= tolerance)
+fn same(a: &[u8; 4], b: &[u8; 4], tolerance: u8) -> bool {
+    // `&` not `&&`: no branch a channel, so that a row's pixels are
+    // compared in vector instructions.
+    (a[3] == b[3])
+        & (a[0].abs_diff(b[0]) <= tolerance)
+        & (a[1].abs_diff(b[1]) <= tolerance)
+        & (a[2].abs_diff(b[2]) <= tolerance)
 }
 
 /// The bounding box of the pixels of `b` that `a` may not stand for.
@@ -23,7 +28,7 @@ pub fn changed_rect(a: &RgbaImage, b: &RgbaImage, tolerance: u8) -> Option<Rect>
 /// (RGBA bytes): rows whose bytes are equal are skipped whole (one slice
 /// compare), and in the others the scan stops at the first differing
 /// pixel from either end.
-pub fn changed_rect_by(a: &RgbaImage, b: &RgbaImage, differs: impl Fn(&[u8], &[u8]) -> bool) -> Option<Rect> {
+pub fn changed_rect_by(a: &RgbaImage, b: &RgbaImage, differs: impl Fn(&[u8; 4], &[u8; 4]) -> bool) -> Option<Rect> {
     let w = a.width() as usize;
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
     for (y, (ra, rb)) in a
@@ -35,7 +40,8 @@ pub fn changed_rect_by(a: &RgbaImage, b: &RgbaImage, differs: impl Fn(&[u8], &[u
         if ra == rb {
             continue;
         }
-        let differs = |x: usize| differs(&ra[4 * x..4 * x + 4], &rb[4 * x..4 * x + 4]);
+        let (pa, pb): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(ra), bytemuck::cast_slice(rb));
+        let differs = |x: usize| differs(&pa[x], &pb[x]);
         let Some(first) = (0..w).find(|&x| differs(x)) else {
             continue;
         };
@@ -137,8 +143,9 @@ pub fn part(screen: Option<&RgbaImage>, cur: &RgbaImage, even: bool, clear: Clea
             if a == b {
                 flags.fill(true);
             } else {
-                for (x, f) in flags.iter_mut().enumerate() {
-                    *f = same(&a[4 * x..4 * x + 4], &b[4 * x..4 * x + 4], tolerance);
+                let (a, b): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
+                for ((f, a), b) in flags.iter_mut().zip(a).zip(b) {
+                    *f = same(a, b, tolerance);
                 }
             }
         }

@@ -1,0 +1,181 @@
+//! GIF's LZW compression of a frame's palette indices: the stream the gif
+//! crate's own encoder (weezl) writes, only faster. The dictionary is one
+//! open-addressed hash table of 8 192 words (32 KiB, in the first-level
+//! cache) where weezl walks a tree of nodes; compressing frames was a
+//! quarter of a GIF render's CPU. (weezl also leaves out the 17th string
+//! to start with a given prefix, which this keeps: the stream is then a
+//! little shorter, and decodes the same.)
+//!
+//! The stream: a clear code first; codes start one bit wider than the
+//! smallest code size that holds every index (at least 2) and grow by a
+//! bit when the next free code passes the widest one, up to 12 bits; when
+//! the dictionary's 4 096 codes are spent, a clear code starts it afresh;
+//! the end code last, padded to a byte.
+
+/// Largest code width, in bits.
+const MAX_BITS: u32 = 12;
+/// Codes a dictionary holds before it is cleared.
+const MAX_CODES: u32 = 1 << MAX_BITS;
+/// The hash table's size (a power of two, twice the most codes).
+const SLOTS: usize = 2 * MAX_CODES as usize;
+
+/// The smallest code size the gif format allows for `data`: the bits of its
+/// largest index, at least 2 (as the gif crate chooses it).
+fn min_code_size(data: &[u8]) -> u32 {
+    let max = data.iter().copied().max().unwrap_or(0);
+    (u32::from(max) + 1).max(4).next_power_of_two().trailing_zeros()
+}
+
+/// Bits packed least significant first, as GIF stores them.
+struct Bits {
+    out: Vec<u8>,
+    acc: u64,
+    len: u32,
+}
+
+impl Bits {
+    #[inline(always)]
+    fn put(&mut self, code: u32, width: u32) {
+        self.acc |= u64::from(code) << self.len;
+        self.len += width;
+        if self.len >= 32 {
+            self.out.extend_from_slice(&(self.acc as u32).to_le_bytes());
+            self.acc >>= 32;
+            self.len -= 32;
+        }
+    }
+
+    fn finish(mut self) -> Vec<u8> {
+        let bytes = self.len.div_ceil(8) as usize;
+        self.out.extend_from_slice(&self.acc.to_le_bytes()[..bytes]);
+        self.out
+    }
+}
+
+/// The frame data the gif crate's `write_lzw_pre_encoded_frame` takes: the
+/// minimum code size, then the LZW stream of `data`.
+pub fn encode(data: &[u8]) -> Vec<u8> {
+    let min = min_code_size(data);
+    let clear = 1u32 << min;
+    let first = clear + 2;
+    let mut bits = Bits {
+        out: Vec::with_capacity(data.len() / 2 + 16),
+        acc: 0,
+        len: 0,
+    };
+    bits.out.push(min as u8);
+    let mut width = min + 1;
+    bits.put(clear, width);
+    let Some((&head, rest)) = data.split_first() else {
+        bits.put(clear + 1, width);
+        return bits.finish();
+    };
+    // A slot holds (prefix code << 8 | byte) << 12 | code, or 0 if empty (a
+    // code is never 0: codes added start at `first`).
+    let mut table = vec![0u32; SLOTS];
+    let mut next = first;
+    let mut prefix = u32::from(head);
+    'bytes: for &b in rest {
+        let key = prefix << 8 | u32::from(b);
+        let mut slot = (key.wrapping_mul(0x9E37_79B1) >> (32 - SLOTS.trailing_zeros())) as usize;
+        loop {
+            let e = table[slot];
+            if e == 0 {
+                break;
+            }
+            if e >> MAX_BITS == key {
+                prefix = e & (MAX_CODES - 1);
+                continue 'bytes;
+            }
+            slot = (slot + 1) & (SLOTS - 1);
+        }
+        // Not in the dictionary: the prefix goes out, prefix + byte comes in.
+        bits.put(prefix, width);
+        if next < MAX_CODES {
+            table[slot] = key << MAX_BITS | next;
+        }
+        next += 1;
+        if next > 1 << width && width < MAX_BITS {
+            width += 1;
+        }
+        if next > MAX_CODES {
+            bits.put(clear, width);
+            table.fill(0);
+            next = first;
+            width = min + 1;
+        }
+        prefix = u32::from(b);
+    }
+    bits.put(prefix, width);
+    // Reading that code, a decoder adds one more entry, and may widen.
+    if next >= 1 << width && width < MAX_BITS {
+        width += 1;
+    }
+    bits.put(clear + 1, width);
+    bits.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What the gif crate (weezl) writes for `data`.
+    fn reference(data: &[u8]) -> Vec<u8> {
+        let mut f = gif::Frame {
+            buffer: data.to_vec().into(),
+            ..Default::default()
+        };
+        f.make_lzw_pre_encoded();
+        f.buffer.into_owned()
+    }
+
+    /// `stream` (as [`encode`] returns it) decoded by weezl.
+    fn decoded(stream: &[u8]) -> Vec<u8> {
+        let mut d = weezl::decode::Decoder::new(weezl::BitOrder::Lsb, stream[0]);
+        d.decode(&stream[1..]).expect("a valid LZW stream")
+    }
+
+    #[test]
+    fn the_stream_decodes_back_and_is_the_gif_crates_or_smaller() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        let mut cases: Vec<Vec<u8>> = vec![vec![], vec![0], vec![255], vec![3, 3], vec![200; 60_000]];
+        // Alphabets of 2 to 256 indices (code sizes 2 to 8), short runs and
+        // long, lengths that cross the 4 096-code clears many times.
+        for alphabet in [2u32, 3, 4, 5, 16, 17, 128, 129, 256] {
+            for len in [1usize, 2, 17, 300, 5_000, 65_535] {
+                let mut v = Vec::with_capacity(len);
+                while v.len() < len {
+                    let run = 1 + next() % 6;
+                    let b = (next() % alphabet) as u8;
+                    v.extend(std::iter::repeat_n(b, run as usize));
+                }
+                v.truncate(len);
+                cases.push(v);
+            }
+        }
+        for data in &cases {
+            let (ours, theirs) = (encode(data), reference(data));
+            let what = format!("{} bytes of up to {:?}", data.len(), data.iter().max());
+            assert_eq!(ours[0], theirs[0], "{what}: the minimum code size");
+            assert!(decoded(&ours) == *data, "{what}: decodes back");
+            // weezl's dictionary drops the 17th string to start with the
+            // same prefix (its node of 16 becomes a full one without it);
+            // with 16 indices or fewer that cannot happen, and the streams
+            // are the same bytes.
+            if data.iter().all(|&b| b < 16) {
+                assert!(ours == theirs, "{what}: not weezl's bytes");
+            } else {
+                assert!(
+                    ours.len() <= theirs.len(),
+                    "{what}: {} > {} bytes",
+                    ours.len(),
+                    theirs.len()
+                );
+            }
+        }
+    }
+}
