@@ -185,6 +185,18 @@ pub struct Encoding {
     pub format: &'static str,
     pub seconds: f64,
     pub bytes: u64,
+    /// Of `seconds`, those spent on the clip's palette (mien's GIF: its
+    /// k-means, before any frame is mapped); the rest is mapping and LZW.
+    pub palette_seconds: Option<f64>,
+    /// Runs timed (the best is kept): 3 for the fast formats, whose single
+    /// figures this machine's noise swings by a third.
+    pub runs: usize,
+}
+
+/// Runs timed for a format: the best of 3 for the fast ones (GIF, APNG),
+/// one run for the others (each takes seconds).
+fn runs_of(format: &str) -> usize {
+    if matches!(format, "GIF" | "APNG") { 3 } else { 1 }
 }
 
 /// The clip the encoders are timed on: `frames` frames of the sample face
@@ -207,8 +219,9 @@ pub fn clip_frames(frames: usize) -> Result<Vec<image::RgbaImage>> {
 }
 
 /// Times each encoder on `frames` (pushed in windows of 25, as a render
-/// does), writing into `dir`: GIF, APNG, WebP lossless and at quality 75,
-/// and WebM at its default quality (when built with it).
+/// does), writing into `dir`: GIF (its palette timed on its own too),
+/// APNG, WebP lossless and at quality 75, and WebM at its default quality
+/// (when built with it). GIF and APNG: the best of 3 runs.
 pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>> {
     use crate::encode::{ClipInfo, FrameSink};
     let (w, h) = frames[0].dimensions();
@@ -231,32 +244,45 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
     }
     let mut out = Vec::new();
     for (k, (format, ext, quality)) in formats.into_iter().enumerate() {
-        crate::cancel::check()?;
         let file = dir.join(format!("bench-{k}.{ext}"));
         let c = clip(quality);
-        let t = Instant::now();
-        let mut sink: Box<dyn FrameSink> = match ext {
-            "gif" => {
-                let samples: Vec<image::RgbaImage> = crate::encode::gif::palette_frames(frames.len())
-                    .into_iter()
-                    .map(|i| frames[i].clone())
-                    .collect();
-                Box::new(crate::encode::gif::GifSink::for_clip(&file, &c, &samples, &frames[0])?)
-            }
-            "png" => Box::new(crate::encode::apng::ApngSink::create(&file, &c)?),
-            "webp" => Box::new(crate::encode::webp::sink(&file, &c)?),
-            _ => Box::new(crate::encode::webm::sink(&file, &c)?),
-        };
-        for window in frames.chunks(25) {
+        let mut best: Option<Encoding> = None;
+        for _ in 0..runs_of(format) {
             crate::cancel::check()?;
-            sink.push(window.to_vec())?;
+            let t = Instant::now();
+            let mut palette_seconds = None;
+            let mut sink: Box<dyn FrameSink> = match ext {
+                "gif" => {
+                    let samples: Vec<&image::RgbaImage> = crate::encode::gif::palette_frames(frames.len())
+                        .into_iter()
+                        .map(|i| &frames[i])
+                        .collect();
+                    let palette = crate::encode::gif::clip_palette(&samples);
+                    palette_seconds = Some(t.elapsed().as_secs_f64());
+                    let has_alpha = frames[0].pixels().any(|p| p.0[3] < 128);
+                    Box::new(crate::encode::gif::GifSink::create(&file, &c, palette, has_alpha)?)
+                }
+                "png" => Box::new(crate::encode::apng::ApngSink::create(&file, &c)?),
+                "webp" => Box::new(crate::encode::webp::sink(&file, &c)?),
+                _ => Box::new(crate::encode::webm::sink(&file, &c)?),
+            };
+            for window in frames.chunks(25) {
+                crate::cancel::check()?;
+                sink.push(window.to_vec())?;
+            }
+            let bytes = sink.finish()?.bytes;
+            let run = Encoding {
+                format,
+                seconds: t.elapsed().as_secs_f64(),
+                bytes,
+                palette_seconds,
+                runs: runs_of(format),
+            };
+            if best.as_ref().is_none_or(|b| run.seconds < b.seconds) {
+                best = Some(run);
+            }
         }
-        let bytes = sink.finish()?.bytes;
-        out.push(Encoding {
-            format,
-            seconds: t.elapsed().as_secs_f64(),
-            bytes,
-        });
+        out.extend(best);
     }
     Ok(out)
 }
@@ -320,13 +346,25 @@ pub fn ffmpeg_peers(frames: &[image::RgbaImage], dir: &Path) -> Result<Option<Ve
         let mut all = vec!["-v", "error", "-y", "-framerate", "25", "-i", &pattern];
         all.extend_from_slice(args);
         all.push(&file_s);
-        let t = Instant::now();
-        if !runs(&all) {
+        let mut seconds = f64::INFINITY;
+        for _ in 0..runs_of(format) {
+            let t = Instant::now();
+            if !runs(&all) {
+                break;
+            }
+            seconds = seconds.min(t.elapsed().as_secs_f64());
+        }
+        if !seconds.is_finite() {
             continue;
         }
-        let seconds = t.elapsed().as_secs_f64();
         let bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
-        out.push(Encoding { format, seconds, bytes });
+        out.push(Encoding {
+            format,
+            seconds,
+            bytes,
+            palette_seconds: None,
+            runs: runs_of(format),
+        });
     }
     Ok(Some(out))
 }

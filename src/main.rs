@@ -287,13 +287,28 @@ fn run(cli: Cli) -> Result<()> {
                 mien::sample::SIZE
             );
             let ours = mien::bench::encoders(&frames, dir.path())?;
+            let best = |runs: usize| {
+                if runs > 1 {
+                    format!(" (best of {runs})")
+                } else {
+                    String::new()
+                }
+            };
             for e in &ours {
+                let stages = e.palette_seconds.map_or(String::new(), |p| {
+                    format!(
+                        ": palette {p:.3} s, then mapping + LZW {:.3} s = {:.0} frames/s",
+                        e.seconds - p,
+                        CLIP as f64 / (e.seconds - p)
+                    )
+                });
                 say!(
-                    "  {}: {:.3} s = {:.0} frames/s, {} bytes",
+                    "  {}: {:.3} s = {:.0} frames/s{stages}, {} bytes{}",
                     e.format,
                     e.seconds,
                     CLIP as f64 / e.seconds,
-                    e.bytes
+                    e.bytes,
+                    best(e.runs)
                 );
             }
             match mien::bench::ffmpeg_peers(&frames, dir.path())? {
@@ -306,11 +321,12 @@ fn run(cli: Cli) -> Result<()> {
                             format!(" (mien {:.1}× as fast)", p.seconds / m.seconds)
                         });
                         say!(
-                            "  {}: {:.3} s = {:.0} frames/s, {} bytes{ratio}",
+                            "  {}: {:.3} s = {:.0} frames/s, {} bytes{}{ratio}",
                             p.format,
                             p.seconds,
                             CLIP as f64 / p.seconds,
-                            p.bytes
+                            p.bytes,
+                            best(p.runs)
                         );
                     }
                 }

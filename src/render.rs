@@ -160,6 +160,39 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
 }
 
 /// Renders `tl` to its output.
+/// The frames of `chunk`, in parallel, each drawn only if its vector
+/// differs from the one before it (`last`: the frame before the chunk, which
+/// becomes the chunk's last); a repeat is a copy of the frame before.
+fn draw_changed(
+    chunk: &[FapVector],
+    last: &mut Option<(FapVector, (RgbaImage, Limited))>,
+    draw: impl Fn(&FapVector) -> (RgbaImage, Limited) + Sync,
+) -> Vec<(RgbaImage, Limited)> {
+    let repeats = |k: usize| match k {
+        0 => last.as_ref().is_some_and(|(v, _)| *v == chunk[0]),
+        _ => chunk[k] == chunk[k - 1],
+    };
+    let drawn: Vec<Option<(RgbaImage, Limited)>> = (0..chunk.len())
+        .into_par_iter()
+        .map(|k| (!repeats(k)).then(|| draw(&chunk[k])))
+        .collect();
+    let mut frames: Vec<(RgbaImage, Limited)> = Vec::with_capacity(chunk.len());
+    for (k, d) in drawn.into_iter().enumerate() {
+        let f = match d {
+            Some(f) => f,
+            None => match frames.last() {
+                Some(f) => f.clone(),
+                None => last.as_ref().expect("a repeat has a frame before").1.clone(),
+            },
+        };
+        frames.push(f);
+        if k + 1 == chunk.len() {
+            *last = Some((chunk[k], frames[k].clone()));
+        }
+    }
+    frames
+}
+
 pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Result<Summary> {
     let start = Instant::now();
     let subject = load_subject(tl)?;
@@ -213,10 +246,14 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     };
     let mut held = 1.0f32;
     let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
+    // The last frame drawn and its FAP vector: a frame whose vector is the
+    // one before's (a held expression) is that frame again, copied, not
+    // drawn (a frame is a pure function of its vector).
+    let mut last: Option<(FapVector, (RgbaImage, Limited))> = None;
     for chunk in chunks {
         crate::cancel::check()?;
         let t = Instant::now();
-        let frames: Vec<(RgbaImage, Limited)> = chunk.par_iter().map(draw).collect();
+        let frames = draw_changed(chunk, &mut last, draw);
         render_s += t.elapsed().as_secs_f64();
         for (k, f) in frames.iter().enumerate() {
             if f.1.scale < 1.0 {
@@ -255,4 +292,45 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         frames_held,
         held_at,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn a_repeated_pose_is_copied_not_drawn_and_the_frames_are_the_same() {
+        let v = |x: f32| {
+            let mut f = FapVector([0.0; crate::motion::fap::N_FAPS]);
+            f.0[3] = x;
+            f
+        };
+        // Holds inside windows and across them.
+        let faps: Vec<FapVector> = [0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 0.0].map(v).to_vec();
+        let draws = AtomicUsize::new(0);
+        let draw = |f: &FapVector| {
+            draws.fetch_add(1, Ordering::Relaxed);
+            let limited = Limited {
+                scale: 1.0 - f.0[3] / 10.0,
+                points: f.0[3] as u128,
+            };
+            (
+                RgbaImage::from_pixel(2, 2, image::Rgba([f.0[3] as u8 * 40, 1, 2, 255])),
+                limited,
+            )
+        };
+        let mut last = None;
+        let mut frames = Vec::new();
+        for chunk in faps.chunks(3) {
+            frames.extend(draw_changed(chunk, &mut last, draw));
+        }
+        assert_eq!(draws.load(Ordering::Relaxed), 5, "one draw per run of equal vectors");
+        assert_eq!(frames.len(), faps.len());
+        for (f, v) in frames.iter().zip(&faps) {
+            let want = draw(v);
+            assert_eq!(f.0, want.0);
+            assert_eq!(f.1, want.1);
+        }
+    }
 }
