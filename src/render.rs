@@ -160,35 +160,26 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
 }
 
 /// Renders `tl` to its output.
-/// The frames of `chunk`, in parallel, each drawn only if its vector
-/// differs from the one before it (`last`: the frame before the chunk, which
-/// becomes the chunk's last); a repeat is a copy of the frame before.
+/// The frames of `chunk` (a window), in parallel, each drawn only if its
+/// vector differs from the one before it in the window; a repeat (a held
+/// expression) is a copy of the frame before (a frame is a pure function of
+/// its vector). A window's first frame is always drawn: keeping the last
+/// window's frame for it would hold one more frame in memory throughout.
 fn draw_changed(
     chunk: &[FapVector],
-    last: &mut Option<(FapVector, (RgbaImage, Limited))>,
     draw: impl Fn(&FapVector) -> (RgbaImage, Limited) + Sync,
 ) -> Vec<(RgbaImage, Limited)> {
-    let repeats = |k: usize| match k {
-        0 => last.as_ref().is_some_and(|(v, _)| *v == chunk[0]),
-        _ => chunk[k] == chunk[k - 1],
-    };
     let drawn: Vec<Option<(RgbaImage, Limited)>> = (0..chunk.len())
         .into_par_iter()
-        .map(|k| (!repeats(k)).then(|| draw(&chunk[k])))
+        .map(|k| (k == 0 || chunk[k] != chunk[k - 1]).then(|| draw(&chunk[k])))
         .collect();
     let mut frames: Vec<(RgbaImage, Limited)> = Vec::with_capacity(chunk.len());
-    for (k, d) in drawn.into_iter().enumerate() {
+    for d in drawn {
         let f = match d {
             Some(f) => f,
-            None => match frames.last() {
-                Some(f) => f.clone(),
-                None => last.as_ref().expect("a repeat has a frame before").1.clone(),
-            },
+            None => frames.last().expect("a window's first frame is drawn").clone(),
         };
         frames.push(f);
-        if k + 1 == chunk.len() {
-            *last = Some((chunk[k], frames[k].clone()));
-        }
     }
     frames
 }
@@ -246,14 +237,10 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     };
     let mut held = 1.0f32;
     let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
-    // The last frame drawn and its FAP vector: a frame whose vector is the
-    // one before's (a held expression) is that frame again, copied, not
-    // drawn (a frame is a pure function of its vector).
-    let mut last: Option<(FapVector, (RgbaImage, Limited))> = None;
     for chunk in chunks {
         crate::cancel::check()?;
         let t = Instant::now();
-        let frames = draw_changed(chunk, &mut last, draw);
+        let frames = draw_changed(chunk, draw);
         render_s += t.elapsed().as_secs_f64();
         for (k, f) in frames.iter().enumerate() {
             if f.1.scale < 1.0 {
@@ -320,12 +307,13 @@ mod tests {
                 limited,
             )
         };
-        let mut last = None;
         let mut frames = Vec::new();
         for chunk in faps.chunks(3) {
-            frames.extend(draw_changed(chunk, &mut last, draw));
+            frames.extend(draw_changed(chunk, draw));
         }
-        assert_eq!(draws.load(Ordering::Relaxed), 5, "one draw per run of equal vectors");
+        // Windows 0 0 1 | 2 2 2 | 2 3 3 | 0: one draw per run of equal
+        // vectors in a window.
+        assert_eq!(draws.load(Ordering::Relaxed), 6);
         assert_eq!(frames.len(), faps.len());
         for (f, v) in frames.iter().zip(&faps) {
             let want = draw(v);
