@@ -12,7 +12,7 @@
 //!   frame cannot make a pixel transparent: when pixels turn transparent
 //!   (a chin rising over a cut-out's empty background), their box is
 //!   cleared after the frame before shows, by a short trailing frame, and
-//!   the next frame draws that box anew ([`plan`]).
+//!   the next frame draws that box anew (`plan`).
 //! - Delays rounded so the running total stays exact ([`super::gif_delays`]);
 //!   LZW compression ([`super::lzw`]) runs in parallel, frames are written
 //!   in order.
@@ -495,7 +495,7 @@ impl GifSink {
 
     /// Stores only rendered frames: pixels turning transparent are cleared
     /// by disposing the frame before, never by a short frame of its own
-    /// ([`plan`]). For a platform that holds a GIF to a frame rate (the
+    /// (see `plan`). For a platform that holds a GIF to a frame rate (the
     /// stored frames can be larger).
     pub fn frames_as_rendered(mut self) -> GifSink {
         self.split = false;
