@@ -373,11 +373,17 @@ fn the_studio_in_a_browser() {
         (p95, lat)
     };
     let (mut p95, mut lat) = measure();
-    if p95 > 50.0 {
-        // A second round before failing: this VM's neighbours can stall a
-        // whole burst of frames (a CI run once saw its last 12 events at
-        // 45–68 ms after 28 under 33 ms); a slow studio misses both rounds.
-        // Down 35 steps and back up, so the pose is the jaw's again.
+    for _ in 0..2 {
+        if p95 <= 50.0 {
+            break;
+        }
+        // Up to two more rounds before failing: this VM's neighbours can
+        // stall a whole burst of frames (a CI run once saw its last 12
+        // events at 45–68 ms after 28 under 33 ms; another, on a slower
+        // CPU, two rounds at p95 51 and 55 ms whose medians were 33 ms,
+        // where the same build alone measured 33–42 ms three times); a
+        // slow studio misses every round. Down 35 steps and back up, so
+        // the pose is the jaw's again.
         js(&tab, "mienStudio.latencies = []");
         js(&tab, &slide.replace("s.stepUp()", "s.stepDown()"));
         js(&tab, &slide);
