@@ -123,6 +123,41 @@ fn gif_apng_and_webm_bytes_do_not_depend_on_the_thread_count() {
     }
 }
 
+/// A photo: dithering drives its darkest and brightest colours past 0 and
+/// 255, where the GIF's shared colour memo must still be filled the same
+/// whichever thread gets there first (the sample face's flat colours never
+/// leave the range). With the nearest colour searched for the unclamped
+/// colour, as a refactor once did, this fails (3 of 3 runs at 512²; at
+/// 192² it passed).
+#[test]
+fn a_photo_gif_does_not_depend_on_the_thread_count() {
+    const PHOTO: &str = r#"face = "../tests/photos/astronaut.jpg"
+landmarks = "../tests/photos/astronaut.pts"
+fps = 25
+size = 512
+[[keys]]
+at = 0.0
+expression = "neutral"
+[[keys]]
+at = 1.2
+expression = "laugh"
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = |threads: usize| {
+        let out = dir.path().join(format!("photo-{threads}.gif"));
+        let ov = Overrides {
+            output: Some(out.to_string_lossy().into_owned()),
+            ..Default::default()
+        };
+        let tl = timeline::parse(PHOTO, &root().join("timelines/photo.toml"), &common::profiles(), &ov).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&tl, &common::profiles(), &Silent).unwrap());
+        std::fs::read(&out).unwrap()
+    };
+    let one = bytes(1);
+    assert!(one == bytes(3), "1 and 3 threads differ");
+}
+
 #[test]
 fn apng_has_its_frames_delays_and_loops_losslessly() {
     let dir = tempfile::tempdir().unwrap();
