@@ -259,7 +259,7 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
                         .collect();
                     let palette = crate::encode::gif::clip_palette(&samples);
                     palette_seconds = Some(t.elapsed().as_secs_f64());
-                    let has_alpha = frames[0].pixels().any(|p| p.0[3] < 128);
+                    let has_alpha = crate::encode::gif::has_transparency(&frames[0]);
                     Box::new(crate::encode::gif::GifSink::create(&file, &c, palette, has_alpha)?)
                 }
                 "png" => Box::new(crate::encode::apng::ApngSink::create(&file, &c)?),

@@ -209,7 +209,7 @@ fn encode(format: &str, target: &Path, clip: &ClipInfo, frames: &[RgbaImage], se
                 .map(|i| &frames[i])
                 .collect();
             let palette = crate::encode::gif::clip_palette_of(&samples, n);
-            let has_alpha = frames.iter().any(|f| f.pixels().any(|p| p[3] < 128));
+            let has_alpha = frames.iter().any(crate::encode::gif::has_transparency);
             // A platform's frame-rate cap counts stored frames: none may be
             // a short clearing one.
             let mut sink =

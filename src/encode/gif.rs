@@ -227,17 +227,17 @@ fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
     best.1
 }
 
-/// Whether two pixels (as little-endian words, alpha on top) look different: not equal, and not
-/// both transparent. Branch-free: changed pixels are scattered.
+/// Whether two pixels look different: not equal, and not both transparent.
+/// Branch-free: changed pixels are scattered.
 #[inline(always)]
-fn differs(a: u32, b: u32) -> bool {
-    (a != b) & !(clear(a) & clear(b))
+fn differs(a: &[u8; 4], b: &[u8; 4]) -> bool {
+    (a != b) & !((a[3] < ALPHA_CUT) & (b[3] < ALPHA_CUT))
 }
 
-/// Whether a pixel (as a little-endian word) is transparent.
-#[inline(always)]
-fn clear(p: u32) -> bool {
-    (p >> 24) < ALPHA_CUT as u32
+/// Whether any pixel of `img` is transparent (alpha under the cut a GIF
+/// makes): then the clip needs the transparent index and clearing frames.
+pub fn has_transparency(img: &RgbaImage) -> bool {
+    img.pixels().any(|p| p.0[3] < ALPHA_CUT)
 }
 
 /// The transparent index.
@@ -388,14 +388,14 @@ impl GifSink {
     /// picture every frame is warped from.
     pub fn for_clip(target: &Path, clip: &ClipInfo, samples: &[RgbaImage], source: &RgbaImage) -> Result<GifSink> {
         let refs: Vec<&RgbaImage> = samples.iter().collect();
-        let has_alpha = source.pixels().any(|p| p.0[3] < ALPHA_CUT);
+        let has_alpha = has_transparency(source);
         Self::create(target, clip, clip_palette(&refs), has_alpha)
     }
 
     /// [`Self::for_clip`] from the samples' [`opaque_colours`], in order
     /// (the frames themselves already dropped).
     pub fn for_colours(target: &Path, clip: &ClipInfo, colours: &[[u8; 3]], source: &RgbaImage) -> Result<GifSink> {
-        let has_alpha = source.pixels().any(|p| p.0[3] < ALPHA_CUT);
+        let has_alpha = has_transparency(source);
         Self::create(target, clip, palette_of_colours(colours, 255), has_alpha)
     }
 
@@ -443,14 +443,23 @@ impl GifSink {
         })
     }
 
-    /// The rectangle of `cur` that differs from `prev` (all of it for a
-    /// first frame; None if nothing does), and the box of pixels `cur`
-    /// turns transparent ([`Self::compare`]).
-    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> (Option<Rect>, Option<Rect>) {
+    /// The rectangle of `cur` that differs from `prev` ([`differs`]; all
+    /// of it for a first frame; None if nothing does).
+    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> Option<Rect> {
         match prev {
-            Some(p) => self.compare(p, cur),
-            None => (Some((0, 0, cur.width(), cur.height())), None),
+            Some(p) => super::part::changed_rect_by(p, cur, differs),
+            None => Some((0, 0, cur.width(), cur.height())),
         }
+    }
+
+    /// The bounding box of the pixels opaque in `a` and transparent in `b`:
+    /// the frame showing `a` must have them cleared before `b` draws, since
+    /// `b` cannot clear them ([`plan`]).
+    fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage) -> Option<Rect> {
+        if !self.has_alpha {
+            return None;
+        }
+        super::part::changed_rect_by(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT))
     }
 
     /// Queues frame `index` (None: it repeats the one before, whose delay
@@ -509,32 +518,13 @@ impl GifSink {
         self.split && self.delays.get(index).is_some_and(|&d| d >= 2 * TRAILING)
     }
 
-    /// What changes from `a` to `b`: the bounding box of the pixels that
-    /// differ ([`differs`]), and that of the pixels opaque in `a` and
-    /// transparent in `b` (the frame showing `a` must have those cleared
-    /// before `b` draws, since `b` cannot clear them; [`plan`]).
-    fn compare(&self, a: &RgbaImage, b: &RgbaImage) -> (Option<Rect>, Option<Rect>) {
-        let differ = super::part::changed_rect_by(a, b, |p, q| differs(u32::from_le_bytes(*p), u32::from_le_bytes(*q)));
-        let turned = if self.has_alpha && differ.is_some() {
-            super::part::changed_rect_by(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT))
-        } else {
-            None
-        };
-        (differ, turned)
-    }
-
-    /// Encodes `cur` after `prev` as the rectangle `rect` of its [`Step`];
-    /// `cleared`: the box cleared to background after the frame before
-    /// showed (every opaque pixel of `cur` there is drawn anew),
-    /// `clear_after`: this frame is cleared once it has shown.
-    fn encode(
-        &self,
-        prev: Option<&RgbaImage>,
-        cur: &RgbaImage,
-        rect: Rect,
-        cleared: Option<Rect>,
-        clear_after: bool,
-    ) -> Box<Frame<'static>> {
+    /// Encodes `cur` after `prev` as its [`Step`] says (None: it repeats the
+    /// frame before): its rectangle; inside the box cleared after the frame
+    /// before showed, every opaque pixel drawn anew; disposed after showing
+    /// for [`After::Dispose`].
+    fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, step: Step) -> Option<Box<Frame<'static>>> {
+        let rect = step.rect?;
+        let (cleared, clear_after) = (step.cleared, step.after == After::Dispose);
         let (x0, y0, rw, rh) = rect;
         let w = cur.width();
         // Which pixels of the rectangle are drawn: all, for a first frame;
@@ -547,7 +537,7 @@ impl GifSink {
                     let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
                     let (a, b): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
                     for ((c, a), b) in row.iter_mut().zip(a).zip(b) {
-                        *c = differs(u32::from_le_bytes(*a), u32::from_le_bytes(*b));
+                        *c = differs(a, b);
                     }
                     if let Some((cx, cy, cw, ch)) = cleared
                         && (cy..cy + ch).contains(&y)
@@ -575,7 +565,7 @@ impl GifSink {
             DisposalMethod::Keep
         };
         f.buffer = super::lzw::encode(&f.buffer).into();
-        Box::new(f)
+        Some(Box::new(f))
     }
 }
 
@@ -662,20 +652,18 @@ impl FrameSink for GifSink {
         let before = self.before.as_ref();
         let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
         let frame = |k: usize| all.get(k).or(carry.as_ref()).expect("frame k ≤ n exists");
-        // Each frame k ≤ n against the one before: where it changes
-        // (changed[k]) and the box it turns transparent, clears[k − 1].
-        let (changed, turned): (Vec<Option<Rect>>, Vec<Option<Rect>>) =
-            (0..=n).into_par_iter().map(|k| self.changed(prev(k), frame(k))).unzip();
-        let clears = &turned[1..];
+        // Each pair of frames scanned once: where frame k changes from the
+        // one before, and the box frame k + 1 turns transparent (the carry's
+        // change is scanned with the next window, where it is encoded).
+        let (changed, clears): (Vec<Option<Rect>>, Vec<Option<Rect>>) = (0..n)
+            .into_par_iter()
+            .map(|k| (self.changed(prev(k), &all[k]), self.turned_clear(&all[k], frame(k + 1))))
+            .unzip();
         let long: Vec<bool> = (0..n).map(|k| self.long(self.next + k)).collect();
-        let (steps, cleared) = plan(&changed[..n], clears, &long, self.cleared);
+        let (steps, cleared) = plan(&changed, &clears, &long, self.cleared);
         let encoded: Vec<Option<Box<Frame<'static>>>> = (0..n)
             .into_par_iter()
-            .map(|k| {
-                let s = steps[k];
-                s.rect
-                    .map(|r| self.encode(prev(k), &all[k], r, s.cleared, s.after == After::Dispose))
-            })
+            .map(|k| self.encode(prev(k), &all[k], steps[k]))
             .collect();
         for (e, s) in encoded.into_iter().zip(steps) {
             let i = self.next;
@@ -696,12 +684,10 @@ impl FrameSink for GifSink {
             // A looping clip with transparency ends on an empty canvas, so
             // that its first frame draws as it did the first time.
             let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
-            let (changed, _) = self.changed(self.before.as_ref(), &last);
+            let changed = self.changed(self.before.as_ref(), &last);
             let (steps, _) = plan(&[changed], &[end], &[self.long(self.next)], self.cleared);
             let s = steps[0];
-            let e = s
-                .rect
-                .map(|r| self.encode(self.before.as_ref(), &last, r, s.cleared, s.after == After::Dispose));
+            let e = self.encode(self.before.as_ref(), &last, s);
             let i = self.next;
             self.next += 1;
             self.write(e, s.after, i)?;
