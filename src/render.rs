@@ -159,31 +159,74 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
     (0..tl.frame_count()).map(|i| seq.at(tl.frame_time(i))).collect()
 }
 
-/// Renders `tl` to its output.
-/// The frames of `chunk` (a window), in parallel, each drawn only if its
-/// vector differs from the one before it in the window; a repeat (a held
+/// The frames of `chunk` (a window), drawn in parallel into `buffers`
+/// (one per frame, whatever they held), each drawn only if its vector
+/// differs from the one before it in the window; a repeat (a held
 /// expression) is a copy of the frame before (a frame is a pure function of
 /// its vector). A window's first frame is always drawn: keeping the last
 /// window's frame for it would hold one more frame in memory throughout.
 fn draw_changed(
     chunk: &[FapVector],
-    draw: impl Fn(&FapVector) -> (RgbaImage, Limited) + Sync,
+    buffers: Vec<RgbaImage>,
+    draw: impl Fn(&FapVector, &mut RgbaImage) -> Limited + Sync,
 ) -> Vec<(RgbaImage, Limited)> {
-    let drawn: Vec<Option<(RgbaImage, Limited)>> = (0..chunk.len())
+    assert_eq!(chunk.len(), buffers.len(), "one buffer a frame");
+    let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
+    let mut frames: Vec<(RgbaImage, Option<Limited>)> = buffers
         .into_par_iter()
-        .map(|k| (k == 0 || chunk[k] != chunk[k - 1]).then(|| draw(&chunk[k])))
+        .enumerate()
+        .map(|(k, mut f)| {
+            let limited = (!repeat(k)).then(|| draw(&chunk[k], &mut f));
+            (f, limited)
+        })
         .collect();
-    let mut frames: Vec<(RgbaImage, Limited)> = Vec::with_capacity(chunk.len());
-    for d in drawn {
-        let f = match d {
-            Some(f) => f,
-            None => frames.last().expect("a window's first frame is drawn").clone(),
-        };
-        frames.push(f);
+    for k in 1..frames.len() {
+        if frames[k].1.is_none() {
+            let (done, rest) = frames.split_at_mut(k);
+            let before = &done[k - 1];
+            rest[0].0.copy_from_slice(&before.0);
+            rest[0].1 = before.1;
+        }
     }
     frames
+        .into_iter()
+        .map(|(f, l)| (f, l.expect("a window's first frame is drawn, a repeat copied")))
+        .collect()
 }
 
+/// Frame buffers handed back by the encoder ([`FrameSink::spent`]), drawn
+/// into again: a render allocates about a window's frames once instead of
+/// every window's anew (each allocation zeroed, then overwritten; and
+/// frames drawn on one thread and freed on another left the allocator's
+/// per-thread arenas holding several frames more).
+struct Buffers {
+    spare: Vec<RgbaImage>,
+    width: u32,
+    height: u32,
+}
+
+impl Buffers {
+    fn take(&mut self, n: usize) -> Vec<RgbaImage> {
+        (0..n)
+            .map(|_| {
+                self.spare
+                    .pop()
+                    .unwrap_or_else(|| RgbaImage::new(self.width, self.height))
+            })
+            .collect()
+    }
+
+    /// Keeps the frames of this size, at most `keep` of them.
+    fn give(&mut self, frames: Vec<RgbaImage>, keep: usize) {
+        let fits = frames
+            .into_iter()
+            .filter(|f| f.dimensions() == (self.width, self.height));
+        self.spare.extend(fits);
+        self.spare.truncate(keep);
+    }
+}
+
+/// Renders `tl` to its output.
 pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Result<Summary> {
     let start = Instant::now();
     let subject = load_subject(tl)?;
@@ -204,8 +247,14 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         repeat: tl.repeat,
         quality: tl.quality,
     };
-    let draw = |v: &FapVector| -> (RgbaImage, Limited) { subject.render(&profiles.rig, v) };
-    let chunks: Vec<&[FapVector]> = faps.chunks(window(w, h)).collect();
+    let draw = |v: &FapVector, out: &mut RgbaImage| -> Limited { subject.render_into(&profiles.rig, v, out) };
+    let window = window(w, h);
+    let chunks: Vec<&[FapVector]> = faps.chunks(window).collect();
+    let mut buffers = Buffers {
+        spare: Vec::new(),
+        width: w,
+        height: h,
+    };
     let (mut render_s, mut encode_s, mut palette_s) = (0.0, 0.0, 0.0);
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
@@ -220,11 +269,12 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
             let picks = gif::palette_frames(faps.len());
             let mut colours = Vec::with_capacity(picks.len() * w as usize * h as usize);
             for batch in picks.chunks(rayon::current_num_threads().max(1)) {
-                let drawn: Vec<Vec<[u8; 3]>> = batch
-                    .par_iter()
-                    .map(|&i| gif::opaque_colours(&draw(&faps[i]).0))
-                    .collect();
-                drawn.into_iter().for_each(|c| colours.extend(c));
+                let mut frames = buffers.take(batch.len());
+                frames.par_iter_mut().zip(batch).for_each(|(f, &i)| {
+                    draw(&faps[i], f);
+                });
+                frames.iter().for_each(|f| colours.extend(gif::opaque_colours(f)));
+                buffers.give(frames, window);
             }
             let sink = GifSink::for_colours(&tl.output, &clip, &colours, subject.image())?;
             palette_s = t.elapsed().as_secs_f64();
@@ -240,7 +290,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     for chunk in chunks {
         crate::cancel::check()?;
         let t = Instant::now();
-        let frames = draw_changed(chunk, draw);
+        let frames = draw_changed(chunk, buffers.take(chunk.len()), draw);
         render_s += t.elapsed().as_secs_f64();
         for (k, f) in frames.iter().enumerate() {
             if f.1.scale < 1.0 {
@@ -254,6 +304,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         done += frames.len();
         let t = Instant::now();
         sink.push(frames.into_iter().map(|f| f.0).collect())?;
+        buffers.give(sink.spent(), window);
         encode_s += t.elapsed().as_secs_f64();
         if !progress.advance(chunk.len() as u64) {
             crate::cancel::check()?;
@@ -296,29 +347,30 @@ mod tests {
         // Holds inside windows and across them.
         let faps: Vec<FapVector> = [0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 0.0].map(v).to_vec();
         let draws = AtomicUsize::new(0);
-        let draw = |f: &FapVector| {
+        let draw = |f: &FapVector, out: &mut RgbaImage| {
             draws.fetch_add(1, Ordering::Relaxed);
-            let limited = Limited {
+            out.pixels_mut()
+                .for_each(|p| *p = image::Rgba([f.0[3] as u8 * 40, 1, 2, 255]));
+            Limited {
                 scale: 1.0 - f.0[3] / 10.0,
                 points: f.0[3] as u128,
-            };
-            (
-                RgbaImage::from_pixel(2, 2, image::Rgba([f.0[3] as u8 * 40, 1, 2, 255])),
-                limited,
-            )
+            }
         };
         let mut frames = Vec::new();
         for chunk in faps.chunks(3) {
-            frames.extend(draw_changed(chunk, draw));
+            // Buffers holding something else: every pixel is written.
+            let buffers = vec![RgbaImage::from_pixel(2, 2, image::Rgba([9, 9, 9, 9])); chunk.len()];
+            frames.extend(draw_changed(chunk, buffers, draw));
         }
         // Windows 0 0 1 | 2 2 2 | 2 3 3 | 0: one draw per run of equal
         // vectors in a window.
         assert_eq!(draws.load(Ordering::Relaxed), 6);
         assert_eq!(frames.len(), faps.len());
         for (f, v) in frames.iter().zip(&faps) {
-            let want = draw(v);
-            assert_eq!(f.0, want.0);
-            assert_eq!(f.1, want.1);
+            let mut want = RgbaImage::new(2, 2);
+            let limited = draw(v, &mut want);
+            assert_eq!(f.0, want);
+            assert_eq!(f.1, limited);
         }
     }
 }

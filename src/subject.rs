@@ -296,9 +296,17 @@ impl Subject {
 
     /// Renders `faps` as a new frame.
     pub fn render(&self, rig: &RigParams, faps: &FapVector) -> (RgbaImage, Limited) {
-        let pose = self.pose(rig, faps);
         let mut out = RgbaImage::new(self.image().width(), self.image().height());
-        self.render_pose(&pose, &mut out);
-        (out, pose.limited)
+        let limited = self.render_into(rig, faps, &mut out);
+        (out, limited)
+    }
+
+    /// Renders `faps` into `out` (the input image's size), whatever it
+    /// held: every pixel is written (the warp starts from a copy of the
+    /// picture), so a frame buffer can be reused.
+    pub fn render_into(&self, rig: &RigParams, faps: &FapVector, out: &mut RgbaImage) -> Limited {
+        let pose = self.pose(rig, faps);
+        self.render_pose(&pose, out);
+        pose.limited
     }
 }

@@ -22,6 +22,8 @@ pub struct ApngSink {
     delay: (u16, u16),
     /// The frame before the next one pushed (none before the first).
     last: Option<RgbaImage>,
+    /// Frames written and no longer needed ([`FrameSink::spent`]).
+    spent: Vec<RgbaImage>,
 }
 
 fn png_err(file: &Path, e: png::EncodingError) -> Error {
@@ -75,6 +77,7 @@ impl ApngSink {
             writer: Some(writer),
             delay: frame_delay(clip.fps),
             last: None,
+            spent: Vec::new(),
         })
     }
 }
@@ -96,8 +99,20 @@ impl FrameSink for ApngSink {
         for p in &parts {
             write_part(w, p, 1, self.delay).map_err(|e| png_err(&self.target, e))?;
         }
-        self.last = frames.into_iter().last().or(last);
+        let mut frames = frames;
+        match frames.pop() {
+            Some(f) => {
+                self.last = Some(f);
+                self.spent.extend(last);
+            }
+            None => self.last = last,
+        }
+        self.spent.extend(frames);
         Ok(())
+    }
+
+    fn spent(&mut self) -> Vec<RgbaImage> {
+        std::mem::take(&mut self.spent)
     }
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {

@@ -367,6 +367,8 @@ pub struct GifSink {
     carry: Option<RgbaImage>,
     /// The frame before `carry`, already encoded.
     before: Option<RgbaImage>,
+    /// Frames encoded and no longer needed ([`FrameSink::spent`]).
+    spent: Vec<RgbaImage>,
     /// The box cleared after `before` showed, which `carry` redraws
     /// ([`plan`]).
     cleared: Option<Rect>,
@@ -434,6 +436,7 @@ impl GifSink {
             next: 0,
             carry: None,
             before: None,
+            spent: Vec::new(),
             cleared: None,
             split: true,
             has_alpha,
@@ -672,10 +675,15 @@ impl FrameSink for GifSink {
         }
         self.cleared = cleared;
         if let Some(last) = all.pop() {
-            self.before = Some(last);
+            self.spent.extend(self.before.replace(last));
         }
+        self.spent.extend(all);
         self.carry = carry;
         Ok(())
+    }
+
+    fn spent(&mut self) -> Vec<RgbaImage> {
+        std::mem::take(&mut self.spent)
     }
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {

@@ -25,6 +25,12 @@ pub trait FrameSink: Send {
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()>;
     /// Writes out the rest and moves the output into place.
     fn finish(self: Box<Self>) -> Result<Finished>;
+    /// Frames pushed earlier that the sink no longer needs, handed back so
+    /// that the render draws the next frames into them instead of
+    /// allocating (none, for sinks that keep or send away what they take).
+    fn spent(&mut self) -> Vec<RgbaImage> {
+        Vec::new()
+    }
 }
 
 /// What an encoder wrote.
