@@ -196,7 +196,7 @@ pub fn summary_line(tl: &Timeline, s: &Summary) -> String {
     };
     format!(
         "wrote {}: {} frames, {}×{}, {:.2} s of animation, {:.1} KiB in {:.2} s \
-         (load {:.2} s, {palette}frames {:.2} s = {:.0}/s, encoding {:.2} s = {:.0}/s){}",
+         (load {:.2} s, {palette}frames {:.2} s = {:.0}/s beside encoding {:.2} s = {:.0}/s){}",
         tl.output().display(),
         s.frames,
         s.width,

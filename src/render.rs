@@ -46,10 +46,12 @@ pub struct Summary {
     /// Seconds spent loading the face (picture, points, mesh).
     pub load_seconds: f64,
     /// Seconds spent on the GIF's clip palette (its sample frames and the
-    /// palette), while the first frames render beside it (0 for others).
+    /// palette), before any frame is encoded (0 for others).
     pub palette_seconds: f64,
-    /// Seconds spent rendering frames (warp + mouth) and encoding, summed
-    /// over threads' wall time per window.
+    /// Seconds spent rendering frames (warp + mouth) and encoding them:
+    /// each stage's wall time, summed over windows. The two run side by
+    /// side (a window is drawn while the one before it is encoded), so
+    /// together they may take more than the whole.
     pub render_seconds: f64,
     pub encode_seconds: f64,
     pub total_seconds: f64,
@@ -109,13 +111,14 @@ pub fn seam_warning(tl: &Timeline, subject: &Subject, profiles: &Profiles, faps:
 /// big frames; at least one frame).
 pub const WINDOW_BYTES: usize = 128 << 20;
 
-/// Frames per window: enough to keep every core busy, and at most
-/// [`WINDOW_BYTES`] of frames. The output does not depend on it.
+/// Frames per window: enough to keep every core busy, and two windows (one
+/// drawn while the other is encoded) at most [`WINDOW_BYTES`] of frames.
+/// The output does not depend on it.
 fn window(width: u32, height: u32) -> usize {
     let frame = (width as usize * height as usize * 4).max(1);
     (rayon::current_num_threads() * 2)
         .max(4)
-        .min(WINDOW_BYTES / frame)
+        .min(WINDOW_BYTES / 2 / frame)
         .max(1)
 }
 
@@ -287,28 +290,58 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     };
     let mut held = 1.0f32;
     let (mut frames_held, mut held_at, mut done) = (0, None::<(usize, Limited)>, 0);
-    for chunk in chunks {
+    // One window is drawn while the one before it is encoded (the two
+    // share the threads): the encoder's serial parts and the tail of each
+    // stage no longer leave a core idle.
+    let mut chunks = chunks.into_iter();
+    let mut drawn: Option<Vec<RgbaImage>> = None;
+    loop {
         crate::cancel::check()?;
-        let t = Instant::now();
-        let frames = draw_changed(chunk, buffers.take(chunk.len()), draw);
-        render_s += t.elapsed().as_secs_f64();
-        for (k, f) in frames.iter().enumerate() {
-            if f.1.scale < 1.0 {
-                frames_held += 1;
-                if f.1.scale < held {
-                    held = f.1.scale;
-                    held_at = Some((done + k, f.1));
-                }
+        let chunk = chunks.next();
+        let encode = drawn.take();
+        if chunk.is_none() && encode.is_none() {
+            break;
+        }
+        let spares = chunk.map(|c| buffers.take(c.len()));
+        // The encoder runs on this thread, not on one of rayon's: a sink
+        // with a thread of its own (WebP, WebM) may block on its channel,
+        // which must never hold up a rayon worker that thread waits for.
+        let mut frames = None;
+        let mut drawing = 0.0;
+        let pushed = rayon::in_place_scope(|scope| {
+            let (frames, drawing) = (&mut frames, &mut drawing);
+            scope.spawn(move |_| {
+                let t = Instant::now();
+                *frames = chunk.zip(spares).map(|(c, b)| draw_changed(c, b, draw));
+                *drawing = t.elapsed().as_secs_f64();
+            });
+            encode.map(|f| {
+                let (t, n) = (Instant::now(), f.len());
+                (sink.push(f), n, t.elapsed().as_secs_f64())
+            })
+        });
+        render_s += drawing;
+        if let Some((pushed, n, encoding)) = pushed {
+            pushed?;
+            encode_s += encoding;
+            buffers.give(sink.spent(), 2 * window);
+            if !progress.advance(n as u64) {
+                crate::cancel::check()?;
+                return Err(Error::Cancelled { signal: 0 });
             }
         }
-        done += frames.len();
-        let t = Instant::now();
-        sink.push(frames.into_iter().map(|f| f.0).collect())?;
-        buffers.give(sink.spent(), window);
-        encode_s += t.elapsed().as_secs_f64();
-        if !progress.advance(chunk.len() as u64) {
-            crate::cancel::check()?;
-            return Err(Error::Cancelled { signal: 0 });
+        if let Some(frames) = frames {
+            for (k, f) in frames.iter().enumerate() {
+                if f.1.scale < 1.0 {
+                    frames_held += 1;
+                    if f.1.scale < held {
+                        held = f.1.scale;
+                        held_at = Some((done + k, f.1));
+                    }
+                }
+            }
+            done += frames.len();
+            drawn = Some(frames.into_iter().map(|f| f.0).collect());
         }
     }
     let t = Instant::now();

@@ -409,8 +409,9 @@ fn a_loop_whose_end_does_not_flow_into_its_start_is_warned_of() {
 }
 
 /// The summary says where the time went: loading, the GIF's palette (only
-/// for a GIF), frames and encoding, each part of the whole and the parts
-/// together no more than it (the palette overlaps the first frames).
+/// for a GIF), frames and encoding, each part of the whole; loading, the
+/// palette and the longer of frames and encoding (which run side by side)
+/// together no more than it.
 #[test]
 fn the_summary_accounts_for_every_stage() {
     let dir = tempfile::tempdir().unwrap();
@@ -430,7 +431,7 @@ fn the_summary_accounts_for_every_stage() {
                 s.total_seconds
             );
         }
-        let parts = s.load_seconds + s.palette_seconds.max(s.render_seconds) + s.encode_seconds;
+        let parts = s.load_seconds + s.palette_seconds + s.render_seconds.max(s.encode_seconds);
         assert!(
             parts <= s.total_seconds * 1.01,
             "{ext}: {parts} s of parts in {} s",
