@@ -3,7 +3,8 @@
 //! - Palette: k-means in Oklab (quantette) over sample frames of the clip,
 //!   255 colours; index 255 is transparent. Each frame is mapped to it
 //!   through a memoised nearest-colour table with Floyd–Steinberg dithering
-//!   at a quarter strength (`DIFFUSION`).
+//!   at a quarter strength (`DIFFUSION`), two rows at a time (the bytes of
+//!   one row at a time, faster).
 //! - Only the changed rectangle of a frame is stored; inside it, pixels that
 //!   did not change are transparent ("keep what is there"), which both stops
 //!   dither flicker and compresses well. A frame identical to the one before
@@ -97,8 +98,9 @@ impl Mapper {
         }
     }
 
+    /// The palette index for a colour (channels in 0–255).
+    #[inline(always)]
     fn lookup(&self, c: [i32; 3]) -> u8 {
-        let c = c.map(|v| v.clamp(0, 255));
         let spread = |v: i32| SPREAD[v as usize] as usize;
         let slot = &self.memo[spread(c[0]) << 2 | spread(c[1]) << 1 | spread(c[2])];
         match slot.load(Ordering::Relaxed) {
@@ -140,49 +142,121 @@ impl Mapper {
     ) -> Vec<u8> {
         let w_us = w as usize;
         let mut out = vec![TRANSPARENT; w_us * h as usize];
-        // Errors and colours as four lanes (the fourth unused), so that each
-        // step is one vector operation; every lane's arithmetic is the
-        // scalar sum's, in the same order.
-        type Lanes = [f32; 4];
-        let mut err: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
-        let mut next: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
+        if w_us == 0 {
+            return out;
+        }
+        // The errors rows take from the rows above (by x + 1): the upper
+        // row of a pair, the lower one, the row below them.
+        let mut up: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
+        let mut low: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
+        let mut below: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
         let mut colours: [Lanes; 256] = [[0.0; 4]; 256];
         for (c, p) in colours.iter_mut().zip(&self.palette) {
             *c = [p[0] as f32, p[1] as f32, p[2] as f32, 0.0];
         }
         let all = vec![true; w_us];
         let stride = img.width() as usize * 4;
-        for (y, out) in out.chunks_exact_mut(w_us).enumerate() {
+        let row = |y: usize| {
             let at = (y0 as usize + y) * stride + x0 as usize * 4;
-            let row = &img.as_raw()[at..at + w_us * 4];
+            let px: &[[u8; 4]] = bytemuck::cast_slice(&img.as_raw()[at..at + w_us * 4]);
             let flags = changed.map_or(&all[..], |c| &c[y * w_us..(y + 1) * w_us]);
-            for (x, ((p, &f), o)) in row.chunks_exact(4).zip(flags).zip(out.iter_mut()).enumerate() {
-                if p[3] < ALPHA_CUT || !f {
-                    continue;
+            (px, flags)
+        };
+        let d = Dither {
+            mapper: self,
+            colours: &colours,
+            diffusion,
+        };
+        for (y, pair) in (0..).step_by(2).zip(out.chunks_mut(2 * w_us)) {
+            let (top, bottom) = pair.split_at_mut(w_us);
+            let (tp, tf) = row(y);
+            let mut tc: Lanes = [0.0; 4];
+            if bottom.is_empty() {
+                for x in 0..w_us {
+                    top[x] = d.step(&tp[x], tf[x], x, &up, &mut low, &mut tc);
                 }
-                let e1 = err[x + 1];
-                let want: Lanes = [p[0] as f32 + e1[0], p[1] as f32 + e1[1], p[2] as f32 + e1[2], 0.0];
-                // + 0.5 and truncate: rounding (lookup clamps negatives to 0).
-                let idx = self.lookup([0, 1, 2].map(|k| (want[k] + 0.5) as i32));
-                let got = colours[idx as usize];
-                let e: Lanes = std::array::from_fn(|k| (want[k] - got[k]) * diffusion);
-                let add = |t: &mut Lanes, m: f32| {
-                    for k in 0..4 {
-                        t[k] += e[k] * m / 16.0;
-                    }
-                };
-                add(&mut err[x + 2], 7.0);
-                let n: &mut [Lanes; 3] = (&mut next[x..x + 3]).try_into().expect("three entries");
-                add(&mut n[0], 3.0);
-                add(&mut n[1], 5.0);
-                add(&mut n[2], 1.0);
-                *o = idx;
+                break;
             }
-            std::mem::swap(&mut err, &mut next);
-            next.iter_mut().for_each(|e| *e = [0.0; 4]);
+            let (bp, bf) = row(y + 1);
+            let mut bc: Lanes = [0.0; 4];
+            top[0] = d.step(&tp[0], tf[0], 0, &up, &mut low, &mut tc);
+            for x in 1..w_us {
+                top[x] = d.step(&tp[x], tf[x], x, &up, &mut low, &mut tc);
+                bottom[x - 1] = d.step(&bp[x - 1], bf[x - 1], x - 1, &low, &mut below, &mut bc);
+            }
+            let x = w_us - 1;
+            bottom[x] = d.step(&bp[x], bf[x], x, &low, &mut below, &mut bc);
+            // The next pair's upper row takes `below`; its lower row starts
+            // from nothing.
+            std::mem::swap(&mut up, &mut below);
+            low.iter_mut().for_each(|e| *e = [0.0; 4]);
+            below.iter_mut().for_each(|e| *e = [0.0; 4]);
         }
         out
     }
+}
+
+/// What [`Mapper::dither_masked`] dithers with.
+struct Dither<'a> {
+    mapper: &'a Mapper,
+    colours: &'a [Lanes; 256],
+    diffusion: f32,
+}
+
+impl Dither<'_> {
+    /// One pixel at x: its index (transparent if not drawn). It takes the
+    /// rows above's error from `above` (by x + 1) and its left neighbour's
+    /// from `carry`, and passes 7/16 of its own to its right neighbour in
+    /// `carry` and the rest to the row below in `next`. A pixel not drawn
+    /// takes and passes nothing.
+    #[inline(always)]
+    fn step(&self, p: &[u8; 4], f: bool, x: usize, above: &[Lanes], next: &mut [Lanes], carry: &mut Lanes) -> u8 {
+        if p[3] < ALPHA_CUT || !f {
+            *carry = [0.0; 4];
+            return TRANSPARENT;
+        }
+        let (prior, c) = (above[x + 1], *carry);
+        let want: Lanes = [
+            p[0] as f32 + (prior[0] + c[0]),
+            p[1] as f32 + (prior[1] + c[1]),
+            p[2] as f32 + (prior[2] + c[2]),
+            0.0,
+        ];
+        let idx = self.mapper.lookup(round_channels(want));
+        let got = self.colours[idx as usize];
+        let e: Lanes = std::array::from_fn(|k| (want[k] - got[k]) * self.diffusion);
+        let add = |t: &mut Lanes, m: f32| {
+            for k in 0..4 {
+                t[k] += e[k] * m;
+            }
+        };
+        *carry = std::array::from_fn(|k| e[k] * (7.0 / 16.0));
+        let n: &mut [Lanes; 3] = (&mut next[x..x + 3]).try_into().expect("three entries");
+        add(&mut n[0], 3.0 / 16.0);
+        add(&mut n[1], 5.0 / 16.0);
+        add(&mut n[2], 1.0 / 16.0);
+        idx
+    }
+}
+
+/// Errors and colours as four lanes (the fourth unused), so that each step
+/// is one vector operation; every lane's arithmetic is the scalar sum's, in
+/// the same order.
+type Lanes = [f32; 4];
+
+/// Each of the first three lanes + 0.5, clamped to 0–255 and truncated:
+/// rounded to a channel value (the same as `(v + 0.5).clamp(0.0, 255.0) as
+/// i32` lane by lane, without a saturating conversion's checks: the lanes
+/// are finite and in range).
+#[inline(always)]
+fn round_channels(v: Lanes) -> [i32; 3] {
+    use wide::f32x4;
+    let q = (f32x4::from(v) + f32x4::splat(0.5))
+        .fast_max(f32x4::ZERO)
+        .fast_min(f32x4::splat(255.0))
+        .fast_trunc_int()
+        .to_array();
+    [q[0], q[1], q[2]]
 }
 
 /// Squared distance between two colours, weighted 3:4:2 for R, G, B as the
@@ -727,6 +801,89 @@ mod tests {
             }
         }
         best.1
+    }
+
+    #[test]
+    fn rounding_channels_is_adding_a_half_clamping_and_truncating() {
+        let mut v = -300.0f32;
+        while v < 600.0 {
+            let lanes = [v, v * 0.5 + 3.0, -v, 0.0];
+            let want = [0, 1, 2].map(|k| (lanes[k] + 0.5).clamp(0.0, 255.0) as i32);
+            assert_eq!(round_channels(lanes), want, "{lanes:?}");
+            // Steps of 1/8 hit every tie (x.5) exactly.
+            v += 0.125;
+        }
+    }
+
+    /// The dithering as it was first written, one row at a time, each
+    /// pixel's error added into the rows' arrays as it goes: the rows
+    /// dithered two at a time must give its bytes.
+    fn dither_one_row_at_a_time(
+        m: &Mapper,
+        img: &RgbaImage,
+        (x0, y0, w, h): (u32, u32, u32, u32),
+        diffusion: f32,
+        changed: Option<&[bool]>,
+    ) -> Vec<u8> {
+        let w = w as usize;
+        let mut out = vec![TRANSPARENT; w * h as usize];
+        let mut err = vec![[0.0f32; 4]; w + 2];
+        let mut next = vec![[0.0f32; 4]; w + 2];
+        for y in 0..h as usize {
+            for x in 0..w {
+                let p = img.get_pixel(x0 + x as u32, y0 + y as u32).0;
+                if p[3] < ALPHA_CUT || !changed.is_none_or(|c| c[y * w + x]) {
+                    continue;
+                }
+                let e1 = err[x + 1];
+                let want = [p[0] as f32 + e1[0], p[1] as f32 + e1[1], p[2] as f32 + e1[2], 0.0];
+                let idx = m.lookup([0, 1, 2].map(|k| ((want[k] + 0.5) as i32).clamp(0, 255)));
+                let got = m.palette[idx as usize].map(f32::from);
+                let e: [f32; 4] = std::array::from_fn(|k| (want[k] - if k < 3 { got[k] } else { 0.0 }) * diffusion);
+                (0..4).for_each(|k| err[x + 2][k] += e[k] * 7.0 / 16.0);
+                for (j, m) in [(0, 3.0), (1, 5.0), (2, 1.0)] {
+                    (0..4).for_each(|k| next[x + j][k] += e[k] * m / 16.0);
+                }
+                out[y * w + x] = idx;
+            }
+            std::mem::swap(&mut err, &mut next);
+            next.iter_mut().for_each(|e| *e = [0.0; 4]);
+        }
+        out
+    }
+
+    #[test]
+    fn dithering_two_rows_at_a_time_gives_the_bytes_of_one_row_at_a_time() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let palette: Vec<[u8; 3]> = (0..200).map(|_| [next() as u8, next() as u8, next() as u8]).collect();
+        let m = Mapper::new(palette);
+        for (w, h) in [(1, 1), (1, 6), (7, 1), (5, 2), (9, 7), (33, 16), (64, 31)] {
+            // A smooth gradient (long runs of error) with noise, some
+            // pixels transparent.
+            let img = RgbaImage::from_fn(w + 3, h + 2, |x, y| {
+                let n = next();
+                let a = if n % 11 == 0 { 0 } else { 255 };
+                image::Rgba([(x * 7 + y) as u8, (y * 9) as u8 ^ (n >> 8) as u8 & 15, (x * y) as u8, a])
+            });
+            let rect = (2, 1, w, h);
+            let mask: Vec<bool> = (0..w * h).map(|_| next() % 3 != 0).collect();
+            for diffusion in [0.0, DIFFUSION, 1.0] {
+                for changed in [None, Some(&mask[..])] {
+                    assert_eq!(
+                        m.dither_masked(&img, rect, diffusion, changed),
+                        dither_one_row_at_a_time(&m, &img, rect, diffusion, changed),
+                        "{w}×{h}, diffusion {diffusion}, masked {}",
+                        changed.is_some()
+                    );
+                }
+            }
+        }
     }
 
     #[test]
