@@ -8,6 +8,11 @@
 //! byte by byte. So the bytes are the portable loops' bytes; a test renders
 //! real faces both ways and compares them.
 //!
+//! Each sample's left and right neighbours are gathered as one 64-bit
+//! pair, so eight samples of a picture take four gathers of four pairs
+//! rather than four of eight pixels: on CPUs whose gathers cost about a
+//! load an element (AMD's), that made the warp about a fifth faster.
+//!
 //! A span's last few pixels (fewer than eight) are gathered and stored
 //! under a lane mask. In the alpha-weighted loop, the pixels whose four
 //! neighbours' alphas differ are left to the portable sampler.
@@ -48,15 +53,6 @@ impl Steps {
     }
 }
 
-/// The four neighbours of eight samples and their bilinear weights, each
-/// weight in both 16-bit lanes of its `u32`.
-struct Neighbours {
-    px: [__m256i; 4],
-    wts: [__m256i; 4],
-    fx: __m256i,
-    fy: __m256i,
-}
-
 /// All ones in the first `m` 32-bit lanes (m ≤ 8).
 #[target_feature(enable = "avx2")]
 fn first(m: usize) -> __m256i {
@@ -93,15 +89,24 @@ fn check(len: usize, w: usize, n: usize, u: i32, v: i32, du: i32, dv: i32) {
     );
 }
 
-/// Gathers the four neighbours of the eight positions in `s` from `src`
-/// (row stride `w`), in the lanes whose `lanes` mask is set (the others
-/// are 0), and works out their weights as [`super::neighbours`] does.
-///
-/// # Safety
-/// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in the
-/// lanes set, must lie in `src` ([`check`]).
+/// Where eight samples read and how they weigh their four neighbours,
+/// worked out once for every picture sampled at them.
+struct Positions {
+    /// Pixel indices of pixels 0, 1, 4, 5 and of 2, 3, 6, 7 ([`gather`]),
+    /// and the lanes read, as 64-bit masks in the same order.
+    ia: __m128i,
+    ib: __m128i,
+    ma: __m256i,
+    mb: __m256i,
+    wts: [__m256i; 4],
+    fx: __m256i,
+    fy: __m256i,
+}
+
+/// The positions in `s` (row stride `w`), in the lanes whose `lanes` mask
+/// is set, and their weights as [`super::neighbours`] works them out.
 #[target_feature(enable = "avx2")]
-unsafe fn neighbours(src: *const u32, w: usize, s: &Steps, lanes: __m256i) -> Neighbours {
+fn positions(w: usize, s: &Steps, lanes: __m256i) -> Positions {
     let byte = _mm256_set1_epi32(0xFF);
     let fx = _mm256_and_si256(_mm256_srli_epi32(s.u, 8), byte);
     let fy = _mm256_and_si256(_mm256_srli_epi32(s.v, 8), byte);
@@ -109,38 +114,72 @@ unsafe fn neighbours(src: *const u32, w: usize, s: &Steps, lanes: __m256i) -> Ne
         _mm256_mullo_epi32(_mm256_srli_epi32(s.v, 16), _mm256_set1_epi32(w as i32)),
         _mm256_srli_epi32(s.u, 16),
     );
-    let src = src as *const i32;
-    let zero = _mm256_setzero_si256();
-    // SAFETY: the caller vouches for every index of the lanes read (see
-    // above); the others are not read.
-    let px = unsafe {
-        [
-            _mm256_mask_i32gather_epi32::<4>(zero, src, idx, lanes),
-            _mm256_mask_i32gather_epi32::<4>(zero, src.add(1), idx, lanes),
-            _mm256_mask_i32gather_epi32::<4>(zero, src.add(w), idx, lanes),
-            _mm256_mask_i32gather_epi32::<4>(zero, src.add(w + 1), idx, lanes),
-        ]
-    };
+    // Pixels 0, 1, 4, 5 go in the first gather and 2, 3, 6, 7 in the
+    // second, so that one in-lane shuffle of the two puts eight pixels in
+    // order ([`gather`]).
+    let order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
+    let (idx, lanes) = (
+        _mm256_permutevar8x32_epi32(idx, order),
+        _mm256_permutevar8x32_epi32(lanes, order),
+    );
     // fx · fy ≤ 255²: the 16-bit product is exact (the high lanes are 0).
     let w11 = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi16(fx, fy), _mm256_set1_epi32(128)), 8);
     let w00 = _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(256), w11), _mm256_add_epi32(fx, fy));
     let both = |x: __m256i| _mm256_or_si256(x, _mm256_slli_epi32(x, 16));
-    let wts = [
-        both(w00),
-        both(_mm256_sub_epi32(fx, w11)),
-        both(_mm256_sub_epi32(fy, w11)),
-        both(w11),
-    ];
-    Neighbours { px, wts, fx, fy }
+    Positions {
+        ia: _mm256_castsi256_si128(idx),
+        ib: _mm256_extracti128_si256::<1>(idx),
+        ma: _mm256_cvtepi32_epi64(_mm256_castsi256_si128(lanes)),
+        mb: _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(lanes)),
+        wts: [
+            both(w00),
+            both(_mm256_sub_epi32(fx, w11)),
+            both(_mm256_sub_epi32(fy, w11)),
+            both(w11),
+        ],
+        fx,
+        fy,
+    }
 }
 
-/// The bilinear sample of `n`, as (red, blue) and (green, alpha) 16-bit
-/// lanes, each at most 255 (as [`super::weigh`]).
+/// The four neighbours of the eight positions `at` from `src` (row stride
+/// `w`), in the lanes read (the others are 0). A pixel and its right
+/// neighbour are one 64-bit load: two gathers of four pairs a row instead
+/// of two gathers of eight pixels (a gather costs about a load an element).
+///
+/// # Safety
+/// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in the
+/// lanes set, must lie in `src` ([`check`]).
 #[target_feature(enable = "avx2")]
-fn weigh(n: &Neighbours) -> (__m256i, __m256i) {
+unsafe fn gather(src: *const u32, w: usize, at: &Positions) -> [__m256i; 4] {
+    let zero = _mm256_setzero_si256();
+    let pairs = |row: *const u32| {
+        // SAFETY: the caller vouches for every index of the lanes read and
+        // its right neighbour; the others are not read.
+        let (a, b) = unsafe {
+            (
+                _mm256_castsi256_ps(_mm256_mask_i32gather_epi64::<4>(zero, row as *const i64, at.ia, at.ma)),
+                _mm256_castsi256_ps(_mm256_mask_i32gather_epi64::<4>(zero, row as *const i64, at.ib, at.mb)),
+            )
+        };
+        (
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
+            _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
+        )
+    };
+    // SAFETY: as above, for the row below.
+    let ((p00, p01), (p10, p11)) = (pairs(src), pairs(unsafe { src.add(w) }));
+    [p00, p01, p10, p11]
+}
+
+/// The bilinear sample of the neighbours `px` with the weights of `at`
+/// (each in both 16-bit lanes of its `u32`), as (red, blue) and (green,
+/// alpha) 16-bit lanes, each at most 255 (as [`super::weigh`]).
+#[target_feature(enable = "avx2")]
+fn weigh(px: &[__m256i; 4], at: &Positions) -> (__m256i, __m256i) {
     let mask = _mm256_set1_epi32(CHANNELS);
     let (mut rb, mut ga) = (_mm256_set1_epi32(HALF), _mm256_set1_epi32(HALF));
-    for (p, wt) in n.px.iter().zip(&n.wts) {
+    for (p, wt) in px.iter().zip(&at.wts) {
         rb = _mm256_add_epi16(rb, _mm256_mullo_epi16(_mm256_and_si256(*p, mask), *wt));
         ga = _mm256_add_epi16(ga, _mm256_mullo_epi16(_mm256_srli_epi16(*p, 8), *wt));
     }
@@ -198,24 +237,20 @@ fn sharp_span_avx2(src: &[u32], sharp: &[u32], w: usize, row: &mut [u8], u: i32,
     for k in (0..n).step_by(8) {
         let m = (n - k).min(8);
         let lanes = first(m);
+        let at = positions(w, &s, lanes);
         // SAFETY: `check` bounded every index of the span's pixels, the
         // lanes set.
-        let (a, b) = unsafe {
-            (
-                neighbours(src.as_ptr(), w, &s, lanes),
-                neighbours(sharp.as_ptr(), w, &s, lanes),
-            )
-        };
-        let [p0, p1, p2, p3] = a.px;
+        let (a, b) = unsafe { (gather(src.as_ptr(), w, &at), gather(sharp.as_ptr(), w, &at)) };
+        let [p0, p1, p2, p3] = a;
         let lo = _mm256_min_epu8(_mm256_min_epu8(p0, p1), _mm256_min_epu8(p2, p3));
         let hi = _mm256_max_epu8(_mm256_max_epu8(p0, p1), _mm256_max_epu8(p2, p3));
-        let k32 = _mm256_max_epi32(between(a.fx), between(a.fy));
+        let k32 = _mm256_max_epi32(between(at.fx), between(at.fy));
         let keep = _mm256_sub_epi32(_mm256_set1_epi32(256), k32);
         let (kk, keep) = (
             _mm256_or_si256(k32, _mm256_slli_epi32(k32, 16)),
             _mm256_or_si256(keep, _mm256_slli_epi32(keep, 16)),
         );
-        let ((a_rb, a_ga), (b_rb, b_ga)) = (weigh(&a), weigh(&b));
+        let ((a_rb, a_ga), (b_rb, b_ga)) = (weigh(&a, &at), weigh(&b, &at));
         let mix = |x: __m256i, y: __m256i| {
             let sum = _mm256_add_epi16(_mm256_mullo_epi16(x, keep), _mm256_mullo_epi16(y, kk));
             _mm256_srli_epi16(_mm256_add_epi16(sum, half), 8)
@@ -237,19 +272,17 @@ fn span_avx2(src: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv:
     for k in (0..n).step_by(8) {
         let m = (n - k).min(8);
         let lanes = first(m);
+        let at = positions(w, &s, lanes);
         // SAFETY: `check` bounded every index of the span's pixels, the
         // lanes set.
-        let a = unsafe { neighbours(src.as_ptr(), w, &s, lanes) };
+        let a = unsafe { gather(src.as_ptr(), w, &at) };
         let alpha = |p: __m256i| _mm256_srli_epi32(p, 24);
-        let a0 = alpha(a.px[0]);
+        let a0 = alpha(a[0]);
         let same = _mm256_and_si256(
-            _mm256_cmpeq_epi32(a0, alpha(a.px[1])),
-            _mm256_and_si256(
-                _mm256_cmpeq_epi32(a0, alpha(a.px[2])),
-                _mm256_cmpeq_epi32(a0, alpha(a.px[3])),
-            ),
+            _mm256_cmpeq_epi32(a0, alpha(a[1])),
+            _mm256_and_si256(_mm256_cmpeq_epi32(a0, alpha(a[2])), _mm256_cmpeq_epi32(a0, alpha(a[3]))),
         );
-        let (rb, ga) = weigh(&a);
+        let (rb, ga) = weigh(&a, &at);
         let out = &mut row[k * 4..];
         store(out, pack(rb, ga), m);
         let mixed = !_mm256_movemask_ps(_mm256_castsi256_ps(same)) & ((1 << m) - 1);
