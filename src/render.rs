@@ -279,6 +279,9 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
                 frames.iter().for_each(|f| colours.extend(gif::opaque_colours(f)));
                 buffers.give(frames, window);
             }
+            // The palette is the render's peak of memory: its sample frames'
+            // buffers are not kept through it.
+            buffers.spare.clear();
             let sink = GifSink::for_colours(&tl.output, &clip, &colours, subject.image())?;
             palette_s = t.elapsed().as_secs_f64();
             Box::new(sink)
