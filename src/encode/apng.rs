@@ -3,7 +3,6 @@
 //! (or ms when fps is fractional) and the loop count. A sticker's APNG
 //! ([`encode_fitted`]) may also be palette-mapped to fit a byte budget.
 
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -18,7 +17,7 @@ use crate::error::{Error, Result};
 pub struct ApngSink {
     target: PathBuf,
     out: Option<output::Output>,
-    writer: Option<png::Writer<BufWriter<File>>>,
+    writer: Option<png::Writer<BufWriter<output::Streaming>>>,
     delay: (u16, u16),
     /// The frame before the next one pushed (none before the first).
     last: Option<RgbaImage>,
@@ -50,7 +49,7 @@ pub fn frame_delay(fps: Fps) -> (u16, u16) {
 impl ApngSink {
     pub fn create(target: &Path, clip: &ClipInfo) -> Result<ApngSink> {
         let out = output::Output::create(target)?;
-        let mut enc = png::Encoder::new(BufWriter::new(out.writer()?), clip.width, clip.height);
+        let mut enc = png::Encoder::new(BufWriter::new(out.streaming_writer()?), clip.width, clip.height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         // fdeflate: several times faster than zlib's default level; the

@@ -18,7 +18,6 @@
 //!   LZW compression ([`super::lzw`]) runs in parallel, frames are written
 //!   in order.
 
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -432,7 +431,7 @@ pub fn palette_frames(frames: usize) -> Vec<usize> {
 pub struct GifSink {
     target: PathBuf,
     out: Option<output::Output>,
-    encoder: Option<gif::Encoder<BufWriter<File>>>,
+    encoder: Option<gif::Encoder<BufWriter<output::Streaming>>>,
     mapper: Mapper,
     delays: Vec<u16>,
     /// Index of the next frame to encode.
@@ -493,7 +492,7 @@ impl GifSink {
         let mut flat: Vec<u8> = palette.iter().flatten().copied().collect();
         flat.resize(256 * 3, 0);
         let mut encoder =
-            gif::Encoder::new(BufWriter::new(out.writer()?), w, h, &flat).map_err(|e| gif_err(target, e))?;
+            gif::Encoder::new(BufWriter::new(out.streaming_writer()?), w, h, &flat).map_err(|e| gif_err(target, e))?;
         match clip.repeat {
             Repeat::Forever => encoder.set_repeat(gif::Repeat::Infinite),
             Repeat::Times(n) => encoder.set_repeat(gif::Repeat::Finite(n)),

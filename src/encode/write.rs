@@ -143,6 +143,18 @@ impl Output {
             .map_err(|e| Error::io(&self.target, "cannot create the output", e))
     }
 
+    /// [`Output::writer`] for an encoder that streams a large file: every
+    /// few MiB written, it asks the system to start writing them to disk
+    /// ([`Streaming`]), so the final sync in [`Output::commit`] waits for
+    /// little more than the last of them.
+    pub fn streaming_writer(&self) -> Result<Streaming> {
+        Ok(Streaming {
+            file: self.writer()?,
+            written: 0,
+            started: 0,
+        })
+    }
+
     /// Moves the complete temporary into place; returns its size in bytes.
     /// A pending stop, an output that turned out to be an input, or a
     /// failed move leaves the old target as it was and no temporary.
@@ -164,6 +176,42 @@ impl Output {
             None => link_into_place(&file, &dir, &target).map_err(moved)?,
         }
         Ok(len)
+    }
+}
+
+/// Bytes written between two requests to start writing back ([`Streaming`]).
+const WRITE_BACK: u64 = 4 << 20;
+
+/// A temporary's writer that, every [`WRITE_BACK`] bytes, starts the
+/// system writing them to disk without waiting for it (on Linux,
+/// `posix_fadvise(DONTNEED)` on the range, which starts its write-back and
+/// drops the pages once written). Writing a 40 MB GIF, the sync before the
+/// rename then no longer waits for all 40 MB at the end of the render.
+pub struct Streaming {
+    file: File,
+    written: u64,
+    started: u64,
+}
+
+impl Write for Streaming {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.written += n as u64;
+        if self.written - self.started >= WRITE_BACK {
+            #[cfg(target_os = "linux")]
+            {
+                use rustix::fs::{Advice, fadvise};
+                let len = std::num::NonZeroU64::new(self.written - self.started);
+                // Only advice: a system that ignores it syncs it all at the end.
+                let _ = fadvise(&self.file, self.started, len, Advice::DontNeed);
+            }
+            self.started = self.written;
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
     }
 }
 
