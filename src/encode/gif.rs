@@ -1007,7 +1007,7 @@ mod tests {
     fn shown(path: &Path) -> Vec<(RgbaImage, Rect, u16)> {
         let mut opts = gif::DecodeOptions::new();
         opts.set_color_output(gif::ColorOutput::Indexed);
-        let mut d = opts.read_info(File::open(path).unwrap()).unwrap();
+        let mut d = opts.read_info(std::fs::File::open(path).unwrap()).unwrap();
         let pal = d.global_palette().unwrap().to_vec();
         let mut canvas = RgbaImage::new(d.width() as u32, d.height() as u32);
         let mut out = Vec::new();
