@@ -269,6 +269,9 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
             for window in frames.chunks(25) {
                 crate::cancel::check()?;
                 sink.push(window.to_vec())?;
+                // Freed as a render frees them (it draws into them again):
+                // kept, each window's copies would take fresh pages.
+                drop(sink.spent());
             }
             let bytes = sink.finish()?.bytes;
             let run = Encoding {
