@@ -182,7 +182,7 @@ impl Output {
 /// Bytes written between two requests to start writing back ([`Streaming`]).
 const WRITE_BACK: u64 = 4 << 20;
 
-/// A temporary's writer that, every [`WRITE_BACK`] bytes, starts the
+/// A temporary's writer that, every 4 MiB (`WRITE_BACK`), starts the
 /// system writing them to disk without waiting for it (on Linux,
 /// `posix_fadvise(DONTNEED)` on the range, which starts its write-back and
 /// drops the pages once written). Writing a 40 MB GIF, the sync before the
