@@ -109,12 +109,16 @@ impl Source {
         // Padded by one row and a pixel of transparent black, so the sampler
         // can always read its right and lower neighbours (with weight 0 at
         // the image's edge) without a branch.
-        let mut packed: Vec<u32> = image
-            .as_raw()
-            .chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
         let (w, h) = (image.width() as usize, image.height() as usize);
+        // Allocated at its padded size at once: collected, then padded, the
+        // vector grew to twice the picture.
+        let mut packed: Vec<u32> = Vec::with_capacity(w * h + w + 1);
+        packed.extend(
+            image
+                .as_raw()
+                .chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+        );
         packed.resize(w * h + w + 1, 0);
         let uniform_alpha = mesh
             .triangles
@@ -539,23 +543,35 @@ fn sharpened(packed: &[u32], w: usize, h: usize) -> Vec<u32> {
         return out;
     }
     let at = |x: usize, y: usize| packed[y * w + x].to_le_bytes();
-    // Horizontal pass, in 1/SHARP_DIV.
-    let mut rows = vec![[0i32; 3]; w * h];
-    for y in 0..h {
-        for x in 0..w {
+    // The horizontal pass, in 1/SHARP_DIV, of row y into `row`.
+    let horizontal = |y: usize, row: &mut [[i32; 3]]| {
+        for (x, out) in row.iter_mut().enumerate() {
             let (l, c, r) = (at(x.saturating_sub(1), y), at(x, y), at((x + 1).min(w - 1), y));
             for ch in 0..3 {
-                rows[y * w + x][ch] = (SHARP_DIV + 2) * c[ch] as i32 - l[ch] as i32 - r[ch] as i32;
+                out[ch] = (SHARP_DIV + 2) * c[ch] as i32 - l[ch] as i32 - r[ch] as i32;
             }
         }
+    };
+    // Three rows of the horizontal pass at a time (row y in slot y % 3),
+    // not the whole picture's: at 12 bytes a pixel, that was three times
+    // the picture's own size (576 MB for a 48-megapixel photo).
+    let mut ring = vec![[0i32; 3]; 3 * w];
+    let slot = |y: usize| (y % 3) * w..(y % 3 + 1) * w;
+    for y in 0..h.min(2) {
+        horizontal(y, &mut ring[slot(y)]);
     }
     for y in 0..h {
+        if y >= 1 && y + 1 < h {
+            // Over row y − 2's slot, which no row from y on reads.
+            horizontal(y + 1, &mut ring[slot(y + 1)]);
+        }
+        let (up, mid, down) = (
+            &ring[slot(y.saturating_sub(1))],
+            &ring[slot(y)],
+            &ring[slot((y + 1).min(h - 1))],
+        );
         for x in 0..w {
-            let (up, mid, down) = (
-                rows[y.saturating_sub(1) * w + x],
-                rows[y * w + x],
-                rows[(y + 1).min(h - 1) * w + x],
-            );
+            let (up, mid, down) = (up[x], mid[x], down[x]);
             let mut c = at(x, y);
             for ch in 0..3 {
                 let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
@@ -654,6 +670,56 @@ fn bilinear(src: &[u32], w: usize, u: i32, v: i32) -> [u8; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sharpening as first written: the whole picture's horizontal pass
+    /// held, then the vertical one.
+    fn sharpened_whole(packed: &[u32], w: usize, h: usize) -> Vec<u32> {
+        let mut out = packed.to_vec();
+        let at = |x: usize, y: usize| packed[y * w + x].to_le_bytes();
+        let mut rows = vec![[0i32; 3]; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let (l, c, r) = (at(x.saturating_sub(1), y), at(x, y), at((x + 1).min(w - 1), y));
+                for ch in 0..3 {
+                    rows[y * w + x][ch] = (SHARP_DIV + 2) * c[ch] as i32 - l[ch] as i32 - r[ch] as i32;
+                }
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let (up, mid, down) = (
+                    rows[y.saturating_sub(1) * w + x],
+                    rows[y * w + x],
+                    rows[(y + 1).min(h - 1) * w + x],
+                );
+                let mut c = at(x, y);
+                for ch in 0..3 {
+                    let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
+                    let d = SHARP_DIV * SHARP_DIV;
+                    c[ch] = (s + d / 2).div_euclid(d).clamp(0, 255) as u8;
+                }
+                out[y * w + x] = u32::from_le_bytes(c);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn sharpening_three_rows_at_a_time_gives_the_whole_pictures_bytes() {
+        let mut seed = 0x9e37_79b9u32;
+        for (w, h) in [(1, 1), (1, 5), (5, 1), (2, 2), (3, 3), (7, 9), (16, 4)] {
+            let mut packed: Vec<u32> = (0..w * h)
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 17;
+                    seed ^= seed << 5;
+                    seed
+                })
+                .collect();
+            packed.resize(w * h + w + 1, 0);
+            assert_eq!(sharpened(&packed, w, h), sharpened_whole(&packed, w, h), "{w}×{h}");
+        }
+    }
 
     /// Spans of every length from 1 to 40 (so every tail the lane mask
     /// takes), at random positions and steps (backwards, steep, sub-pixel),
