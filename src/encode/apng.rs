@@ -22,7 +22,7 @@ pub struct ApngSink {
     /// The frame before the next one pushed (none before the first).
     last: Option<RgbaImage>,
     /// Frames written and no longer needed ([`FrameSink::spent`]).
-    spent: Vec<RgbaImage>,
+    spent: super::Spent,
 }
 
 fn png_err(file: &Path, e: png::EncodingError) -> Error {
@@ -76,7 +76,7 @@ impl ApngSink {
             writer: Some(writer),
             delay: frame_delay(clip.fps),
             last: None,
-            spent: Vec::new(),
+            spent: Default::default(),
         })
     }
 }
@@ -99,19 +99,19 @@ impl FrameSink for ApngSink {
             write_part(w, p, 1, self.delay).map_err(|e| png_err(&self.target, e))?;
         }
         let mut frames = frames;
-        match frames.pop() {
-            Some(f) => {
-                self.last = Some(f);
-                self.spent.extend(last);
-            }
-            None => self.last = last,
-        }
-        self.spent.extend(frames);
+        // The newest frame stays for the next push; the one it replaces and
+        // the rest are done with.
+        let (newest, replaced) = match frames.pop() {
+            Some(f) => (Some(f), last),
+            None => (last, None),
+        };
+        self.last = newest;
+        self.spent.set(replaced.into_iter().chain(frames));
         Ok(())
     }
 
     fn spent(&mut self) -> Vec<RgbaImage> {
-        std::mem::take(&mut self.spent)
+        self.spent.take()
     }
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {

@@ -441,7 +441,7 @@ pub struct GifSink {
     /// The frame before `carry`, already encoded.
     before: Option<RgbaImage>,
     /// Frames encoded and no longer needed ([`FrameSink::spent`]).
-    spent: Vec<RgbaImage>,
+    spent: super::Spent,
     /// The box cleared after `before` showed, which `carry` redraws
     /// ([`plan`]).
     cleared: Option<Rect>,
@@ -509,7 +509,7 @@ impl GifSink {
             next: 0,
             carry: None,
             before: None,
-            spent: Vec::new(),
+            spent: Default::default(),
             cleared: None,
             split: true,
             has_alpha,
@@ -747,16 +747,14 @@ impl FrameSink for GifSink {
             self.write(e, s.after, i)?;
         }
         self.cleared = cleared;
-        if let Some(last) = all.pop() {
-            self.spent.extend(self.before.replace(last));
-        }
-        self.spent.extend(all);
+        let before = all.pop().and_then(|last| self.before.replace(last));
+        self.spent.set(before.into_iter().chain(all));
         self.carry = carry;
         Ok(())
     }
 
     fn spent(&mut self) -> Vec<RgbaImage> {
-        std::mem::take(&mut self.spent)
+        self.spent.take()
     }
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {

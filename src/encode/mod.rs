@@ -33,6 +33,25 @@ pub trait FrameSink: Send {
     }
 }
 
+/// The frames a sink was done with in its last push, kept for
+/// [`FrameSink::spent`]. Each push replaces them, so a caller that never
+/// asks for them holds at most one push's, not the clip's.
+#[derive(Default)]
+pub(crate) struct Spent(Vec<RgbaImage>);
+
+impl Spent {
+    /// The frames done with in this push (earlier ones not asked for are
+    /// dropped).
+    pub(crate) fn set(&mut self, frames: impl IntoIterator<Item = RgbaImage>) {
+        self.0.clear();
+        self.0.extend(frames);
+    }
+
+    pub(crate) fn take(&mut self) -> Vec<RgbaImage> {
+        std::mem::take(&mut self.0)
+    }
+}
+
 /// What an encoder wrote.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Finished {
