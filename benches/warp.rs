@@ -85,6 +85,7 @@ fn copy_whole_frame(bencher: divan::Bencher) {
 fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
     let mut out = subject.image().clone();
+    let whole = mien::picture::Bounds::whole(out.width(), out.height());
     bencher.bench_local(|| {
         mien::picture::mouth::paint(
             subject.face(),
@@ -95,6 +96,7 @@ fn mouth_only(bencher: divan::Bencher) {
             pose.points(),
             pose.vertices(),
             &mut out,
+            whole,
         )
     });
 }

@@ -18,6 +18,7 @@ use crate::motion::fap::FapVector;
 use crate::motion::profile::Profiles;
 use crate::motion::sequence::Sequence;
 use crate::motion::timeline::Timeline;
+use crate::picture::Bounds;
 use crate::picture::mesh::Limited;
 use crate::{Pose, Subject, load_face_files};
 
@@ -162,38 +163,108 @@ pub fn frame_faps(tl: &Timeline) -> Vec<FapVector> {
     (0..tl.frame_count()).map(|i| seq.at(tl.frame_time(i))).collect()
 }
 
+/// What draws a clip's frames: a frame whole, or only where it differs
+/// from a frame already drawn ([`Subject`]'s poses; a stand-in in tests).
+trait Painter: Sync {
+    type Pose: Clone + Send + Sync;
+    fn pose(&self, v: &FapVector) -> Self::Pose;
+    fn limited(&self, pose: &Self::Pose) -> Limited;
+    /// Every pixel where the frames of `a` and `b` may differ.
+    fn changed(&self, a: &Self::Pose, b: &Self::Pose) -> Bounds;
+    /// Draws `pose` into `out` in `clip` (each pixel as a whole frame's
+    /// drawing draws it), leaving the pixels outside as they were.
+    fn paint(&self, pose: &Self::Pose, out: &mut RgbaImage, clip: Bounds);
+}
+
+/// A subject posed by a rig.
+struct Posing<'a> {
+    subject: &'a Subject,
+    rig: &'a crate::motion::rig::RigParams,
+}
+
+impl Painter for Posing<'_> {
+    type Pose = Pose;
+    fn pose(&self, v: &FapVector) -> Pose {
+        self.subject.pose(self.rig, v)
+    }
+    fn limited(&self, pose: &Pose) -> Limited {
+        pose.limited()
+    }
+    fn changed(&self, a: &Pose, b: &Pose) -> Bounds {
+        self.subject.changed(a, b)
+    }
+    fn paint(&self, pose: &Pose, out: &mut RgbaImage, clip: Bounds) {
+        self.subject.render_pose_within(pose, out, clip);
+    }
+}
+
+/// The last frame drawn and its pose: the next window's frames are drawn
+/// from it, each only where it differs.
+struct Reference<P> {
+    frame: RgbaImage,
+    pose: P,
+}
+
 /// The frames of `chunk` (a window), drawn in parallel into `buffers`
-/// (one per frame, whatever they held), each drawn only if its vector
-/// differs from the one before it in the window; a repeat (a held
-/// expression) is a copy of the frame before (a frame is a pure function of
-/// its vector). A window's first frame is always drawn: keeping the last
-/// window's frame for it would hold one more frame in memory throughout.
-fn draw_changed(
+/// (one per frame, whatever they held). A frame is the reference's (the
+/// last frame of the window before) redrawn only where its pose differs
+/// from the reference's ([`Painter::changed`]): while an expression holds
+/// and the mouth talks, only the mouth is drawn. The first window, with no
+/// reference, is drawn whole. A frame whose vector is the one before's (a
+/// held pose) is a copy of it. Every frame is the same, pixel for pixel,
+/// as drawn whole. `reference` becomes the window's last frame.
+fn draw_window<P: Painter>(
     chunk: &[FapVector],
     buffers: Vec<RgbaImage>,
-    draw: impl Fn(&FapVector, &mut RgbaImage) -> Limited + Sync,
+    painter: &P,
+    reference: &mut Option<Reference<P::Pose>>,
 ) -> Vec<(RgbaImage, Limited)> {
     assert_eq!(chunk.len(), buffers.len(), "one buffer a frame");
     let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
-    let mut frames: Vec<(RgbaImage, Option<Limited>)> = buffers
+    let poses: Vec<P::Pose> = chunk.iter().map(|v| painter.pose(v)).collect();
+    let from = reference.as_ref();
+    let mut frames: Vec<(RgbaImage, bool)> = buffers
         .into_par_iter()
         .enumerate()
         .map(|(k, mut f)| {
-            let limited = (!repeat(k)).then(|| draw(&chunk[k], &mut f));
-            (f, limited)
+            if repeat(k) {
+                return (f, false);
+            }
+            let whole = Bounds::whole(f.width(), f.height());
+            match from.filter(|r| r.frame.dimensions() == f.dimensions()) {
+                Some(r) => {
+                    f.copy_from_slice(&r.frame);
+                    painter.paint(&poses[k], &mut f, painter.changed(&r.pose, &poses[k]));
+                }
+                None => painter.paint(&poses[k], &mut f, whole),
+            }
+            (f, true)
         })
         .collect();
     for k in 1..frames.len() {
-        if frames[k].1.is_none() {
+        if !frames[k].1 {
             let (done, rest) = frames.split_at_mut(k);
-            let before = &done[k - 1];
-            rest[0].0.copy_from_slice(&before.0);
-            rest[0].1 = before.1;
+            rest[0].0.copy_from_slice(&done[k - 1].0);
+        }
+    }
+    if let (Some((last, _)), Some(pose)) = (frames.last(), poses.last()) {
+        match reference {
+            Some(r) if r.frame.dimensions() == last.dimensions() => {
+                r.frame.copy_from_slice(last);
+                r.pose = pose.clone();
+            }
+            _ => {
+                *reference = Some(Reference {
+                    frame: last.clone(),
+                    pose: pose.clone(),
+                })
+            }
         }
     }
     frames
         .into_iter()
-        .map(|(f, l)| (f, l.expect("a window's first frame is drawn, a repeat copied")))
+        .zip(&poses)
+        .map(|((f, _), p)| (f, painter.limited(p)))
         .collect()
 }
 
@@ -251,6 +322,11 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         quality: tl.quality,
     };
     let draw = |v: &FapVector, out: &mut RgbaImage| -> Limited { subject.render_into(&profiles.rig, v, out) };
+    let painter = Posing {
+        subject: &subject,
+        rig: &profiles.rig,
+    };
+    let mut reference = None;
     let window = window(w, h);
     let chunks: Vec<&[FapVector]> = faps.chunks(window).collect();
     let mut buffers = Buffers {
@@ -312,10 +388,10 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         let mut frames = None;
         let mut drawing = 0.0;
         let pushed = rayon::in_place_scope(|scope| {
-            let (frames, drawing) = (&mut frames, &mut drawing);
+            let (frames, drawing, reference, painter) = (&mut frames, &mut drawing, &mut reference, &painter);
             scope.spawn(move |_| {
                 let t = Instant::now();
-                *frames = chunk.zip(spares).map(|(c, b)| draw_changed(c, b, draw));
+                *frames = chunk.zip(spares).map(|(c, b)| draw_window(c, b, painter, reference));
                 *drawing = t.elapsed().as_secs_f64();
             });
             encode.map(|f| {
@@ -373,40 +449,89 @@ mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
+    /// A stand-in: the frame of pose p has its first p columns lit (by
+    /// p), the rest dark; it counts the pixels it paints.
+    struct Columns {
+        painted: AtomicUsize,
+        whole: AtomicUsize,
+    }
+
+    impl Painter for Columns {
+        type Pose = u32;
+        fn pose(&self, v: &FapVector) -> u32 {
+            v.0[3] as u32
+        }
+        fn limited(&self, p: &u32) -> Limited {
+            Limited {
+                scale: 1.0 - *p as f32 / 10.0,
+                points: u128::from(*p),
+            }
+        }
+        fn changed(&self, a: &u32, b: &u32) -> Bounds {
+            if a == b {
+                return Bounds::EMPTY;
+            }
+            Bounds {
+                x0: 0,
+                y0: 0,
+                x1: *a.max(b),
+                y1: 2,
+            }
+        }
+        fn paint(&self, p: &u32, out: &mut RgbaImage, clip: Bounds) {
+            if clip == Bounds::whole(out.width(), out.height()) {
+                self.whole.fetch_add(1, Ordering::Relaxed);
+            }
+            for (x, y, px) in out.enumerate_pixels_mut() {
+                if clip.contains(x, y) {
+                    self.painted.fetch_add(1, Ordering::Relaxed);
+                    *px = if x < *p {
+                        image::Rgba([40 * *p as u8, 1, 2, 255])
+                    } else {
+                        image::Rgba([0, 0, 0, 255])
+                    };
+                }
+            }
+        }
+    }
+
     #[test]
-    fn a_repeated_pose_is_copied_not_drawn_and_the_frames_are_the_same() {
-        let v = |x: f32| {
+    fn frames_drawn_from_the_window_before_only_where_they_change_are_the_frames_drawn_whole() {
+        let v = |x: u32| {
             let mut f = FapVector([0.0; crate::motion::fap::N_FAPS]);
-            f.0[3] = x;
+            f.0[3] = x as f32;
             f
         };
         // Holds inside windows and across them.
-        let faps: Vec<FapVector> = [0.0, 0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 0.0].map(v).to_vec();
-        let draws = AtomicUsize::new(0);
-        let draw = |f: &FapVector, out: &mut RgbaImage| {
-            draws.fetch_add(1, Ordering::Relaxed);
-            out.pixels_mut()
-                .for_each(|p| *p = image::Rgba([f.0[3] as u8 * 40, 1, 2, 255]));
-            Limited {
-                scale: 1.0 - f.0[3] / 10.0,
-                points: f.0[3] as u128,
-            }
+        let poses = [0, 0, 1, 2, 2, 2, 2, 3, 3, 0, 1];
+        let faps: Vec<FapVector> = poses.map(v).to_vec();
+        let painter = Columns {
+            painted: AtomicUsize::new(0),
+            whole: AtomicUsize::new(0),
         };
+        let mut reference = None;
         let mut frames = Vec::new();
         for chunk in faps.chunks(3) {
             // Buffers holding something else: every pixel is written.
-            let buffers = vec![RgbaImage::from_pixel(2, 2, image::Rgba([9, 9, 9, 9])); chunk.len()];
-            frames.extend(draw_changed(chunk, buffers, draw));
+            let buffers = vec![RgbaImage::from_pixel(6, 2, image::Rgba([9, 9, 9, 9])); chunk.len()];
+            frames.extend(draw_window(chunk, buffers, &painter, &mut reference));
         }
-        // Windows 0 0 1 | 2 2 2 | 2 3 3 | 0: one draw per run of equal
-        // vectors in a window.
-        assert_eq!(draws.load(Ordering::Relaxed), 6);
         assert_eq!(frames.len(), faps.len());
-        for (f, v) in frames.iter().zip(&faps) {
-            let mut want = RgbaImage::new(2, 2);
-            let limited = draw(v, &mut want);
-            assert_eq!(f.0, want);
-            assert_eq!(f.1, limited);
+        for (f, &p) in frames.iter().zip(&poses) {
+            let mut want = RgbaImage::new(6, 2);
+            painter.paint(&p, &mut want, Bounds::whole(6, 2));
+            assert_eq!(f.0, want, "pose {p}");
+            assert_eq!(f.1, painter.limited(&p));
         }
+        // Windows 0 0 1 | 2 2 2 | 2 3 3 | 0 1 (and the 11 checks above,
+        // 12 pixels each): the first window drawn whole, its repeat copied;
+        // then each frame that is no repeat drawn from the window before's
+        // last frame, only in the columns up to the larger pose.
+        let checks = poses.len();
+        assert_eq!(painter.whole.load(Ordering::Relaxed), 2 + checks);
+        // Poses 2 (from 1), 2 (from 2: nothing), 3 (from 2), 0 and 1 (from 3).
+        let from_reference = [2, 0, 3, 3, 3];
+        let drawn: usize = from_reference.iter().map(|c| c * 2).sum::<usize>() + 2 * 12;
+        assert_eq!(painter.painted.load(Ordering::Relaxed), drawn + checks * 12);
     }
 }

@@ -14,6 +14,7 @@ use crate::input;
 use crate::limits;
 use crate::motion::fap::FapVector;
 use crate::motion::rig::{self, RigParams};
+use crate::picture::Bounds;
 use crate::picture::mesh::{self, Limited, Mesh};
 use crate::picture::{creases, eyes, mouth, rigid, warp};
 
@@ -269,7 +270,27 @@ impl Subject {
 
     /// Draws `pose` into `out` (same size as the input image).
     pub fn render_pose(&self, pose: &Pose, out: &mut RgbaImage) {
-        warp::warp(&self.source, &self.mesh, &pose.vertices, out);
+        let (w, h) = out.dimensions();
+        self.render_pose_within(pose, out, Bounds::whole(w, h));
+    }
+
+    /// [`Self::render_pose`] for the pixels in `clip` only: each is drawn
+    /// as the whole frame's drawing draws it, and every pixel outside is
+    /// left as it was. With `out` holding the frame of a pose `before` and
+    /// `clip` holding [`Self::changed`]`(before, pose)`, `out` becomes the
+    /// frame of `pose`, drawn only where it differs.
+    pub fn render_pose_within(&self, pose: &Pose, out: &mut RgbaImage, clip: Bounds) {
+        warp::warp_within(
+            warp::Kernel::best(),
+            &self.source,
+            &self.mesh,
+            &pose.vertices,
+            out,
+            clip,
+        );
+        if clip.is_empty() {
+            return;
+        }
         eyes::paint(
             &self.source,
             &self.mesh,
@@ -277,6 +298,7 @@ impl Subject {
             &self.covers,
             &pose.vertices,
             out,
+            clip,
         );
         mouth::paint(
             &self.face,
@@ -287,11 +309,49 @@ impl Subject {
             &pose.points,
             &pose.vertices,
             out,
+            clip,
         );
-        creases::paint(&self.face, &pose.points, pose.creases, out);
+        creases::paint(&self.face, &pose.points, pose.creases, out, clip);
         if let Some((r, picture)) = &self.rigid {
+            // A copy of the picture's own pixels: the same whatever was
+            // under them, so copied whole.
             r.paint(picture, out);
         }
+    }
+
+    /// Every pixel whose colour may differ between the frames of poses
+    /// `a` and `b` (outside it the two frames are the same): the moved
+    /// triangles whose corners differ, as placed in either pose, and the
+    /// eyes, the mouth's interior and the creases where what they are
+    /// drawn from differs. Empty for equal poses.
+    pub fn changed(&self, a: &Pose, b: &Pose) -> Bounds {
+        let (w, h) = self.source.image.dimensions();
+        let mut d = Bounds::EMPTY;
+        for t in &self.mesh.triangles {
+            let (ta, tb) = (t.map(|i| a.vertices[i as usize]), t.map(|i| b.vertices[i as usize]));
+            if ta != tb {
+                d = d
+                    .union(Bounds::of_points(&ta, 1.0, w, h))
+                    .union(Bounds::of_points(&tb, 1.0, w, h));
+            }
+        }
+        if eyes::inputs(&self.mesh, &a.vertices) != eyes::inputs(&self.mesh, &b.vertices) {
+            let reach = |p: &Pose| eyes::reach(&self.mesh, &self.covers, &p.vertices, w, h);
+            d = d.union(reach(a)).union(reach(b));
+        }
+        let mouth = |p: &Pose| mouth::inputs(&self.mesh, &p.points, &p.vertices);
+        if mouth(a) != mouth(b) {
+            let reach = |p: &Pose| mouth::reach(&self.face, &self.mesh, &p.points, &p.vertices, w, h);
+            d = d.union(reach(a)).union(reach(b));
+        }
+        d = d.union(creases::changed(
+            &self.face,
+            (&a.points, a.creases),
+            (&b.points, b.creases),
+            w,
+            h,
+        ));
+        d.meet(Bounds::whole(w, h))
     }
 
     /// Renders `faps` as a new frame.

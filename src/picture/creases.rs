@@ -13,6 +13,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
+use crate::picture::Bounds;
 use crate::picture::draw::Polyline;
 
 /// The creases, in the order [`depths`] gives them.
@@ -81,10 +82,51 @@ pub fn depths(face: &Face, strengths: [f32; 4], points: &[Vec2; N_POINTS]) -> [f
 }
 
 /// One crease: a polyline, its half-width (the Gaussian's σ, px), its depth.
+#[derive(Debug, Clone, PartialEq)]
 struct Line {
     pts: Vec<Vec2>,
     sigma: f32,
     depth: f32,
+}
+
+/// The pixels a drawn line darkens, at most: those within 3 σ of its
+/// points' box (none for a line too shallow to draw).
+fn drawn_box(line: &Line, w: u32, h: u32) -> Bounds {
+    if line.depth < MIN_DEPTH {
+        return Bounds::EMPTY;
+    }
+    let reach = 3.0 * line.sigma;
+    let lo = line.pts.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::splat(reach);
+    let hi = line.pts.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::splat(reach);
+    Bounds {
+        x0: lo.x.max(0.0) as u32,
+        y0: lo.y.max(0.0) as u32,
+        x1: (hi.x.max(0.0) as u32 + 1).min(w),
+        y1: (hi.y.max(0.0) as u32 + 1).min(h),
+    }
+    .meet(Bounds::whole(w, h))
+}
+
+/// Every pixel where [`paint`] for (`points`, `depths`) and for
+/// (`points_b`, `depths_b`) may differ: the boxes of the lines that differ,
+/// as drawn in either.
+pub fn changed(
+    face: &Face,
+    (points, depths): (&[Vec2; N_POINTS], [f32; COUNT]),
+    (points_b, depths_b): (&[Vec2; N_POINTS], [f32; COUNT]),
+    w: u32,
+    h: u32,
+) -> Bounds {
+    let (a, b) = (lines(face, points, depths), lines(face, points_b, depths_b));
+    let drawn = |l: &Line| drawn_box(l, w, h);
+    if a.len() != b.len() {
+        return a.iter().chain(&b).map(drawn).fold(Bounds::EMPTY, Bounds::union);
+    }
+    a.iter()
+        .zip(&b)
+        .filter(|(p, q)| p != q)
+        .map(|(p, q)| drawn(p).union(drawn(q)))
+        .fold(Bounds::EMPTY, Bounds::union)
 }
 
 /// The crease lines for posed `points` at `depths`.
@@ -192,22 +234,20 @@ fn tables() -> &'static Tables {
     })
 }
 
-/// Paints the creases at `depths` ([`depths`]) for posed `points`.
-pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame: &mut RgbaImage) {
+/// Paints the creases at `depths` ([`depths`]) for posed `points`, only
+/// the pixels in `clip` (each as a whole frame's painting paints it).
+pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame: &mut RgbaImage, clip: Bounds) {
     if depths.iter().all(|&d| d < MIN_DEPTH) {
         return;
     }
     let (w, h) = frame.dimensions();
     let t = tables();
     for line in lines(face, points, depths) {
-        if line.depth < MIN_DEPTH {
+        let reach = 3.0 * line.sigma;
+        let b = drawn_box(&line, w, h).meet(clip);
+        if b.is_empty() {
             continue;
         }
-        let reach = 3.0 * line.sigma;
-        let lo = line.pts.iter().fold(Vec2::splat(f32::INFINITY), |a, &b| a.min(b)) - Vec2::splat(reach);
-        let hi = line.pts.iter().fold(Vec2::splat(f32::NEG_INFINITY), |a, &b| a.max(b)) + Vec2::splat(reach);
-        let (x0, y0) = (lo.x.max(0.0) as u32, lo.y.max(0.0) as u32);
-        let (x1, y1) = ((hi.x.max(0.0) as u32 + 1).min(w), (hi.y.max(0.0) as u32 + 1).min(h));
         // Arc length along the line, to taper its ends.
         let mut at = vec![0.0f32];
         for s in line.pts.windows(2) {
@@ -215,8 +255,8 @@ pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame
         }
         let length = at.last().copied().unwrap_or(0.0).max(1e-3);
         let polyline = Polyline::new(&line.pts);
-        for y in y0..y1 {
-            for x in x0..x1 {
+        for y in b.y0..b.y1 {
+            for x in b.x0..b.x1 {
                 let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 // Nearest point of the polyline: distance and where along.
                 let Some((best, k, part)) = polyline.nearest(q) else {

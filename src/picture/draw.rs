@@ -8,6 +8,7 @@
 use glam::Vec2;
 use image::RgbaImage;
 
+use crate::picture::Bounds;
 use crate::picture::mesh::catmull_rom;
 
 /// Straight-alpha "over": paints `colour` onto `px` with `coverage` (0..1).
@@ -115,18 +116,11 @@ pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     if inside(p, poly) { -d } else { d }
 }
 
-/// Pixel bounding box of points grown by `pad`, clipped to the image.
+/// Pixel bounding box of points grown by `pad`, clipped to the image:
+/// (x0, y0, x1, y1), half-open.
 pub fn bbox(img: &RgbaImage, pts: &[Vec2], pad: f32) -> (u32, u32, u32, u32) {
-    let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
-    for p in pts {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    let x0 = (lo.x - pad).floor().max(0.0) as u32;
-    let y0 = (lo.y - pad).floor().max(0.0) as u32;
-    let x1 = ((hi.x + pad).ceil().max(0.0) as u32).min(img.width());
-    let y1 = ((hi.y + pad).ceil().max(0.0) as u32).min(img.height());
-    (x0, y0, x1, y1)
+    let b = Bounds::of_points(pts, pad, img.width(), img.height());
+    (b.x0, b.y0, b.x1, b.y1)
 }
 
 /// Fills a closed polygon with antialiased edges.

@@ -15,6 +15,7 @@
 use glam::Vec2;
 use image::RgbaImage;
 
+use super::Bounds;
 use super::draw::{Polyline, bbox, blend, luma, signed_distance, smooth_open};
 use super::mesh::Mesh;
 use super::warp::{Source, sample};
@@ -125,9 +126,135 @@ const COVER_REACH: f32 = 2.5;
 /// must be for leftover white to be covered.
 const COVER_CONTRAST: f32 = 100.0;
 
+/// One closing eye's drawing for a pose: what [`paint`] draws, and the
+/// boxes it draws in ([`reach`]).
+struct Closing {
+    /// The neutral and the posed opening.
+    was: Vec<Vec2>,
+    now: Vec<Vec2>,
+    /// The similarity taking the neutral corners to the posed ones.
+    rot: Vec2,
+    from: Vec2,
+    to: Vec2,
+    /// How far shut, 0–1, by area.
+    closed: f32,
+    /// The posed upper lid, and the neutral corners' distance.
+    lid: Vec<Vec2>,
+    width: f32,
+}
+
+impl Closing {
+    /// Eye `chains`'s drawing for `posed`, if its lids moved and it closes.
+    fn of(chains: &(Vec<u32>, Vec<u32>), neutral: &[Vec2], posed: &[Vec2]) -> Option<Closing> {
+        let moved = chains
+            .0
+            .iter()
+            .chain(&chains.1)
+            .any(|&i| posed[i as usize] != neutral[i as usize]);
+        if !moved {
+            return None;
+        }
+        let (was, now) = (opening(chains, neutral), opening(chains, posed));
+        if area(&now) >= area(&was) * 0.98 {
+            // Opening wider (or barely closing): the warp's stretch.
+            return None;
+        }
+        let (first, last) = (chains.0[0] as usize, chains.0[chains.0.len() - 1] as usize);
+        let (rot, from, to) = similarity(neutral[first], neutral[last], posed[first], posed[last]);
+        let closed = 1.0 - area(&now) / area(&was).max(1e-3);
+        Some(Closing {
+            was,
+            now,
+            rot,
+            from,
+            to,
+            closed,
+            lid: chains.0.iter().map(|&i| posed[i as usize]).collect(),
+            width: neutral[first].distance(neutral[last]),
+        })
+    }
+
+    /// Posed → neutral: p0 = from + R⁻¹ (p − to), R⁻¹ = Rᵀ / |R|².
+    fn back(&self, p: Vec2) -> Vec2 {
+        let (rot, k) = (self.rot, self.rot.length_squared().max(1e-6));
+        let d = p - self.to;
+        self.from + Vec2::new(rot.x * d.x + rot.y * d.y, -rot.y * d.x + rot.x * d.y) / k
+    }
+
+    /// The box of the open part drawn again (none for a shut eye).
+    fn open_box(&self, w: u32, h: u32) -> Bounds {
+        if area(&self.now) < 0.5 {
+            Bounds::EMPTY
+        } else {
+            Bounds::of_points(&self.now, 1.0, w, h)
+        }
+    }
+
+    /// How far the white left around the opening turns to skin, 0–1.
+    fn shut(&self) -> f32 {
+        ((self.closed - 0.85) / 0.15).clamp(0.0, 1.0)
+    }
+
+    /// The box where the white left turns to skin, and the neutral eye
+    /// placed there.
+    fn cover_box(&self, w: u32, h: u32) -> (Bounds, Vec<Vec2>) {
+        let reach: Vec<Vec2> = self
+            .was
+            .iter()
+            .map(|&q| self.to + rotate(self.rot, q - self.from))
+            .collect();
+        (Bounds::of_points(&reach, COVER_REACH + 1.0, w, h), reach)
+    }
+
+    /// How strong the lash line is, 0–1.
+    fn lash_strength(&self) -> f32 {
+        ((self.closed - 0.5) / 0.45).clamp(0.0, 1.0)
+    }
+
+    /// Every pixel [`paint`] may change for this eye.
+    fn reach(&self, w: u32, h: u32, apart: f32) -> Bounds {
+        let mut b = self.open_box(w, h);
+        if self.shut() > 0.0 && apart >= COVER_CONTRAST {
+            b = b.union(self.cover_box(w, h).0);
+        }
+        if self.lash_strength() > 0.0 {
+            b = b.union(lash_box(&self.lid, self.width, w, h).0);
+        }
+        b
+    }
+}
+
+/// The colour distance of a white from a skin (the sum of the channels').
+fn colour_distance(a: [u8; 4], b: [u8; 4]) -> f32 {
+    (0..3).map(|k| (a[k] as f32 - b[k] as f32).abs()).sum::<f32>()
+}
+
+/// Every pixel [`paint`] may change for `posed`: nothing where no eye
+/// closes.
+pub fn reach(mesh: &Mesh, covers: &[([u8; 4], [u8; 4]); 2], posed: &[Vec2], w: u32, h: u32) -> Bounds {
+    let neutral = mesh.vertices();
+    mesh.eyes()
+        .iter()
+        .zip(covers)
+        .filter_map(|(chains, &(skin, white))| {
+            Closing::of(chains, neutral, posed).map(|c| c.reach(w, h, colour_distance(white, skin)))
+        })
+        .fold(Bounds::EMPTY, Bounds::union)
+}
+
+/// What [`paint`] reads of a pose: each eye's lid vertices.
+pub fn inputs(mesh: &Mesh, posed: &[Vec2]) -> Vec<Vec2> {
+    mesh.eyes()
+        .iter()
+        .flat_map(|chains| chains.0.iter().chain(&chains.1))
+        .map(|&i| posed[i as usize])
+        .collect()
+}
+
 /// Draws, in `out`, each closing eye's still open part from the neutral
 /// picture (see the module's comment). `posed`: the posed mesh vertices;
-/// `lashes`: [`lash_colours`]; `covers`: [`cover_colours`].
+/// `lashes`: [`lash_colours`]; `covers`: [`cover_colours`]. Only the
+/// pixels in `clip` are written (each as a whole frame's drawing writes it).
 pub fn paint(
     source: &Source,
     mesh: &Mesh,
@@ -135,50 +262,28 @@ pub fn paint(
     covers: &[([u8; 4], [u8; 4]); 2],
     posed: &[Vec2],
     out: &mut RgbaImage,
+    clip: Bounds,
 ) {
     let neutral = mesh.vertices();
+    let (w, h) = out.dimensions();
     for ((chains, &lash), &(skin, white)) in mesh.eyes().iter().zip(lashes).zip(covers) {
-        let moved = chains
-            .0
-            .iter()
-            .chain(&chains.1)
-            .any(|&i| posed[i as usize] != neutral[i as usize]);
-        if !moved {
+        let Some(eye) = Closing::of(chains, neutral, posed) else {
             continue;
-        }
-        let (was, now) = (opening(chains, neutral), opening(chains, posed));
-        if area(&now) >= area(&was) * 0.98 {
-            // Opening wider (or barely closing): the warp's stretch.
-            continue;
-        }
-        let (first, last) = (chains.0[0] as usize, chains.0[chains.0.len() - 1] as usize);
-        let (rot, from, to) = similarity(neutral[first], neutral[last], posed[first], posed[last]);
-        // Posed → neutral: p0 = from + R⁻¹ (p − to), R⁻¹ = Rᵀ / |R|².
-        let k = rot.length_squared().max(1e-6);
-        let back = |p: Vec2| {
-            let d = p - to;
-            from + Vec2::new(rot.x * d.x + rot.y * d.y, -rot.y * d.x + rot.x * d.y) / k
         };
-        let closed = 1.0 - area(&now) / area(&was).max(1e-3);
-        let lid: Vec<Vec2> = chains.0.iter().map(|&i| posed[i as usize]).collect();
-        // A shut eye has no open part to draw.
-        let (x0, y0, x1, y1) = if area(&now) < 0.5 {
-            (0, 0, 0, 0)
-        } else {
-            bbox(out, &now, 1.0)
-        };
-        for y in y0..y1 {
-            for x in x0..x1 {
+        let (was, now) = (&eye.was, &eye.now);
+        let b = eye.open_box(w, h).meet(clip);
+        for y in b.y0..b.y1 {
+            for x in b.x0..b.x1 {
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 // Antialiased edge: a pixel's share inside the opening, and
                 // inside where the eyeball was (a lid that moved out shows
                 // the warp there).
-                let open = (0.5 - signed_distance(p, &now)).clamp(0.0, 1.0);
+                let open = (0.5 - signed_distance(p, now)).clamp(0.0, 1.0);
                 if open <= 0.0 {
                     continue;
                 }
-                let q = back(p);
-                let cover = open * (0.5 - signed_distance(q, &was)).clamp(0.0, 1.0);
+                let q = eye.back(p);
+                let cover = open * (0.5 - signed_distance(q, was)).clamp(0.0, 1.0);
                 if cover <= 0.0 {
                     continue;
                 }
@@ -193,22 +298,20 @@ pub fn paint(
         // opening (a round eye white reaching past the lid curves near the
         // corners, stretched by the skin triangles there) turns to the
         // lid's skin, so a shut eye shows no white.
-        let shut = ((closed - 0.85) / 0.15).clamp(0.0, 1.0);
-        let dist = |a: [u8; 4], b: [u8; 4]| (0..3).map(|k| (a[k] as f32 - b[k] as f32).abs()).sum::<f32>();
+        let shut = eye.shut();
         // Only where the white stands out from the skin (a drawn eye; on a
         // photo the two are near and a flat patch of skin would show).
-        let apart = dist(white, skin);
+        let apart = colour_distance(white, skin);
         if shut > 0.0 && apart >= COVER_CONTRAST {
-            let reach: Vec<Vec2> = was.iter().map(|&q| to + rotate(rot, q - from)).collect();
-            let (x0, y0, x1, y1) = bbox(out, &reach, COVER_REACH + 1.0);
-            for y in y0..y1 {
-                for x in x0..x1 {
+            let b = eye.cover_box(w, h).0.meet(clip);
+            for y in b.y0..b.y1 {
+                for x in b.x0..b.x1 {
                     let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                    if signed_distance(back(p), &was) > COVER_REACH {
+                    if signed_distance(eye.back(p), was) > COVER_REACH {
                         continue;
                     }
                     let px = &mut out.get_pixel_mut(x, y).0;
-                    let dw = dist(*px, white);
+                    let dw = colour_distance(*px, white);
                     // Fully where the pixel is within 70 % of the way from the
                     // white to the skin (an antialiased edge), not at all from
                     // 95 % on (skin itself is 100 %).
@@ -221,10 +324,9 @@ pub fn paint(
                 }
             }
         }
-        let strength = ((closed - 0.5) / 0.45).clamp(0.0, 1.0);
+        let strength = eye.lash_strength();
         if strength > 0.0 {
-            let width = neutral[first].distance(neutral[last]);
-            lash_line(out, &lid, lash, width, strength);
+            lash_line(out, &eye.lid, lash, eye.width, strength, clip);
         }
     }
 }
@@ -248,22 +350,28 @@ fn lash_colour(source: &Source, lid: &[Vec2]) -> [u8; 4] {
     c
 }
 
-/// A tapered, antialiased line along `lid` (its ends at the eye's corners):
-/// `strength` × full opacity, up to 6 % of the eye's `width` thick in the
-/// middle, thinning to nothing at the corners.
-fn lash_line(out: &mut RgbaImage, lid: &[Vec2], colour: [u8; 4], width: f32, strength: f32) {
+/// The lash line's curve and thickness, and its box.
+fn lash_box(lid: &[Vec2], width: f32, w: u32, h: u32) -> (Bounds, Vec<Vec2>, f32) {
     // The lid's vertices are curve points already: a little smoothing.
     let curve = smooth_open(lid, 2);
     let thick = (0.06 * width).max(1.2);
+    (Bounds::of_points(&curve, thick + 1.0, w, h), curve, thick)
+}
+
+/// A tapered, antialiased line along `lid` (its ends at the eye's corners):
+/// `strength` × full opacity, up to 6 % of the eye's `width` thick in the
+/// middle, thinning to nothing at the corners.
+fn lash_line(out: &mut RgbaImage, lid: &[Vec2], colour: [u8; 4], width: f32, strength: f32, clip: Bounds) {
+    let (b, curve, thick) = lash_box(lid, width, out.width(), out.height());
     let mut length = vec![0.0f32];
     for w in curve.windows(2) {
         length.push(length[length.len() - 1] + w[0].distance(w[1]));
     }
     let total = length[length.len() - 1].max(1e-3);
-    let (x0, y0, x1, y1) = bbox(out, &curve, thick + 1.0);
+    let b = b.meet(clip);
     let line = Polyline::new(&curve);
-    for y in y0..y1 {
-        for x in x0..x1 {
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
             let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
             let Some((d, k, t)) = line.nearest(p) else {
                 continue;

@@ -17,6 +17,7 @@ use glam::Vec2;
 use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
+use crate::picture::Bounds;
 use crate::picture::draw::{bbox, blend, luma, signed_distance};
 use crate::picture::mesh::Mesh;
 use crate::picture::warp::{self, Source};
@@ -390,7 +391,8 @@ impl Kept<'_> {
 /// Paints the interior into `frame` for posed `points` (and the mesh
 /// vertices posed from them, whose inner lip lines outline the cavity).
 /// `source` is the neutral picture, whose `teeth` are kept (given where
-/// `palette.shows_teeth`: [`Teeth::of`]).
+/// `palette.shows_teeth`: [`Teeth::of`]). Only the pixels in `clip` are
+/// written, each as a whole frame's painting writes it.
 #[allow(clippy::too_many_arguments)]
 pub fn paint(
     face: &Face,
@@ -401,6 +403,7 @@ pub fn paint(
     points: &[Vec2; N_POINTS],
     vertices: &[Vec2],
     frame: &mut RgbaImage,
+    clip: Bounds,
 ) {
     let open = opening(face, points);
     let fade = (open / FADE_IN_PX).clamp(0.0, 1.0);
@@ -437,9 +440,13 @@ pub fn paint(
     });
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
-    for y in y0..y1 {
+    // A row's coverage is found across the whole box (its sums start at
+    // the box's edge), then used only inside `clip`.
+    let within = Bounds { x0, y0, x1, y1 }.meet(clip);
+    let ks = (within.x0.saturating_sub(x0) as usize)..(within.x1.saturating_sub(x0) as usize);
+    for y in within.y0..within.y1 {
         row_coverage(&poly, y, x0, &mut cover);
-        for (k, &c) in cover.iter().enumerate() {
+        for (k, &c) in cover.iter().enumerate().take(ks.end).skip(ks.start) {
             if c <= 0.0 {
                 continue;
             }
@@ -487,6 +494,30 @@ pub fn paint(
             }
         }
     }
+}
+
+/// Every pixel [`paint`] may change for posed `points` (and `vertices`):
+/// nothing while the mouth is shut.
+pub fn reach(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Vec2], w: u32, h: u32) -> Bounds {
+    if opening(face, points) / FADE_IN_PX <= 0.0 {
+        return Bounds::EMPTY;
+    }
+    Bounds::of_points(&mesh.cavity(vertices), 1.0, w, h)
+}
+
+/// What [`paint`] reads of a pose: the points its opening, axes, jaw and
+/// corners come from, and the inner lip lines and cavity.
+pub fn inputs(mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Vec2]) -> Vec<Vec2> {
+    let p = |id: u8| points[id as usize - 1];
+    let mut v: Vec<Vec2> = [9, 51, 55, 56, 57, 58, 64, 65, 66].map(p).to_vec();
+    v.extend(mesh.cavity(vertices));
+    v.extend(
+        mesh.upper_inner
+            .iter()
+            .chain(&mesh.lower_inner)
+            .map(|&i| vertices[i as usize]),
+    );
+    v
 }
 
 /// Height of a polyline (points sorted by x, in either direction) at `x`,

@@ -23,6 +23,7 @@ use glam::Vec2;
 use image::RgbaImage;
 use rayon::prelude::*;
 
+use crate::picture::Bounds;
 use crate::picture::mesh::Mesh;
 
 #[cfg(target_arch = "x86_64")]
@@ -158,6 +159,14 @@ pub fn warp(source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
 /// [`warp`] with the given span loops; a kernel this CPU cannot run
 /// ([`Kernel::available`]) falls back to the portable one.
 pub fn warp_with(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage) {
+    let whole = Bounds::whole(out.width(), out.height());
+    warp_within(kernel, source, mesh, posed, out, whole);
+}
+
+/// [`warp_with`] for the pixels in `clip` only: each is written as the
+/// whole picture's warp writes it, and every pixel outside is left as it
+/// was (a frame redrawn only where it changes).
+pub fn warp_within(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], out: &mut RgbaImage, clip: Bounds) {
     let kernel = if kernel.available() { kernel } else { Kernel::Portable };
     let src = &source.image;
     assert_eq!(
@@ -171,7 +180,19 @@ pub fn warp_with(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], o
         "warp: one posed position per mesh vertex"
     );
     let (w, h) = (src.width() as usize, src.height() as usize);
-    out.copy_from_slice(src);
+    let clip = clip.meet(Bounds::whole(src.width(), src.height()));
+    if clip == Bounds::whole(src.width(), src.height()) {
+        out.copy_from_slice(src);
+    } else {
+        for y in clip.y0 as usize..clip.y1 as usize {
+            let span = (y * w + clip.x0 as usize) * 4..(y * w + clip.x1 as usize) * 4;
+            (**out)[span.clone()].copy_from_slice(&src.as_raw()[span]);
+        }
+    }
+    if clip.is_empty() {
+        return;
+    }
+    let (cx0, cx1) = (clip.x0 as f32, clip.x1 as f32);
     let jobs: Vec<Job> = mesh
         .triangles
         .iter()
@@ -182,30 +203,49 @@ pub fn warp_with(kernel: Kernel, source: &Source, mesh: &Mesh, posed: &[Vec2], o
             if s == d {
                 return None;
             }
+            // Wholly left or right of the clip: a pixel's centre inside is
+            // between the triangle's extremes.
+            let (lo, hi) = (d[0].x.min(d[1].x).min(d[2].x), d[0].x.max(d[1].x).max(d[2].x));
+            if hi < cx0 || lo > cx1 {
+                return None;
+            }
             job(s, d, h).map(|j| Job { uniform, ..j })
         })
+        .filter(|j| j.y1 > j.y0.max(clip.y0 as usize) && j.y0 < clip.y1 as usize)
         .collect();
     if jobs.is_empty() {
         return;
     }
     let n_bands = h.div_ceil(BAND);
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); n_bands];
-    for (k, j) in jobs.iter().enumerate().filter(|(_, j)| j.y1 > j.y0) {
-        let last = ((j.y1 - 1) / BAND).min(n_bands - 1);
-        for bucket in &mut buckets[j.y0 / BAND..=last] {
+    for (k, j) in jobs.iter().enumerate() {
+        let last = ((j.y1.min(clip.y1 as usize) - 1) / BAND).min(n_bands - 1);
+        for bucket in &mut buckets[j.y0.max(clip.y0 as usize) / BAND..=last] {
             bucket.push(k as u32);
         }
     }
     let src_px: &[u32] = &source.packed;
     let sharp: &[u32] = &source.sharp;
+    let columns = (clip.x0 as usize, clip.x1 as usize);
     out.par_chunks_mut(BAND * w * 4)
         .zip(buckets.par_iter())
         .enumerate()
+        .filter(|(_, (_, bucket))| !bucket.is_empty())
         .for_each(|(band, (rows, bucket))| {
             let first = band * BAND;
             let last = (first + BAND).min(h);
+            let within = (first.max(clip.y0 as usize), last.min(clip.y1 as usize));
             for &k in bucket {
-                fill_rows(kernel, &jobs[k as usize], (first, last), (w, h), src_px, sharp, rows);
+                fill_rows(
+                    kernel,
+                    &jobs[k as usize],
+                    (first, within),
+                    columns,
+                    (w, h),
+                    src_px,
+                    sharp,
+                    rows,
+                );
             }
         });
 }
@@ -373,15 +413,17 @@ fn steps(j: &Job) -> (i64, i64) {
     ((j.m[0] * ONE) as i64, (j.m[2] * ONE) as i64)
 }
 
-/// Fills the rows of triangle `j` that lie in `rows[first..last)` (`rows`
-/// holds those rows of the output). Every row's span is found first and
+/// Fills the rows of triangle `j` that lie in `within` (first row, last
+/// row + 1) and the columns in `columns` (first, last + 1); `rows` holds the
+/// output's rows from row `first`. Every row's span is found first and
 /// then painted: finding them is a chain of dependent float steps per row,
 /// and the rows' chains overlap when they do not wait for painting.
 #[allow(clippy::too_many_arguments)]
 fn fill_rows(
     kernel: Kernel,
     j: &Job,
-    (first, last): (usize, usize),
+    (first, within): (usize, (usize, usize)),
+    columns: (usize, usize),
     (w, h): (usize, usize),
     src: &[u32],
     sharp: &[u32],
@@ -389,7 +431,7 @@ fn fill_rows(
 ) {
     let mut found = [Located::default(); BAND];
     let mut n = 0;
-    for y in j.y0.max(first)..j.y1.min(last) {
+    for y in j.y0.max(within.0)..j.y1.min(within.1) {
         if let Some(l) = locate(j, y, w) {
             found[n] = l;
             n += 1;
@@ -397,27 +439,34 @@ fn fill_rows(
     }
     let (du, dv) = steps(j);
     for l in &found[..n] {
+        let (x0, x1) = (l.x0.max(columns.0), l.x1.min(columns.1));
+        if x0 >= x1 {
+            continue;
+        }
         let at = (l.y - first) * w * 4;
         fill_span(
             kernel,
             j.uniform,
             l,
+            x0 - l.x0,
             (du, dv),
             (w, h),
             src,
             sharp,
-            &mut rows[at + l.x0 * 4..at + l.x1 * 4],
+            &mut rows[at + x0 * 4..at + x1 * 4],
         );
     }
 }
 
-/// Paints one located span into `row` (its pixels).
+/// Paints one located span's pixels from `skip` on into `row` (as many
+/// as it holds): each as painting the whole span paints it.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn fill_span(
     kernel: Kernel,
     uniform: bool,
     l: &Located,
+    skip: usize,
     (du, dv): (i64, i64),
     (w, h): (usize, usize),
     src: &[u32],
@@ -427,12 +476,14 @@ fn fill_span(
     // In range: a picture is at most MAX_IMAGE_SIDE (32 767) a side
     // (`Subject::new` refuses more), so (w − 1) << 16 and every clamped
     // position fit an i32.
-    let (u, v) = (l.u, l.v);
     let (max_u, max_v) = (((w - 1) as i64) << 16, ((h - 1) as i64) << 16);
     let n = (l.x1 - l.x0) as i64;
-    let (u_end, v_end) = (u + du * (n - 1), v + dv * (n - 1));
+    let (u_end, v_end) = (l.u + du * (n - 1), l.v + dv * (n - 1));
     let inside = |a: i64, b: i64, max: i64| a.min(b) >= 0 && a.max(b) <= max;
-    if inside(u, u_end, max_u) && inside(v, v_end, max_v) {
+    // Which loop paints is the whole span's choice, so that a part of it
+    // is painted as the whole is.
+    let (u, v) = (l.u + du * skip as i64, l.v + dv * skip as i64);
+    if inside(l.u, u_end, max_u) && inside(l.v, v_end, max_v) {
         let (u, v, du, dv) = (u as i32, v as i32, du as i32, dv as i32);
         match (kernel, uniform) {
             #[cfg(target_arch = "x86_64")]
