@@ -48,15 +48,24 @@ static OPENED: Mutex<Vec<(PathBuf, FileId)>> = Mutex::new(Vec::new());
 
 fn remember(path: &Path, id: FileId) {
     let mut opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
-    if !opened.iter().any(|(_, i)| *i == id) {
+    if input_among(&opened, id).is_none() {
         opened.push((path.to_path_buf(), id));
     }
 }
 
 /// The input (as it was named) that `id` is, if any.
 pub fn input_named(id: FileId) -> Option<PathBuf> {
-    let opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
-    opened.iter().find(|(_, i)| *i == id).map(|(p, _)| p.clone())
+    input_among(&OPENED.lock().unwrap_or_else(|e| e.into_inner()), id)
+}
+
+/// The name in `opened` that still names the file `id`. A name since
+/// deleted no longer names the input: its inode may be another file's now
+/// (a long-lived studio, or tests in one process).
+fn input_among(opened: &[(PathBuf, FileId)], id: FileId) -> Option<PathBuf> {
+    opened
+        .iter()
+        .find(|(p, i)| *i == id && FileId::of_path(p) == Some(id))
+        .map(|(p, _)| p.clone())
 }
 
 /// What a file that is not a regular file is, for messages ("a folder",
@@ -204,4 +213,21 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Re
             "",
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_input_deleted_is_no_longer_an_input() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("face.json");
+        std::fs::write(&path, "{}").unwrap();
+        let id = FileId::of_path(&path).unwrap();
+        remember(&path, id);
+        assert_eq!(input_named(id), Some(path.clone()));
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(input_named(id), None, "a deleted input's inode may be another file's");
+    }
 }

@@ -218,7 +218,7 @@ fn draw_window<P: Painter>(
     buffers: Vec<RgbaImage>,
     painter: &P,
     reference: &mut Option<Reference<P::Pose>>,
-) -> Vec<(RgbaImage, Limited)> {
+) -> Vec<Drawn> {
     assert_eq!(chunk.len(), buffers.len(), "one buffer a frame");
     let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
     let poses: Vec<P::Pose> = chunk.iter().map(|v| painter.pose(v)).collect();
@@ -247,6 +247,18 @@ fn draw_window<P: Painter>(
             rest[0].0.copy_from_slice(&done[k - 1].0);
         }
     }
+    // Where each frame differs from the one before it, for the encoder.
+    let (w, h) = frames.first().map_or((0, 0), |f| f.0.dimensions());
+    let from = from.filter(|r| r.frame.dimensions() == (w, h));
+    let since = |k: usize| match if k == 0 {
+        from.map(|r| &r.pose)
+    } else {
+        poses.get(k - 1)
+    } {
+        Some(before) => painter.changed(before, &poses[k]),
+        None => Bounds::whole(w, h),
+    };
+    let since: Vec<Bounds> = (0..frames.len()).map(since).collect();
     if let (Some((last, _)), Some(pose)) = (frames.last(), poses.last()) {
         match reference {
             Some(r) if r.frame.dimensions() == last.dimensions() => {
@@ -264,8 +276,21 @@ fn draw_window<P: Painter>(
     frames
         .into_iter()
         .zip(&poses)
-        .map(|((f, _), p)| (f, painter.limited(p)))
+        .zip(since)
+        .map(|(((f, _), p), since)| Drawn {
+            frame: f,
+            limited: painter.limited(p),
+            since,
+        })
         .collect()
+}
+
+/// A frame drawn, what the fold guard did to its pose, and the box where
+/// it differs from the frame before it.
+struct Drawn {
+    frame: RgbaImage,
+    limited: Limited,
+    since: Bounds,
 }
 
 /// Frame buffers handed back by the encoder ([`FrameSink::spent`]), drawn
@@ -373,7 +398,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     // share the threads): the encoder's serial parts and the tail of each
     // stage no longer leave a core idle.
     let mut chunks = chunks.into_iter();
-    let mut drawn: Option<Vec<RgbaImage>> = None;
+    let mut drawn: Option<(Vec<RgbaImage>, Vec<Option<crate::encode::part::Rect>>)> = None;
     loop {
         crate::cancel::check()?;
         let chunk = chunks.next();
@@ -394,9 +419,9 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
                 *frames = chunk.zip(spares).map(|(c, b)| draw_window(c, b, painter, reference));
                 *drawing = t.elapsed().as_secs_f64();
             });
-            encode.map(|f| {
+            encode.map(|(f, changed)| {
                 let (t, n) = (Instant::now(), f.len());
-                (sink.push(f), n, t.elapsed().as_secs_f64())
+                (sink.push_changed(f, changed), n, t.elapsed().as_secs_f64())
             })
         });
         render_s += drawing;
@@ -411,16 +436,16 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         }
         if let Some(frames) = frames {
             for (k, f) in frames.iter().enumerate() {
-                if f.1.scale < 1.0 {
+                if f.limited.scale < 1.0 {
                     frames_held += 1;
-                    if f.1.scale < held {
-                        held = f.1.scale;
-                        held_at = Some((done + k, f.1));
+                    if f.limited.scale < held {
+                        held = f.limited.scale;
+                        held_at = Some((done + k, f.limited));
                     }
                 }
             }
             done += frames.len();
-            drawn = Some(frames.into_iter().map(|f| f.0).collect());
+            drawn = Some(frames.into_iter().map(|f| (f.frame, f.since.rect())).unzip());
         }
     }
     let t = Instant::now();
@@ -517,11 +542,22 @@ mod tests {
             frames.extend(draw_window(chunk, buffers, &painter, &mut reference));
         }
         assert_eq!(frames.len(), faps.len());
+        // Each frame's box holds every pixel where it differs from the
+        // frame before: the whole first frame, nothing for a repeat.
+        assert_eq!(frames[0].since, Bounds::whole(6, 2));
+        for k in 1..frames.len() {
+            let (a, b) = (&frames[k - 1].frame, &frames[k].frame);
+            let outside = b
+                .enumerate_pixels()
+                .all(|(x, y, p)| frames[k].since.contains(x, y) || p == a.get_pixel(x, y));
+            assert!(outside, "frame {k} differs outside {:?}", frames[k].since);
+            assert_eq!(frames[k].since.is_empty(), poses[k] == poses[k - 1], "frame {k}");
+        }
         for (f, &p) in frames.iter().zip(&poses) {
             let mut want = RgbaImage::new(6, 2);
             painter.paint(&p, &mut want, Bounds::whole(6, 2));
-            assert_eq!(f.0, want, "pose {p}");
-            assert_eq!(f.1, painter.limited(&p));
+            assert_eq!(f.frame, want, "pose {p}");
+            assert_eq!(f.limited, painter.limited(&p));
         }
         // Windows 0 0 1 | 2 2 2 | 2 3 3 | 0 1 (and the 11 checks above,
         // 12 pixels each): the first window drawn whole, its repeat copied;

@@ -8,7 +8,10 @@
 mod common;
 
 use image::RgbaImage;
+use mien::encode::gif::GifSink;
+use mien::encode::{ClipInfo, FrameSink};
 use mien::motion::fap::{Fap, FapVector};
+use mien::motion::timeline::Timeline;
 use mien::picture::Bounds;
 use mien::render::{Silent, frame_faps, load_subject, render};
 use mien::{Pose, Subject};
@@ -170,32 +173,39 @@ fn a_talking_mouth_redraws_neither_the_eyes_nor_the_brows_and_a_blink_not_the_mo
     }
 }
 
+/// A talking, blinking clip under eased expressions of `face` (with
+/// `points`), written to `output` (in `dir`).
+fn talking(dir: &std::path::Path, name: &str, face: &str, points: &str, output: &str) -> Timeline {
+    let root = common::root();
+    let text = format!(
+        "face = {:?}\nlandmarks = {:?}\nfps = 25\nsize = 128\nduration = 2.6\n\
+         blink = {{ every = 0.9, seed = 3 }}\n\
+         lipsync = {{ file = {:?} }}\noutput = {output:?}\n\
+         [[keys]]\nat = 0.0\nexpression = \"smile\"\namount = 0.5\n\
+         [[keys]]\nat = 1.2\nexpression = \"surprise\"\namount = 0.6\nease = \"sine-in-out\"\n",
+        root.join(face),
+        root.join(points),
+        root.join("timelines/lipsync/hi-there.tsv"),
+    );
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, &text).unwrap();
+    mien::motion::timeline::load(&file, &common::profiles(), &Default::default()).unwrap()
+}
+
+const FACES: [(&str, &str, &str); 2] = [
+    ("sample", "faces/sample.png", "faces/sample.json"),
+    ("astronaut", "tests/photos/astronaut.jpg", "tests/photos/astronaut.pts"),
+];
+
 #[test]
 fn every_frame_of_a_render_is_the_frame_drawn_whole() {
-    // A talking, blinking clip under eased expressions (the sample face),
-    // and the photo: PNG frames keep every pixel, so each must be the frame
-    // drawn whole, across windows (each drawn from the window before's
-    // last frame) and in any thread count.
+    // PNG frames keep every pixel, so each must be the frame drawn whole,
+    // across windows (each drawn from the window before's last frame) and
+    // in any thread count.
     let dir = tempfile::tempdir().unwrap();
-    let root = common::root();
     let profiles = common::profiles();
-    for (name, face, points) in [
-        ("sample", "faces/sample.png", "faces/sample.json"),
-        ("astronaut", "tests/photos/astronaut.jpg", "tests/photos/astronaut.pts"),
-    ] {
-        let text = format!(
-            "face = {:?}\nlandmarks = {:?}\nfps = 25\nsize = 128\nduration = 2.6\n\
-             blink = {{ every = 0.9, seed = 3 }}\n\
-             lipsync = {{ file = {:?} }}\noutput = \"{name}/\"\n\
-             [[keys]]\nat = 0.0\nexpression = \"smile\"\namount = 0.5\n\
-             [[keys]]\nat = 1.2\nexpression = \"surprise\"\namount = 0.6\nease = \"sine-in-out\"\n",
-            root.join(face),
-            root.join(points),
-            root.join("timelines/lipsync/hi-there.tsv"),
-        );
-        let file = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&file, &text).unwrap();
-        let tl = mien::motion::timeline::load(&file, &profiles, &Default::default()).unwrap();
+    for (name, face, points) in FACES {
+        let tl = talking(dir.path(), name, face, points, &format!("{name}/"));
         let s = load_subject(&tl).unwrap();
         let want: Vec<RgbaImage> = frame_faps(&tl).iter().map(|v| s.render(&profiles.rig, v).0).collect();
         for threads in [1, 3] {
@@ -212,5 +222,47 @@ fn every_frame_of_a_render_is_the_frame_drawn_whole() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn a_gif_told_where_its_frames_changed_is_the_gif_that_looked_everywhere() {
+    // The render tells the GIF encoder where each frame differs from the
+    // one before (from the poses), and the encoder looks only there; fed
+    // the same frames with no such word, it scans them whole. The files
+    // must be the same bytes.
+    let dir = tempfile::tempdir().unwrap();
+    let profiles = common::profiles();
+    for (name, face, points) in FACES {
+        let told = dir.path().join(format!("{name}-told.gif"));
+        let tl = talking(dir.path(), name, face, points, &format!("{name}-told.gif"));
+        render(&tl, &profiles, &Silent).unwrap();
+        let s = load_subject(&tl).unwrap();
+        let frames: Vec<RgbaImage> = frame_faps(&tl).iter().map(|v| s.render(&profiles.rig, v).0).collect();
+        let samples: Vec<RgbaImage> = mien::encode::gif::palette_frames(frames.len())
+            .into_iter()
+            .map(|k| frames[k].clone())
+            .collect();
+        let clip = ClipInfo {
+            width: 128,
+            height: 128,
+            frames: frames.len(),
+            fps: tl.fps(),
+            repeat: tl.repeat(),
+            quality: None,
+        };
+        let scanned = dir.path().join(format!("{name}-scanned.gif"));
+        let mut sink = GifSink::for_clip(&scanned, &clip, &samples, s.image()).unwrap();
+        for window in frames.chunks(4) {
+            sink.push(window.to_vec()).unwrap();
+        }
+        Box::new(sink).finish().unwrap();
+        let (a, b) = (std::fs::read(&told).unwrap(), std::fs::read(&scanned).unwrap());
+        assert!(
+            a == b,
+            "{name}: {} bytes told, {} scanned, not the same",
+            a.len(),
+            b.len()
+        );
     }
 }

@@ -437,7 +437,7 @@ pub struct GifSink {
     /// Index of the next frame to encode.
     next: usize,
     /// The last frame pushed, not yet encoded (it needs its successor).
-    carry: Option<RgbaImage>,
+    carry: Option<(RgbaImage, Option<Rect>)>,
     /// The frame before `carry`, already encoded.
     before: Option<RgbaImage>,
     /// Frames encoded and no longer needed ([`FrameSink::spent`]).
@@ -520,22 +520,24 @@ impl GifSink {
     }
 
     /// The rectangle of `cur` that differs from `prev` ([`differs`]; all
-    /// of it for a first frame; None if nothing does).
-    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage) -> Option<Rect> {
+    /// of it for a first frame; None if nothing does), looked for only in
+    /// `within` (None: the two are the same).
+    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, within: Option<Rect>) -> Option<Rect> {
         match prev {
-            Some(p) => super::part::changed_rect_by(p, cur, differs),
+            Some(p) => super::part::changed_rect_within(p, cur, differs, within?),
             None => Some((0, 0, cur.width(), cur.height())),
         }
     }
 
-    /// The bounding box of the pixels opaque in `a` and transparent in `b`:
-    /// the frame showing `a` must have them cleared before `b` draws, since
-    /// `b` cannot clear them ([`plan`]).
-    fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage) -> Option<Rect> {
+    /// The bounding box of the pixels opaque in `a` and transparent in `b`
+    /// (looked for in `within`, where `b` differs from `a`): the frame
+    /// showing `a` must have them cleared before `b` draws, since `b`
+    /// cannot clear them ([`plan`]).
+    fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage, within: Option<Rect>) -> Option<Rect> {
         if !self.has_alpha {
             return None;
         }
-        super::part::changed_rect_by(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT))
+        super::part::changed_rect_within(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT), within?)
     }
 
     /// Queues frame `index` (None: it repeats the one before, whose delay
@@ -721,19 +723,40 @@ fn plan(
 
 impl FrameSink for GifSink {
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
-        let mut all: Vec<RgbaImage> = self.carry.take().into_iter().chain(frames).collect();
-        let carry = all.pop();
+        let whole: Vec<Option<Rect>> = frames.iter().map(|f| Some((0, 0, f.width(), f.height()))).collect();
+        self.push_changed(frames, whole)
+    }
+
+    fn push_changed(&mut self, frames: Vec<RgbaImage>, changed: Vec<Option<Rect>>) -> Result<()> {
+        assert_eq!(frames.len(), changed.len(), "a box a frame");
+        let (mut all, mut within): (Vec<RgbaImage>, Vec<Option<Rect>>) = self
+            .carry
+            .take()
+            .into_iter()
+            .chain(frames.into_iter().zip(changed))
+            .unzip();
+        let carry = all.pop().zip(within.pop());
         // Encode every frame but the last (it waits for its successor).
         let n = all.len();
         let before = self.before.as_ref();
         let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
-        let frame = |k: usize| all.get(k).or(carry.as_ref()).expect("frame k ≤ n exists");
-        // Each pair of frames scanned once: where frame k changes from the
-        // one before, and the box frame k + 1 turns transparent (the carry's
-        // change is scanned with the next window, where it is encoded).
+        let frame = |k: usize| match all.get(k) {
+            Some(f) => (f, within[k]),
+            None => carry.as_ref().map(|(f, b)| (f, *b)).expect("frame k ≤ n exists"),
+        };
+        // Each pair of frames scanned once, only where the renderer says
+        // they differ: where frame k changes from the one before, and the
+        // box frame k + 1 turns transparent (the carry's change is scanned
+        // with the next window, where it is encoded).
         let (changed, clears): (Vec<Option<Rect>>, Vec<Option<Rect>>) = (0..n)
             .into_par_iter()
-            .map(|k| (self.changed(prev(k), &all[k]), self.turned_clear(&all[k], frame(k + 1))))
+            .map(|k| {
+                let (next, next_within) = frame(k + 1);
+                (
+                    self.changed(prev(k), &all[k], within[k]),
+                    self.turned_clear(&all[k], next, next_within),
+                )
+            })
             .unzip();
         let long: Vec<bool> = (0..n).map(|k| self.long(self.next + k)).collect();
         let (steps, cleared) = plan(&changed, &clears, &long, self.cleared);
@@ -758,12 +781,12 @@ impl FrameSink for GifSink {
     }
 
     fn finish(mut self: Box<Self>) -> Result<Finished> {
-        if let Some(last) = self.carry.take() {
+        if let Some((last, within)) = self.carry.take() {
             let (w, h) = last.dimensions();
             // A looping clip with transparency ends on an empty canvas, so
             // that its first frame draws as it did the first time.
             let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
-            let changed = self.changed(self.before.as_ref(), &last);
+            let changed = self.changed(self.before.as_ref(), &last, within);
             let (steps, _) = plan(&[changed], &[end], &[self.long(self.next)], self.cleared);
             let s = steps[0];
             let e = self.encode(self.before.as_ref(), &last, s);

@@ -23,6 +23,14 @@ use crate::error::Result;
 pub trait FrameSink: Send {
     /// Takes the next frames (in order; never empty).
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()>;
+    /// [`Self::push`], told for each frame a box holding every pixel where
+    /// it differs from the frame before it (None: it is the same; for the
+    /// clip's first frame, anything), as the renderer knows from the poses:
+    /// a sink may look for changes only there.
+    fn push_changed(&mut self, frames: Vec<RgbaImage>, changed: Vec<Option<part::Rect>>) -> Result<()> {
+        let _ = changed;
+        self.push(frames)
+    }
     /// Writes out the rest and moves the output into place.
     fn finish(self: Box<Self>) -> Result<Finished>;
     /// Frames pushed earlier that the sink no longer needs, handed back so

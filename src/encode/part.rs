@@ -29,25 +29,35 @@ pub fn changed_rect(a: &RgbaImage, b: &RgbaImage, tolerance: u8) -> Option<Rect>
 /// compare), and in the others the scan stops at the first differing
 /// pixel from either end.
 pub fn changed_rect_by(a: &RgbaImage, b: &RgbaImage, differs: impl Fn(&[u8; 4], &[u8; 4]) -> bool) -> Option<Rect> {
+    changed_rect_within(a, b, differs, (0, 0, a.width(), a.height()))
+}
+
+/// [`changed_rect_by`], looking only inside `within` (a box known to hold
+/// every pixel where the two frames differ, such as the renderer's).
+pub fn changed_rect_within(
+    a: &RgbaImage,
+    b: &RgbaImage,
+    differs: impl Fn(&[u8; 4], &[u8; 4]) -> bool,
+    within: Rect,
+) -> Option<Rect> {
     let w = a.width() as usize;
+    let (wx, wy) = (within.0 as usize, within.1 as usize);
+    let (ww, wh) = (within.2 as usize, within.3 as usize);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for (y, (ra, rb)) in a
-        .as_raw()
-        .chunks_exact(w * 4)
-        .zip(b.as_raw().chunks_exact(w * 4))
-        .enumerate()
-    {
+    for y in wy..wy + wh {
+        let span = (y * w + wx) * 4..(y * w + wx + ww) * 4;
+        let (ra, rb) = (&a.as_raw()[span.clone()], &b.as_raw()[span]);
         if ra == rb {
             continue;
         }
         let (pa, pb): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(ra), bytemuck::cast_slice(rb));
         let differs = |x: usize| differs(&pa[x], &pb[x]);
-        let Some(first) = (0..w).find(|&x| differs(x)) else {
+        let Some(first) = (0..ww).find(|&x| differs(x)) else {
             continue;
         };
-        let last = (first..w).rev().find(|&x| differs(x)).expect("a pixel differs");
-        x0 = x0.min(first);
-        x1 = x1.max(last + 1);
+        let last = (first..ww).rev().find(|&x| differs(x)).expect("a pixel differs");
+        x0 = x0.min(wx + first);
+        x1 = x1.max(wx + last + 1);
         y0 = y0.min(y);
         y1 = y1.max(y + 1);
     }
