@@ -8,6 +8,7 @@
 mod common;
 
 use image::RgbaImage;
+use mien::encode::apng::ApngSink;
 use mien::encode::gif::GifSink;
 use mien::encode::{ClipInfo, FrameSink};
 use mien::motion::fap::{Fap, FapVector};
@@ -226,43 +227,49 @@ fn every_frame_of_a_render_is_the_frame_drawn_whole() {
 }
 
 #[test]
-fn a_gif_told_where_its_frames_changed_is_the_gif_that_looked_everywhere() {
-    // The render tells the GIF encoder where each frame differs from the
-    // one before (from the poses), and the encoder looks only there; fed
-    // the same frames with no such word, it scans them whole. The files
-    // must be the same bytes.
+fn a_file_told_where_its_frames_changed_is_the_file_that_looked_everywhere() {
+    // The render tells the encoder where each frame differs from the one
+    // before (from the poses), and the GIF and APNG encoders look only
+    // there; fed the same frames with no such word, they scan them whole.
+    // The files must be the same bytes.
     let dir = tempfile::tempdir().unwrap();
     let profiles = common::profiles();
     for (name, face, points) in FACES {
-        let told = dir.path().join(format!("{name}-told.gif"));
-        let tl = talking(dir.path(), name, face, points, &format!("{name}-told.gif"));
-        render(&tl, &profiles, &Silent).unwrap();
-        let s = load_subject(&tl).unwrap();
-        let frames: Vec<RgbaImage> = frame_faps(&tl).iter().map(|v| s.render(&profiles.rig, v).0).collect();
-        let samples: Vec<RgbaImage> = mien::encode::gif::palette_frames(frames.len())
-            .into_iter()
-            .map(|k| frames[k].clone())
-            .collect();
-        let clip = ClipInfo {
-            width: 128,
-            height: 128,
-            frames: frames.len(),
-            fps: tl.fps(),
-            repeat: tl.repeat(),
-            quality: None,
-        };
-        let scanned = dir.path().join(format!("{name}-scanned.gif"));
-        let mut sink = GifSink::for_clip(&scanned, &clip, &samples, s.image()).unwrap();
-        for window in frames.chunks(4) {
-            sink.push(window.to_vec()).unwrap();
+        for ext in ["gif", "png"] {
+            let told = dir.path().join(format!("{name}-told.{ext}"));
+            let tl = talking(dir.path(), name, face, points, &format!("{name}-told.{ext}"));
+            render(&tl, &profiles, &Silent).unwrap();
+            let s = load_subject(&tl).unwrap();
+            let frames: Vec<RgbaImage> = frame_faps(&tl).iter().map(|v| s.render(&profiles.rig, v).0).collect();
+            let clip = ClipInfo {
+                width: 128,
+                height: 128,
+                frames: frames.len(),
+                fps: tl.fps(),
+                repeat: tl.repeat(),
+                quality: None,
+            };
+            let scanned = dir.path().join(format!("{name}-scanned.{ext}"));
+            let mut sink: Box<dyn FrameSink> = if ext == "gif" {
+                let samples: Vec<RgbaImage> = mien::encode::gif::palette_frames(frames.len())
+                    .into_iter()
+                    .map(|k| frames[k].clone())
+                    .collect();
+                Box::new(GifSink::for_clip(&scanned, &clip, &samples, s.image()).unwrap())
+            } else {
+                Box::new(ApngSink::create(&scanned, &clip).unwrap())
+            };
+            for window in frames.chunks(4) {
+                sink.push(window.to_vec()).unwrap();
+            }
+            sink.finish().unwrap();
+            let (a, b) = (std::fs::read(&told).unwrap(), std::fs::read(&scanned).unwrap());
+            assert!(
+                a == b,
+                "{name}.{ext}: {} bytes told, {} scanned, not the same",
+                a.len(),
+                b.len()
+            );
         }
-        Box::new(sink).finish().unwrap();
-        let (a, b) = (std::fs::read(&told).unwrap(), std::fs::read(&scanned).unwrap());
-        assert!(
-            a == b,
-            "{name}: {} bytes told, {} scanned, not the same",
-            a.len(),
-            b.len()
-        );
     }
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
-use super::part::{Clear, Part};
+use super::part::{Clear, Part, Rect};
 use super::{ClipInfo, Finished, FrameSink};
 use crate::clip::{Fps, Repeat};
 use crate::encode::write as output;
@@ -82,17 +82,25 @@ impl ApngSink {
 }
 
 impl FrameSink for ApngSink {
-    /// Each frame stores only what changed since the one before
-    /// (`lossless_part`); the parts of a window are made in parallel.
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
+        let whole: Vec<Option<Rect>> = frames.iter().map(|f| Some((0, 0, f.width(), f.height()))).collect();
+        self.push_changed(frames, whole)
+    }
+
+    /// Each frame stores only what changed since the one before
+    /// (`lossless_part`), looked for only where the renderer says it
+    /// changed; the parts of a window are made in parallel.
+    fn push_changed(&mut self, frames: Vec<RgbaImage>, changed: Vec<Option<Rect>>) -> Result<()> {
         use rayon::prelude::*;
+        assert_eq!(frames.len(), changed.len(), "a box a frame");
         let w = self.writer.as_mut().expect("push after finish");
         let last = self.last.take();
         let parts: Vec<Part> = (0..frames.len())
             .into_par_iter()
             .map(|i| {
                 let prev = if i == 0 { last.as_ref() } else { Some(&frames[i - 1]) };
-                lossless_part(prev, &frames[i])
+                super::part::part_within(prev, &frames[i], false, Clear::Pixels, 0, changed[i])
+                    .unwrap_or_else(Part::nothing)
             })
             .collect();
         for p in &parts {

@@ -127,11 +127,25 @@ impl Part {
 /// coordinates if `even` (WebP stores offsets halved). None when
 /// nothing changed.
 pub fn part(screen: Option<&RgbaImage>, cur: &RgbaImage, even: bool, clear: Clear, tolerance: u8) -> Option<Part> {
+    let whole = (0, 0, cur.width(), cur.height());
+    part_within(screen, cur, even, clear, tolerance, Some(whole))
+}
+
+/// [`part`], the changes looked for only in `within` (a box holding every
+/// pixel where `cur` differs from `screen`; None: nothing does).
+pub fn part_within(
+    screen: Option<&RgbaImage>,
+    cur: &RgbaImage,
+    even: bool,
+    clear: Clear,
+    tolerance: u8,
+    within: Option<Rect>,
+) -> Option<Part> {
     let (w, h) = cur.dimensions();
     let rect = match screen {
         None => (0, 0, w, h),
         Some(p) => {
-            let (x, y, rw, rh) = changed_rect(p, cur, tolerance)?;
+            let (x, y, rw, rh) = changed_rect_within(p, cur, |p, q| !same(p, q, tolerance), within?)?;
             if even {
                 (x & !1, y & !1, rw + (x & 1), rh + (y & 1))
             } else {
