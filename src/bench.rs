@@ -88,6 +88,76 @@ pub fn warp(frames: usize, mut report: impl FnMut(&Run)) -> Result<Vec<Run>> {
     Ok(runs)
 }
 
+/// A talking face's frames drawn whole and drawn only where they changed
+/// ([`redraw`]): seconds per frame each way, and the share of the frame
+/// the changed boxes hold.
+#[derive(Debug, Clone)]
+pub struct Redraw {
+    pub whole: f64,
+    pub changed: f64,
+    pub share: f64,
+}
+
+/// The visemes a talking frame cycles through in [`redraw`].
+pub const TALKING: [&str; 4] = ["mm", "eh", "ah", "oh"];
+
+/// Times, on one thread, a smile held while the mouth says [`TALKING`]
+/// over and over: each frame drawn whole, and each drawn from the frame
+/// before only in the box where the two differ (as a render draws it);
+/// best of 3 runs of `frames` frames each way.
+pub fn redraw(frames: usize) -> Result<Redraw> {
+    let frames = frames.max(TALKING.len());
+    let (profiles, subject) = sample_subject()?;
+    let smile = profiles.expression("smile", Place::new("bench", ""))?.faps;
+    let mut poses = Vec::new();
+    for name in TALKING {
+        let mut v = smile;
+        let viseme = profiles.viseme(name, Place::new("bench", ""))?.faps;
+        let neutral = crate::motion::fap::FapVector::neutral();
+        for ((x, y), n) in v.0.iter_mut().zip(&viseme.0).zip(&neutral.0) {
+            if y != n {
+                *x = *y;
+            }
+        }
+        poses.push(subject.pose(&profiles.rig, &v));
+    }
+    let boxes: Vec<crate::picture::Bounds> = (0..poses.len())
+        .map(|k| subject.changed(&poses[(k + poses.len() - 1) % poses.len()], &poses[k]))
+        .collect();
+    let (w, h) = subject.image().dimensions();
+    let share = boxes.iter().map(|b| b.area() as f64).sum::<f64>() / (boxes.len() as f64 * w as f64 * h as f64);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Error::io("bench", "cannot start the worker threads", std::io::Error::other(e)))?;
+    let mut frame = image::RgbaImage::new(w, h);
+    let mut before = image::RgbaImage::new(w, h);
+    subject.render_pose(&poses[poses.len() - 1], &mut frame);
+    let (mut whole, mut changed) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        crate::cancel::check()?;
+        pool.install(|| {
+            let t = Instant::now();
+            for k in 0..frames {
+                subject.render_pose(&poses[k % poses.len()], &mut frame);
+            }
+            whole = whole.min(t.elapsed().as_secs_f64() / frames as f64);
+            // Drawn as a render draws: the frame before copied, then
+            // redrawn in the box (a whole number of cycles, so the first
+            // frame follows the last).
+            let t = Instant::now();
+            for k in 0..frames / poses.len() * poses.len() {
+                std::mem::swap(&mut frame, &mut before);
+                frame.copy_from_slice(&before);
+                let i = k % poses.len();
+                subject.render_pose_within(&poses[i], &mut frame, boxes[i]);
+            }
+            changed = changed.min(t.elapsed().as_secs_f64() / (frames / poses.len() * poses.len()) as f64);
+        });
+    }
+    Ok(Redraw { whole, changed, share })
+}
+
 /// The warp alone with one kernel, on one thread: seconds per frame, the
 /// mean over [`EXPRESSIONS`] (best of 3 runs each).
 #[derive(Debug, Clone)]
