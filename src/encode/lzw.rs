@@ -143,6 +143,18 @@ mod tests {
             (seed >> 33) as u32
         };
         let mut cases: Vec<Vec<u8>> = vec![vec![], vec![0], vec![255], vec![3, 3], vec![200; 60_000]];
+        // Long runs of a few bytes (a frame's unchanged pixels, transparent,
+        // between changed ones), lengths up to 700: runs that outgrow what
+        // the dictionary holds of them, across its clears.
+        for alphabet in [2u32, 5, 255] {
+            let mut v = Vec::new();
+            while v.len() < 200_000 {
+                let run = 1 + next() % 700;
+                let b = (next() % alphabet) as u8;
+                v.extend(std::iter::repeat_n(b, run as usize));
+            }
+            cases.push(v);
+        }
         // Alphabets of 2 to 256 indices (code sizes 2 to 8), short runs and
         // long, lengths that cross the 4 096-code clears many times.
         for alphabet in [2u32, 3, 4, 5, 16, 17, 128, 129, 256] {
