@@ -101,17 +101,21 @@ pub struct Redraw {
 /// The visemes a talking frame cycles through in [`redraw`].
 pub const TALKING: [&str; 4] = ["mm", "eh", "ah", "oh"];
 
-/// Times, on one thread, a smile held while the mouth says [`TALKING`]
-/// over and over: each frame drawn whole, and each drawn from the frame
-/// before only in the box where the two differ (as a render draws it);
-/// best of 3 runs of `frames` frames each way.
-pub fn redraw(frames: usize) -> Result<Redraw> {
+/// The expressions [`redraw`] holds: one that moves the lower face only,
+/// one that moves the brows and eyes too.
+pub const HELD: [&str; 2] = ["smile", "surprise"];
+
+/// Times, on one thread, expression `held` held while the mouth says
+/// [`TALKING`] over and over: each frame drawn whole, and each drawn from
+/// the frame before only in the box where the two differ (as a render
+/// draws it); best of 3 runs of `frames` frames each way.
+pub fn redraw(held: &str, frames: usize) -> Result<Redraw> {
     let frames = frames.max(TALKING.len());
     let (profiles, subject) = sample_subject()?;
-    let smile = profiles.expression("smile", Place::new("bench", ""))?.faps;
+    let expression = profiles.expression(held, Place::new("bench", ""))?.faps;
     let mut poses = Vec::new();
     for name in TALKING {
-        let mut v = smile;
+        let mut v = expression;
         let viseme = profiles.viseme(name, Place::new("bench", ""))?.faps;
         let neutral = crate::motion::fap::FapVector::neutral();
         for ((x, y), n) in v.0.iter_mut().zip(&viseme.0).zip(&neutral.0) {

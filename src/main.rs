@@ -276,15 +276,17 @@ fn run(cli: Cli) -> Result<()> {
                 "{line}; {moved:.0} of {} pixels moved",
                 mien::sample::SIZE * mien::sample::SIZE
             );
-            let r = mien::bench::redraw(a.frames)?;
-            say!(
-                "  a smile held while the mouth says {}, 1 thread: drawn whole {:.3} ms a frame, drawn where it changed {:.3} ms ({:.1}× as fast; the boxes hold {:.0} % of the frame)",
-                mien::bench::TALKING.join(" "),
-                r.whole * 1000.0,
-                r.changed * 1000.0,
-                r.whole / r.changed,
-                r.share * 100.0
-            );
+            for held in mien::bench::HELD {
+                let r = mien::bench::redraw(held, a.frames)?;
+                say!(
+                    "  {held} held while the mouth says {}, 1 thread: drawn whole {:.3} ms a frame, drawn where it changed {:.3} ms ({:.2}× as fast; the boxes hold {:.0} % of the frame)",
+                    mien::bench::TALKING.join(" "),
+                    r.whole * 1000.0,
+                    r.changed * 1000.0,
+                    r.whole / r.changed,
+                    r.share * 100.0
+                );
+            }
             const CLIP: usize = 75;
             let frames = mien::bench::clip_frames(CLIP)?;
             let dir = tempfile::Builder::new()

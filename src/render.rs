@@ -221,7 +221,7 @@ fn draw_window<P: Painter>(
 ) -> Vec<Drawn> {
     assert_eq!(chunk.len(), buffers.len(), "one buffer a frame");
     let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
-    let poses: Vec<P::Pose> = chunk.iter().map(|v| painter.pose(v)).collect();
+    let poses: Vec<P::Pose> = chunk.par_iter().map(|v| painter.pose(v)).collect();
     let from = reference.as_ref();
     let mut frames: Vec<(RgbaImage, bool)> = buffers
         .into_par_iter()
@@ -258,7 +258,7 @@ fn draw_window<P: Painter>(
         Some(before) => painter.changed(before, &poses[k]),
         None => Bounds::whole(w, h),
     };
-    let since: Vec<Bounds> = (0..frames.len()).map(since).collect();
+    let since: Vec<Bounds> = (0..frames.len()).into_par_iter().map(since).collect();
     if let (Some((last, _)), Some(pose)) = (frames.last(), poses.last()) {
         match reference {
             Some(r) if r.frame.dimensions() == last.dimensions() => {
