@@ -10,23 +10,7 @@ use image::RgbaImage;
 use mien::motion::fap::FapVector;
 use mien::{Pose, Subject};
 
-fn photo(name: &str) -> Subject {
-    let root = common::root();
-    Subject::load(
-        &root.join(format!("tests/photos/{name}.jpg")),
-        &root.join(format!("tests/photos/{name}.pts")),
-    )
-    .unwrap()
-}
-
-fn viseme(name: &str) -> FapVector {
-    common::profiles()
-        .viseme(name, mien::error::Place::new("t", ""))
-        .unwrap()
-        .faps
-}
-
-use common::expression;
+use common::{expression, photo, viseme};
 
 fn render(s: &Subject, faps: &FapVector) -> (Pose, RgbaImage) {
     let pose = s.pose(&common::profiles().rig, faps);

@@ -17,21 +17,7 @@ use mien::picture::Bounds;
 use mien::render::{Silent, frame_faps, load_subject, render};
 use mien::{Pose, Subject};
 
-fn photo(name: &str) -> Subject {
-    let root = common::root();
-    Subject::load(
-        &root.join(format!("tests/photos/{name}.jpg")),
-        &root.join(format!("tests/photos/{name}.pts")),
-    )
-    .unwrap()
-}
-
-fn viseme(name: &str) -> FapVector {
-    common::profiles()
-        .viseme(name, mien::error::Place::new("t", ""))
-        .unwrap()
-        .faps
-}
+use common::{photo, viseme};
 
 /// `a` with `b`'s FAPs that are not neutral over it (an expression held
 /// while a viseme or a blink plays).

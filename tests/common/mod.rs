@@ -141,6 +141,21 @@ pub fn mien(args: &[&str]) -> Output {
 }
 
 /// The built-in expression profile `name`'s FAP vector.
+/// A photo of tests/photos (`name`.jpg with its dlib points).
+pub fn photo(name: &str) -> Subject {
+    let root = root();
+    Subject::load(
+        &root.join(format!("tests/photos/{name}.jpg")),
+        &root.join(format!("tests/photos/{name}.pts")),
+    )
+    .unwrap()
+}
+
+/// A built-in viseme's FAPs.
+pub fn viseme(name: &str) -> mien::motion::fap::FapVector {
+    profiles().viseme(name, mien::error::Place::new("t", "")).unwrap().faps
+}
+
 pub fn expression(name: &str) -> mien::motion::fap::FapVector {
     profiles()
         .expression(name, mien::error::Place::new("t", ""))
