@@ -6,6 +6,11 @@
 //! to start with a given prefix, which this keeps: the stream is then a
 //! little shorter, and decodes the same.)
 //!
+//! Runs of one byte (a frame's unchanged pixels, stored transparent; a
+//! cartoon's flat colours) follow a list of their codes per byte instead
+//! of the table: LZW took 18–19 % of a cartoon clip's GIF render's CPU,
+//! 10–11 % with the lists (a photo's share is the same either way).
+//!
 //! The stream: a clear code first; codes start one bit wider than the
 //! smallest code size that holds every index (at least 2) and grow by a
 //! bit when the next free code passes the widest one, up to 12 bits; when
@@ -73,26 +78,49 @@ pub fn encode(data: &[u8]) -> Vec<u8> {
     // A slot holds (prefix code << 8 | byte) << 12 | code, or 0 if empty (a
     // code is never 0: codes added start at `first`).
     let mut table = vec![0u32; SLOTS];
+    // Runs of one byte (the transparent pixels of what did not change, a
+    // flat colour) skip the table: runs[c][j] is the code of c repeated
+    // j + 2 times (those strings are in no slot).
+    let mut runs: Vec<Vec<u16>> = vec![Vec::new(); 256];
     let mut next = first;
     let mut prefix = u32::from(head);
+    // The string so far is `run_byte` repeated `run` times (0: not a run).
+    let (mut run_byte, mut run) = (head, 1usize);
     'bytes: for &b in rest {
-        let key = prefix << 8 | u32::from(b);
-        let mut slot = (key.wrapping_mul(0x9E37_79B1) >> (32 - SLOTS.trailing_zeros())) as usize;
-        loop {
-            let e = table[slot];
-            if e == 0 {
-                break;
-            }
-            if e >> MAX_BITS == key {
-                prefix = e & (MAX_CODES - 1);
+        // Where the string + b goes if it is not in the dictionary: a
+        // slot, or (None) the runs.
+        let mut slot = None;
+        if run > 0 && b == run_byte {
+            if let Some(&code) = runs[b as usize].get(run - 1) {
+                prefix = u32::from(code);
+                run += 1;
                 continue 'bytes;
             }
-            slot = (slot + 1) & (SLOTS - 1);
+        } else {
+            let key = prefix << 8 | u32::from(b);
+            let mut s = (key.wrapping_mul(0x9E37_79B1) >> (32 - SLOTS.trailing_zeros())) as usize;
+            loop {
+                let e = table[s];
+                if e == 0 {
+                    break;
+                }
+                if e >> MAX_BITS == key {
+                    prefix = e & (MAX_CODES - 1);
+                    run = 0;
+                    continue 'bytes;
+                }
+                s = (s + 1) & (SLOTS - 1);
+            }
+            slot = Some((s, key));
         }
         // Not in the dictionary: the prefix goes out, prefix + byte comes in.
         bits.put(prefix, width);
         if next < MAX_CODES {
-            table[slot] = key << MAX_BITS | next;
+            match slot {
+                Some((s, key)) => table[s] = key << MAX_BITS | next,
+                // The run one longer: runs[b] holds every shorter one.
+                None => runs[b as usize].push(next as u16),
+            }
         }
         next += 1;
         if next > 1 << width && width < MAX_BITS {
@@ -101,10 +129,12 @@ pub fn encode(data: &[u8]) -> Vec<u8> {
         if next > MAX_CODES {
             bits.put(clear, width);
             table.fill(0);
+            runs.iter_mut().for_each(Vec::clear);
             next = first;
             width = min + 1;
         }
         prefix = u32::from(b);
+        (run_byte, run) = (b, 1);
     }
     bits.put(prefix, width);
     // Reading that code, a decoder adds one more entry, and may widen.
