@@ -893,8 +893,16 @@ mod tests {
             });
             let rect = (2, 1, w, h);
             let mask: Vec<bool> = (0..w * h).map(|_| next() % 3 != 0).collect();
+            // Changes in a few places only: rows with none, rows whose
+            // drawn pixels start and end well inside.
+            let sparse: Vec<bool> = (0..w * h)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    y % 3 != 1 && (x + 2 * y) % 7 < 2 && next() % 4 != 0
+                })
+                .collect();
             for diffusion in [0.0, DIFFUSION, 1.0] {
-                for changed in [None, Some(&mask[..])] {
+                for changed in [None, Some(&mask[..]), Some(&sparse[..])] {
                     assert_eq!(
                         m.dither_masked(&img, rect, diffusion, changed),
                         dither_one_row_at_a_time(&m, &img, rect, diffusion, changed),
