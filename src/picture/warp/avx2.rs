@@ -15,8 +15,8 @@
 //!
 //! A span's last few pixels (fewer than eight) are gathered and stored
 //! under a lane mask; whole groups of eight gather without one (about a
-//! tenth faster on this AMD CPU). In the alpha-weighted loop, the pixels whose four
-//! neighbours' alphas differ are left to the portable sampler.
+//! tenth faster on this AMD CPU). In the alpha-weighted loop, the pixels
+//! whose four neighbours' alphas differ are left to the portable sampler.
 
 use std::arch::x86_64::*;
 
