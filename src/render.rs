@@ -1,7 +1,9 @@
 //! A timeline → an animated file: the face loaded (and framed to `size`),
 //! every frame's FAP vector sampled, frames rendered in parallel a window at
-//! a time and handed in order to the encoder. Memory is bounded by the
-//! window, not by the clip's length.
+//! a time (each drawn from the window before's last frame, only where the
+//! poses differ) and handed in order to the encoder, with the box where
+//! each differs from the one before. Memory is bounded by the window, not
+//! by the clip's length.
 
 use std::time::Instant;
 
@@ -250,15 +252,17 @@ fn draw_window<P: Painter>(
     // Where each frame differs from the one before it, for the encoder.
     let (w, h) = frames.first().map_or((0, 0), |f| f.0.dimensions());
     let from = from.filter(|r| r.frame.dimensions() == (w, h));
-    let since = |k: usize| match if k == 0 {
-        from.map(|r| &r.pose)
-    } else {
-        poses.get(k - 1)
-    } {
-        Some(before) => painter.changed(before, &poses[k]),
-        None => Bounds::whole(w, h),
+    let before = |k: usize| {
+        if k == 0 {
+            from.map(|r| &r.pose)
+        } else {
+            poses.get(k - 1)
+        }
     };
-    let since: Vec<Bounds> = (0..frames.len()).into_par_iter().map(since).collect();
+    let since: Vec<Bounds> = (0..frames.len())
+        .into_par_iter()
+        .map(|k| before(k).map_or(Bounds::whole(w, h), |b| painter.changed(b, &poses[k])))
+        .collect();
     if let (Some((last, _)), Some(pose)) = (frames.last(), poses.last()) {
         match reference {
             Some(r) if r.frame.dimensions() == last.dimensions() => {
