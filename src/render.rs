@@ -173,8 +173,9 @@ trait Painter: Sync {
     fn limited(&self, pose: &Self::Pose) -> Limited;
     /// Every pixel where the frames of `a` and `b` may differ.
     fn changed(&self, a: &Self::Pose, b: &Self::Pose) -> Bounds;
-    /// Draws `pose` into `out` in `clip` (each pixel as a whole frame's
-    /// drawing draws it), leaving the pixels outside as they were.
+    /// Draws `pose` into `out` in `clip`, every pixel of it (each as a
+    /// whole frame's drawing draws it), leaving the pixels outside as they
+    /// were.
     fn paint(&self, pose: &Self::Pose, out: &mut RgbaImage, clip: Bounds);
 }
 
@@ -235,8 +236,9 @@ fn draw_window<P: Painter>(
             let whole = Bounds::whole(f.width(), f.height());
             match from.filter(|r| r.frame.dimensions() == f.dimensions()) {
                 Some(r) => {
-                    f.copy_from_slice(&r.frame);
-                    painter.paint(&poses[k], &mut f, painter.changed(&r.pose, &poses[k]));
+                    let clip = painter.changed(&r.pose, &poses[k]);
+                    copy_outside(&r.frame, &mut f, clip);
+                    painter.paint(&poses[k], &mut f, clip);
                 }
                 None => painter.paint(&poses[k], &mut f, whole),
             }
@@ -287,6 +289,26 @@ fn draw_window<P: Painter>(
             since,
         })
         .collect()
+}
+
+/// Copies `from` into `to` (the same size) outside `clip`, which is drawn
+/// anew.
+fn copy_outside(from: &RgbaImage, to: &mut RgbaImage, clip: Bounds) {
+    let stride = from.width() as usize * 4;
+    let (x0, x1) = (clip.x0 as usize * 4, clip.x1 as usize * 4);
+    for (y, (a, b)) in from
+        .as_raw()
+        .chunks_exact(stride)
+        .zip(to.chunks_exact_mut(stride))
+        .enumerate()
+    {
+        if clip.is_empty() || !(clip.y0..clip.y1).contains(&(y as u32)) {
+            b.copy_from_slice(a);
+        } else {
+            b[..x0].copy_from_slice(&a[..x0]);
+            b[x1..].copy_from_slice(&a[x1..]);
+        }
+    }
 }
 
 /// A frame drawn, what the fold guard did to its pose, and the box where

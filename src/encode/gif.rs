@@ -723,7 +723,7 @@ fn plan(
 
 impl FrameSink for GifSink {
     fn push(&mut self, frames: Vec<RgbaImage>) -> Result<()> {
-        let whole: Vec<Option<Rect>> = frames.iter().map(|f| Some((0, 0, f.width(), f.height()))).collect();
+        let whole = super::whole_boxes(&frames);
         self.push_changed(frames, whole)
     }
 

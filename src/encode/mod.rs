@@ -41,6 +41,13 @@ pub trait FrameSink: Send {
     }
 }
 
+/// Every frame's box its whole (nothing known of where frames changed):
+/// what a sink that looks only where [`FrameSink::push_changed`] says
+/// takes from a plain push.
+pub(crate) fn whole_boxes(frames: &[RgbaImage]) -> Vec<Option<part::Rect>> {
+    frames.iter().map(|f| Some((0, 0, f.width(), f.height()))).collect()
+}
+
 /// The frames a sink was done with in its last push, kept for
 /// [`FrameSink::spent`]. Each push replaces them, so a caller that never
 /// asks for them holds at most one push's, not the clip's.

@@ -3,7 +3,8 @@
 //! open mouth's interior (`mouth`), the eyelids (`eyes`), the creases
 //! (`creases`), the regions that must not bend (`rigid`), the drawing
 //! primitives they share (`draw`) and the box a frame is drawn in when
-//! only part of it changed (`bounds`). Imports only from the face model and the ground modules.
+//! only part of it changed (`bounds`). Imports only from the face model
+//! and the ground modules.
 
 pub mod bounds;
 pub mod creases;

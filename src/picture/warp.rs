@@ -622,17 +622,22 @@ fn sharpened(packed: &[u32], w: usize, h: usize) -> Vec<u32> {
             &ring[slot((y + 1).min(h - 1))],
         );
         for x in 0..w {
-            let (up, mid, down) = (up[x], mid[x], down[x]);
-            let mut c = at(x, y);
-            for ch in 0..3 {
-                let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
-                let d = SHARP_DIV * SHARP_DIV;
-                c[ch] = (s + d / 2).div_euclid(d).clamp(0, 255) as u8;
-            }
-            out[y * w + x] = u32::from_le_bytes(c);
+            out[y * w + x] = vertical(up[x], mid[x], down[x], at(x, y));
         }
     }
     out
+}
+
+/// The vertical pass of [`sharpened`] at one pixel: its horizontal pass
+/// `mid` and those of the rows above and below, back to 8 bits; alpha as
+/// the pixel `c` has it.
+fn vertical(up: [i32; 3], mid: [i32; 3], down: [i32; 3], mut c: [u8; 4]) -> u32 {
+    for ch in 0..3 {
+        let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
+        let d = SHARP_DIV * SHARP_DIV;
+        c[ch] = (s + d / 2).div_euclid(d).clamp(0, 255) as u8;
+    }
+    u32::from_le_bytes(c)
 }
 
 /// The 16-bit lanes (r, b, g, a) of the spread sum, packed back to RGBA.
@@ -738,18 +743,12 @@ mod tests {
         }
         for y in 0..h {
             for x in 0..w {
-                let (up, mid, down) = (
+                out[y * w + x] = vertical(
                     rows[y.saturating_sub(1) * w + x],
                     rows[y * w + x],
                     rows[(y + 1).min(h - 1) * w + x],
+                    at(x, y),
                 );
-                let mut c = at(x, y);
-                for ch in 0..3 {
-                    let s = (SHARP_DIV + 2) * mid[ch] - up[ch] - down[ch];
-                    let d = SHARP_DIV * SHARP_DIV;
-                    c[ch] = (s + d / 2).div_euclid(d).clamp(0, 255) as u8;
-                }
-                out[y * w + x] = u32::from_le_bytes(c);
             }
         }
         out
