@@ -51,7 +51,7 @@ pub(crate) struct Mapper {
     palette: Vec<[u8; 3]>,
     /// The palette sorted by green, with each entry's index ([`nearest`]).
     by_green: Vec<([i32; 3], u8)>,
-    memo: Box<[AtomicU8]>,
+    memo: Box<[AtomicU8; MEMO]>,
 }
 
 /// Each 8-bit value's bits spread three apart: the memo is indexed by
@@ -81,9 +81,16 @@ const SPREAD: [u32; 256] = {
 /// them; a dithered photo, most).
 const UNSET: u8 = 0;
 
+/// The memo's entries: one for each colour.
+const MEMO: usize = 1 << 24;
+
+/// Rows dithered at once: two overlap their chains of work fully (three
+/// or four were slower, with more to hold than there are registers).
+const BAND: usize = 2;
+
 impl Mapper {
     pub(crate) fn new(palette: Vec<[u8; 3]>) -> Mapper {
-        let memo = bytemuck::zeroed_slice_box::<AtomicU8>(1 << 24);
+        let memo = bytemuck::allocation::zeroed_box::<[AtomicU8; MEMO]>();
         let mut by_green: Vec<([i32; 3], u8)> = palette
             .iter()
             .enumerate()
@@ -98,26 +105,18 @@ impl Mapper {
     }
 
     /// The palette index for a colour (channels in 0–255).
-    #[inline(always)]
+    #[cfg(test)]
     fn lookup(&self, c: [i32; 3]) -> u8 {
-        let spread = |v: i32| SPREAD[v as usize] as usize;
-        let slot = &self.memo[spread(c[0]) << 2 | spread(c[1]) << 1 | spread(c[2])];
-        match slot.load(Ordering::Relaxed) {
-            UNSET => {
-                let i = nearest(&self.by_green, c);
-                slot.store(i + 1, Ordering::Relaxed);
-                i
-            }
-            i => i - 1,
-        }
+        self.lookup_packed((c[0] | c[1] << 8 | c[2] << 16) as u32) - 1
     }
 
-    /// Palette indices for the rectangle (x, y, w, h) of `img`, dithered.
-    /// Transparent pixels neither take nor pass on error.
+    /// The clip palette.
     pub(crate) fn palette(&self) -> &[[u8; 3]] {
         &self.palette
     }
 
+    /// Palette indices for the rectangle (x, y, w, h) of `img`, dithered,
+    /// where `changed` ([`Self::dither_masked`]).
     pub(crate) fn dither(&self, img: &RgbaImage, rect: (u32, u32, u32, u32), changed: &[bool]) -> Vec<u8> {
         self.dither_masked(img, rect, DIFFUSION, Some(changed))
     }
@@ -129,9 +128,15 @@ impl Mapper {
     }
 
     /// Palette indices for the rectangle, dithered; where `changed` (one
-    /// flag a pixel of the rectangle, row by row) is false the pixel is left transparent (what
-    /// is on screen shows) and, like a transparent pixel, neither takes nor
-    /// passes on error.
+    /// flag a pixel of the rectangle, row by row) is false the pixel is
+    /// left transparent (what is on screen shows) and, like a transparent
+    /// pixel, neither takes nor passes on error.
+    ///
+    /// Rows go [`BAND`] at a time, each a pixel behind the one above, so
+    /// that their pixels' chains of work (add the error, round, look up,
+    /// subtract the entry: one pixel's error is the next one's input)
+    /// overlap; the errors for the row below stay in registers until they
+    /// are final, and a row takes the one above's as it is made.
     fn dither_masked(
         &self,
         img: &RgbaImage,
@@ -139,19 +144,20 @@ impl Mapper {
         diffusion: f32,
         changed: Option<&[bool]>,
     ) -> Vec<u8> {
+        use wide::f32x4;
         let w_us = w as usize;
         let mut out = vec![TRANSPARENT; w_us * h as usize];
         if w_us == 0 {
             return out;
         }
-        // The errors rows take from the rows above (by x + 1): the upper
-        // row of a pair, the lower one, the row below them.
-        let mut up: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
-        let mut low: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
-        let mut below: Vec<Lanes> = vec![[0.0; 4]; w_us + 2];
-        let mut colours: [Lanes; 256] = [[0.0; 4]; 256];
-        for (c, p) in colours.iter_mut().zip(&self.palette) {
-            *c = [p[0] as f32, p[1] as f32, p[2] as f32, 0.0];
+        // The error each pixel of a band's first row takes from the row
+        // above it, and what its last row passes to the next band.
+        let mut up: Vec<f32x4> = vec![f32x4::ZERO; w_us];
+        let mut below: Vec<f32x4> = vec![f32x4::ZERO; w_us];
+        // Entry i + 1 is palette entry i: indexed by a memo slot's value.
+        let mut colours = [f32x4::ZERO; 256];
+        for (c, p) in colours[1..].iter_mut().zip(&self.palette) {
+            *c = f32x4::from([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
         }
         let all = vec![true; w_us];
         let stride = img.width() as usize * 4;
@@ -161,94 +167,189 @@ impl Mapper {
             let flags = changed.map_or(&all[..], |c| &c[y * w_us..(y + 1) * w_us]);
             (px, flags)
         };
-        let d = Dither {
-            mapper: self,
-            colours: &colours,
-            diffusion,
+        // The error passed right is (want - got) × diffusion × 7/16 in one
+        // multiplication: the same float as two when diffusion is a power
+        // of two (or 0), as every caller's is.
+        assert!(
+            diffusion == 0.0 || (diffusion.is_normal() && diffusion.to_bits() & 0x007f_ffff == 0),
+            "diffusion {diffusion} is not 0 or a power of two"
+        );
+        let k = Weights {
+            diffusion: f32x4::splat(diffusion),
+            right: f32x4::splat(diffusion * (7.0 / 16.0)),
+            down_left: f32x4::splat(3.0 / 16.0),
+            down: f32x4::splat(5.0 / 16.0),
+            down_right: f32x4::splat(1.0 / 16.0),
         };
-        for (y, pair) in (0..).step_by(2).zip(out.chunks_mut(2 * w_us)) {
-            let (top, bottom) = pair.split_at_mut(w_us);
-            let (tp, tf) = row(y);
-            let mut tc: Lanes = [0.0; 4];
-            if bottom.is_empty() {
-                for x in 0..w_us {
-                    top[x] = d.step(&tp[x], tf[x], x, &up, &mut low, &mut tc);
-                }
-                break;
+        for (y, band) in (0..).step_by(BAND).zip(out.chunks_mut(BAND * w_us)) {
+            let full = band.len() == BAND * w_us;
+            let mut outs = band.chunks_mut(w_us);
+            let mut next = |j: usize| (row(y + j), outs.next().expect("a row of the band"));
+            if full {
+                self.band::<BAND>(&k, &colours, std::array::from_fn(&mut next), &up, &mut below);
+            } else {
+                // The last row of an odd height.
+                self.band::<1>(&k, &colours, [next(0)], &up, &mut below);
             }
-            let (bp, bf) = row(y + 1);
-            let mut bc: Lanes = [0.0; 4];
-            top[0] = d.step(&tp[0], tf[0], 0, &up, &mut low, &mut tc);
-            for x in 1..w_us {
-                top[x] = d.step(&tp[x], tf[x], x, &up, &mut low, &mut tc);
-                bottom[x - 1] = d.step(&bp[x - 1], bf[x - 1], x - 1, &low, &mut below, &mut bc);
-            }
-            let x = w_us - 1;
-            bottom[x] = d.step(&bp[x], bf[x], x, &low, &mut below, &mut bc);
-            // The next pair's upper row takes `below`; its lower row starts
-            // from nothing.
             std::mem::swap(&mut up, &mut below);
-            low.iter_mut().for_each(|e| *e = [0.0; 4]);
-            below.iter_mut().for_each(|e| *e = [0.0; 4]);
         }
         out
     }
-}
 
-/// What [`Mapper::dither_masked`] dithers with.
-struct Dither<'a> {
-    mapper: &'a Mapper,
-    colours: &'a [Lanes; 256],
-    diffusion: f32,
-}
-
-impl Dither<'_> {
-    /// One pixel at x: its index (transparent if not drawn). It takes the
-    /// rows above's error from `above` (by x + 1) and its left neighbour's
-    /// from `carry`, and passes 7/16 of its own to its right neighbour in
-    /// `carry` and the rest to the row below in `next`. A pixel not drawn
-    /// takes and passes nothing.
+    /// Dithers N rows at once (their pixels, flags and indices), each a
+    /// pixel behind the one above it: row j's pixel x takes the error row
+    /// j − 1 finished for it when that row did pixel x + 1. `up` is the
+    /// error the first row takes from above; `below` gets what the last
+    /// row passes down.
     #[inline(always)]
-    fn step(&self, p: &[u8; 4], f: bool, x: usize, above: &[Lanes], next: &mut [Lanes], carry: &mut Lanes) -> u8 {
-        if p[3] < ALPHA_CUT || !f {
-            *carry = [0.0; 4];
-            return TRANSPARENT;
-        }
-        let (prior, c) = (above[x + 1], *carry);
-        let want: Lanes = [
-            p[0] as f32 + (prior[0] + c[0]),
-            p[1] as f32 + (prior[1] + c[1]),
-            p[2] as f32 + (prior[2] + c[2]),
-            0.0,
-        ];
-        let idx = self.mapper.lookup(round_channels(want));
-        let got = self.colours[idx as usize];
-        let e: Lanes = std::array::from_fn(|k| (want[k] - got[k]) * self.diffusion);
-        let add = |t: &mut Lanes, m: f32| {
-            for k in 0..4 {
-                t[k] += e[k] * m;
+    #[allow(clippy::type_complexity)]
+    fn band<const N: usize>(
+        &self,
+        k: &Weights,
+        colours: &[wide::f32x4; 256],
+        rows: [((&[[u8; 4]], &[bool]), &mut [u8]); N],
+        up: &[wide::f32x4],
+        below: &mut [wide::f32x4],
+    ) {
+        let w = up.len();
+        let mut state: [Row; N] = std::array::from_fn(|_| Row::default());
+        // Step x: row j does pixel x − j, if in the row (`checked`: the
+        // step may reach past either end of a row).
+        let mut rows = rows;
+        let mut step = |x: usize, checked: bool| {
+            let mut above = wide::f32x4::ZERO;
+            for j in 0..N {
+                let Some(at) = x.checked_sub(j) else { break };
+                let ((px, fl), out) = &mut rows[j];
+                let r = &mut state[j];
+                let given = if j == 0 {
+                    up.get(at).copied().unwrap_or_default()
+                } else {
+                    above
+                };
+                if checked && at >= w {
+                    // Past the row's end: what it passes down under its
+                    // last pixel is final.
+                    above = r.left;
+                    if j == N - 1 {
+                        below[w - 1] = above;
+                    }
+                    continue;
+                }
+                let (i, done) = self.pixel(k, colours, px[at], fl[at], given, r);
+                out[at] = i;
+                above = done;
+                if j == N - 1 && at >= 1 {
+                    below[at - 1] = done;
+                }
             }
         };
-        *carry = std::array::from_fn(|k| e[k] * (7.0 / 16.0));
-        let n: &mut [Lanes; 3] = (&mut next[x..x + 3]).try_into().expect("three entries");
-        add(&mut n[0], 3.0 / 16.0);
-        add(&mut n[1], 5.0 / 16.0);
-        add(&mut n[2], 1.0 / 16.0);
-        idx
+        let lead = (N - 1).min(w);
+        for x in 0..lead {
+            step(x, true);
+        }
+        for x in lead..w {
+            step(x, false);
+        }
+        for x in w.max(lead)..w + N {
+            step(x, true);
+        }
+    }
+
+    /// One pixel `p` of a row: its index, and the error of the row below
+    /// at the pixel to its left, now final. `above` is the error it takes
+    /// from the rows above.
+    #[inline(always)]
+    fn pixel(
+        &self,
+        k: &Weights,
+        colours: &[wide::f32x4; 256],
+        p: [u8; 4],
+        f: bool,
+        above: wide::f32x4,
+        r: &mut Row,
+    ) -> (u8, wide::f32x4) {
+        use wide::f32x4;
+        let (idx, e) = if p[3] < ALPHA_CUT || !f {
+            r.carry = f32x4::ZERO;
+            (TRANSPARENT, f32x4::ZERO)
+        } else {
+            let px = f32x4::from([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
+            let want = px + (above + r.carry);
+            let slot = self.lookup_packed(rounded_bytes(want));
+            let diff = want - colours[slot as usize];
+            let idx = slot.wrapping_sub(1);
+            r.carry = diff * k.right;
+            (idx, diff * k.diffusion)
+        };
+        let done = r.left + e * k.down_left;
+        r.left = r.under + e * k.down;
+        r.under = e * k.down_right;
+        (idx, done)
+    }
+
+    /// The palette index for a colour given as red | green << 8 | blue << 16
+    /// (the top byte ignored).
+    #[inline(always)]
+    fn lookup_packed(&self, c: u32) -> u8 {
+        let spread = |v: u32| SPREAD[(v & 0xff) as usize] as usize;
+        let at = (spread(c) << 2 | spread(c >> 8) << 1 | spread(c >> 16)) & (MEMO - 1);
+        let slot = &self.memo[at];
+        match slot.load(Ordering::Relaxed) {
+            UNSET => {
+                let i = nearest(&self.by_green, [0, 8, 16].map(|s| (c >> s & 0xff) as i32));
+                slot.store(i + 1, Ordering::Relaxed);
+                i + 1
+            }
+            i => i,
+        }
     }
 }
 
-/// Errors and colours as four lanes (the fourth unused), so that each step
-/// is one vector operation; every lane's arithmetic is the scalar sum's, in
-/// the same order.
-type Lanes = [f32; 4];
+/// The first three lanes rounded to channel values as [`round_channels`]
+/// rounds them, packed as red | green << 8 | blue << 16 (the top byte is
+/// the fourth lane's). On x86-64, truncating and then packing with
+/// saturation to bytes does the clamping.
+#[inline(always)]
+fn rounded_bytes(v: wide::f32x4) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use safe_arch::{get_i32_from_m128i_s, m128i, pack_i16_to_u8_m128i, pack_i32_to_i16_m128i};
+        let q: m128i = bytemuck::cast((v + wide::f32x4::splat(0.5)).fast_trunc_int());
+        let words = pack_i32_to_i16_m128i(q, q);
+        get_i32_from_m128i_s(pack_i16_to_u8_m128i(words, words)) as u32
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let [r, g, b] = round_channels(v.to_array());
+        (r | g << 8 | b << 16) as u32
+    }
+}
+
+/// The weights of Floyd–Steinberg's error diffusion, at `diffusion`.
+struct Weights {
+    diffusion: wide::f32x4,
+    right: wide::f32x4,
+    down_left: wide::f32x4,
+    down: wide::f32x4,
+    down_right: wide::f32x4,
+}
+
+/// The errors a row passes on while it is dithered: to the next pixel, and
+/// (partly summed) to the row below under the last pixel and to its right.
+#[derive(Default)]
+struct Row {
+    carry: wide::f32x4,
+    left: wide::f32x4,
+    under: wide::f32x4,
+}
 
 /// Each of the first three lanes + 0.5, clamped to 0–255 and truncated:
 /// rounded to a channel value (the same as `(v + 0.5).clamp(0.0, 255.0) as
 /// i32` lane by lane, without a saturating conversion's checks: the lanes
 /// are finite and in range).
-#[inline(always)]
-fn round_channels(v: Lanes) -> [i32; 3] {
+#[cfg(any(test, not(target_arch = "x86_64")))]
+fn round_channels(v: [f32; 4]) -> [i32; 3] {
     use wide::f32x4;
     let q = (f32x4::from(v) + f32x4::splat(0.5))
         .fast_max(f32x4::ZERO)
@@ -824,12 +925,20 @@ mod tests {
     }
 
     #[test]
-    fn rounding_channels_is_adding_a_half_clamping_and_truncating() {
+    fn rounding_channels_is_adding_a_half_clamping_and_truncating_packed_or_not() {
         let mut v = -300.0f32;
         while v < 600.0 {
             let lanes = [v, v * 0.5 + 3.0, -v, 0.0];
             let want = [0, 1, 2].map(|k| (lanes[k] + 0.5).clamp(0.0, 255.0) as i32);
             assert_eq!(round_channels(lanes), want, "{lanes:?}");
+            // Packed, as the dither looks them up (the fourth lane in the
+            // top byte, not read).
+            let packed = rounded_bytes(wide::f32x4::from(lanes)) & 0xff_ffff;
+            assert_eq!(
+                packed,
+                (want[0] | want[1] << 8 | want[2] << 16) as u32,
+                "{lanes:?}, packed"
+            );
             // Steps of 1/8 hit every tie (x.5) exactly.
             v += 0.125;
         }
