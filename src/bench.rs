@@ -3,7 +3,7 @@
 //! per expression). The criterion benchmarks are `benches/warp.rs`.
 
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::error::{Error, Place, Result};
 use crate::motion::profile::Profiles;
@@ -340,17 +340,26 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
                 "webp" => Box::new(crate::encode::webp::sink(&file, &c)?),
                 _ => Box::new(crate::encode::webm::sink(&file, &c)?),
             };
+            // The encoder's time only: the copies of the frames it is given
+            // are not counted (a render draws each frame into a buffer the
+            // encoder gave back instead).
+            let mut copying = Duration::ZERO;
             for window in frames.chunks(25) {
                 crate::cancel::check()?;
-                sink.push(window.to_vec())?;
+                let c = Instant::now();
+                let copies = window.to_vec();
+                copying += c.elapsed();
+                sink.push(copies)?;
                 // Freed as a render frees them (it draws into them again):
                 // kept, each window's copies would take fresh pages.
+                let c = Instant::now();
                 drop(sink.spent());
+                copying += c.elapsed();
             }
             let bytes = sink.finish()?.bytes;
             let run = Encoding {
                 format,
-                seconds: t.elapsed().as_secs_f64(),
+                seconds: (t.elapsed() - copying).as_secs_f64(),
                 bytes,
                 palette_seconds,
                 runs: runs_of(format),
