@@ -14,8 +14,10 @@
 //! load an element (AMD's), that made the warp about a fifth faster.
 //!
 //! A span's last few pixels (fewer than eight) are gathered and stored
-//! under a lane mask; whole groups of eight gather without one (about a
-//! tenth faster on this AMD CPU). In the alpha-weighted loop, the pixels
+//! under a lane mask. Whole groups of eight read their pairs with plain
+//! 64-bit loads, four to a vector: on this AMD CPU (Zen 3) gathers under a
+//! mask were a tenth slower than gathers without one, and those about a
+//! twentieth slower than the plain loads. In the alpha-weighted loop, the pixels
 //! whose four neighbours' alphas differ are left to the portable sampler.
 
 use std::arch::x86_64::*;
@@ -97,6 +99,9 @@ struct Positions {
     /// and the lanes read, as 64-bit masks in the same order.
     ia: __m128i,
     ib: __m128i,
+    /// The same indices as arrays, for plain loads.
+    ja: [i32; 4],
+    jb: [i32; 4],
     ma: __m256i,
     mb: __m256i,
     wts: [__m256i; 4],
@@ -129,9 +134,13 @@ fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
     let w11 = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi16(fx, fy), _mm256_set1_epi32(128)), 8);
     let w00 = _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(256), w11), _mm256_add_epi32(fx, fy));
     let both = |x: __m256i| _mm256_or_si256(x, _mm256_slli_epi32(x, 16));
+    let (ia, ib) = (_mm256_castsi256_si128(idx), _mm256_extracti128_si256::<1>(idx));
+    let lanes4 = |v: __m128i| -> [i32; 4] { bytemuck::cast(v) };
     Positions {
-        ia: _mm256_castsi256_si128(idx),
-        ib: _mm256_extracti128_si256::<1>(idx),
+        ia,
+        ib,
+        ja: lanes4(ia),
+        jb: lanes4(ib),
         ma: _mm256_cvtepi32_epi64(_mm256_castsi256_si128(lanes)),
         mb: _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(lanes)),
         wts: [
@@ -148,8 +157,9 @@ fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
 
 /// The four neighbours of the eight positions `at` from `src` (row stride
 /// `w`), in the lanes read (the others are 0). A pixel and its right
-/// neighbour are one 64-bit load: two gathers of four pairs a row instead
-/// of two gathers of eight pixels (a gather costs about a load an element).
+/// neighbour are one 64-bit load: two vectors of four pairs a row instead
+/// of two gathers of eight pixels (a gather costs about a load an element),
+/// loaded one by one where every lane is read ([`Positions::full`]).
 ///
 /// # Safety
 /// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in the
@@ -162,10 +172,16 @@ unsafe fn gather(src: *const u32, w: usize, at: &Positions) -> [__m256i; 4] {
         // its right neighbour; the others are not read.
         let (a, b) = unsafe {
             if at.full {
-                (
-                    _mm256_castsi256_ps(_mm256_i32gather_epi64::<4>(row as *const i64, at.ia)),
-                    _mm256_castsi256_ps(_mm256_i32gather_epi64::<4>(row as *const i64, at.ib)),
-                )
+                // Four 64-bit loads a vector instead of a gather: fewer
+                // micro-operations on AMD's CPUs.
+                let load = |idx: &[i32; 4]| {
+                    let pair = |k: usize| (row.add(idx[k] as usize) as *const i64).read_unaligned();
+                    _mm256_castsi256_ps(_mm256_set_m128i(
+                        _mm_set_epi64x(pair(3), pair(2)),
+                        _mm_set_epi64x(pair(1), pair(0)),
+                    ))
+                };
+                (load(&at.ja), load(&at.jb))
             } else {
                 (
                     _mm256_castsi256_ps(_mm256_mask_i32gather_epi64::<4>(zero, row as *const i64, at.ia, at.ma)),
