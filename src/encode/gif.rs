@@ -337,6 +337,10 @@ struct Weights {
 
 /// The errors a row passes on while it is dithered: to the next pixel, and
 /// (partly summed) to the row below under the last pixel and to its right.
+/// Each sum for the row below is added up in the order the rows' arrays
+/// once added it (the pixel to the left's share first); it starts from its
+/// first share rather than from 0 plus it, the same float but for the sign
+/// of a zero, which no rounding of a channel sees.
 #[derive(Default)]
 struct Row {
     carry: wide::f32x4,

@@ -172,8 +172,8 @@ unsafe fn gather(src: *const u32, w: usize, at: &Positions) -> [__m256i; 4] {
         // its right neighbour; the others are not read.
         let (a, b) = unsafe {
             if at.full {
-                // Four 64-bit loads a vector instead of a gather: fewer
-                // micro-operations on AMD's CPUs.
+                // Four 64-bit loads a vector instead of a gather: faster
+                // on this AMD CPU (module comment).
                 let load = |idx: &[i32; 4]| {
                     let pair = |k: usize| (row.add(idx[k] as usize) as *const i64).read_unaligned();
                     _mm256_castsi256_ps(_mm256_set_m128i(
