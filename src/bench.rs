@@ -115,15 +115,8 @@ pub fn redraw(held: &str, frames: usize) -> Result<Redraw> {
     let expression = profiles.expression(held, Place::new("bench", ""))?.faps;
     let mut poses = Vec::new();
     for name in TALKING {
-        let mut v = expression;
         let viseme = profiles.viseme(name, Place::new("bench", ""))?.faps;
-        let neutral = crate::motion::fap::FapVector::neutral();
-        for ((x, y), n) in v.0.iter_mut().zip(&viseme.0).zip(&neutral.0) {
-            if y != n {
-                *x = *y;
-            }
-        }
-        poses.push(subject.pose(&profiles.rig, &v));
+        poses.push(subject.pose(&profiles.rig, &expression.under(&viseme)));
     }
     let boxes: Vec<crate::picture::Bounds> = (0..poses.len())
         .map(|k| subject.changed(&poses[(k + poses.len() - 1) % poses.len()], &poses[k]))

@@ -19,19 +19,6 @@ use mien::{Pose, Subject};
 
 use common::{photo, viseme};
 
-/// `a` with `b`'s FAPs that are not neutral over it (an expression held
-/// while a viseme or a blink plays).
-fn over(a: &FapVector, b: &FapVector) -> FapVector {
-    let mut v = *a;
-    let neutral = FapVector::neutral();
-    for ((x, y), n) in v.0.iter_mut().zip(&b.0).zip(&neutral.0) {
-        if y != n {
-            *x = *y;
-        }
-    }
-    v
-}
-
 /// Lids shut: both eyes, or the right one only (a wink).
 fn shut(both: bool) -> FapVector {
     let mut v = FapVector::neutral();
@@ -57,11 +44,11 @@ fn poses() -> Vec<(String, FapVector)> {
     vec![
         ("neutral".into(), FapVector::neutral()),
         ("smile".into(), smile),
-        ("smile + mm".into(), over(&smile, &viseme("mm"))),
-        ("smile + ah".into(), over(&smile, &viseme("ah"))),
-        ("smile + oh".into(), over(&smile, &viseme("oh"))),
-        ("smile + blink".into(), over(&smile, &shut(true))),
-        ("smile + wink".into(), over(&smile, &shut(false))),
+        ("smile + mm".into(), smile.under(&viseme("mm"))),
+        ("smile + ah".into(), smile.under(&viseme("ah"))),
+        ("smile + oh".into(), smile.under(&viseme("oh"))),
+        ("smile + blink".into(), smile.under(&shut(true))),
+        ("smile + wink".into(), smile.under(&shut(false))),
         ("blink (the profile)".into(), e("blink")),
         ("laugh".into(), e("laugh")),
         ("surprise".into(), e("surprise")),
@@ -127,8 +114,8 @@ fn a_talking_mouth_redraws_neither_the_eyes_nor_the_brows_and_a_blink_not_the_mo
     let s = common::sample_subject();
     let smile = common::expression("smile");
     let pose = |v: &FapVector| s.pose(&rig, v);
-    let (mm, ah) = (pose(&over(&smile, &viseme("mm"))), pose(&over(&smile, &viseme("ah"))));
-    let (held, blink) = (pose(&smile), pose(&over(&smile, &shut(true))));
+    let (mm, ah) = (pose(&smile.under(&viseme("mm"))), pose(&smile.under(&viseme("ah"))));
+    let (held, blink) = (pose(&smile), pose(&smile.under(&shut(true))));
     let (w, h) = s.image().dimensions();
     let all = Bounds::whole(w, h).area();
     let point = |id: u8| s.face().landmarks().get(id);

@@ -297,6 +297,16 @@ impl FapVector {
     pub fn non_neutral(&self) -> impl Iterator<Item = (Fap, f32)> + '_ {
         Fap::all().filter(|f| self.delta(*f) != 0.0).map(|f| (f, self.get(f)))
     }
+
+    /// `self` with every FAP that `top` moves from neutral set to `top`'s
+    /// value: an expression held while a viseme or a blink plays over it.
+    pub fn under(&self, top: &FapVector) -> FapVector {
+        let mut v = *self;
+        for (f, x) in top.non_neutral() {
+            v.set(f, x);
+        }
+        v
+    }
 }
 
 /// The mouth-and-jaw group that a viseme defines ([`Group::is_mouth`]).
@@ -363,6 +373,20 @@ mod tests {
         assert_eq!(Fap::from_name("38"), Some(Fap::SqueezeREyebrow));
         assert_eq!(Fap::from_name("F14"), None);
         assert_eq!(Fap::from_name("open_jaws"), None);
+    }
+
+    #[test]
+    fn a_vector_under_another_takes_what_that_one_moves_and_keeps_the_rest() {
+        let mut held = FapVector::neutral();
+        held.set(Fap::OpenJaw, 0.2);
+        held.set(Fap::LowerTLipRmO, 1.2);
+        let mut top = FapVector::neutral();
+        top.set(Fap::OpenJaw, 0.7);
+        let v = held.under(&top);
+        assert_eq!(v.get(Fap::OpenJaw), 0.7, "what the top moves is the top's");
+        assert_eq!(v.get(Fap::LowerTLipRmO), 1.2, "what it leaves neutral is kept");
+        assert_eq!(held.under(&FapVector::neutral()), held);
+        assert_eq!(FapVector::neutral().under(&held), held);
     }
 
     #[test]

@@ -140,7 +140,6 @@ pub fn mien(args: &[&str]) -> Output {
     Command::new(bin()).args(args).output().expect("run mien")
 }
 
-/// The built-in expression profile `name`'s FAP vector.
 /// A photo of tests/photos (`name`.jpg with its dlib points).
 pub fn photo(name: &str) -> Subject {
     let root = root();
@@ -156,6 +155,7 @@ pub fn viseme(name: &str) -> mien::motion::fap::FapVector {
     profiles().viseme(name, mien::error::Place::new("t", "")).unwrap().faps
 }
 
+/// The built-in expression profile `name`'s FAP vector.
 pub fn expression(name: &str) -> mien::motion::fap::FapVector {
     profiles()
         .expression(name, mien::error::Place::new("t", ""))

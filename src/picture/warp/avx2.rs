@@ -17,8 +17,9 @@
 //! under a lane mask. Whole groups of eight read their pairs with plain
 //! 64-bit loads, four to a vector: on this AMD CPU (Zen 3) gathers under a
 //! mask were a tenth slower than gathers without one, and those about a
-//! twentieth slower than the plain loads. In the alpha-weighted loop, the pixels
-//! whose four neighbours' alphas differ are left to the portable sampler.
+//! twentieth slower than the plain loads. In the alpha-weighted loop, the
+//! pixels whose four neighbours' alphas differ are left to the portable
+//! sampler.
 
 use std::arch::x86_64::*;
 
