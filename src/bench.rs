@@ -139,14 +139,14 @@ pub fn redraw(held: &str, frames: usize) -> Result<Redraw> {
                 subject.render_pose(&poses[k % poses.len()], &mut frame);
             }
             whole = whole.min(t.elapsed().as_secs_f64() / frames as f64);
-            // Drawn as a render draws: the frame before copied, then
-            // redrawn in the box (a whole number of cycles, so the first
-            // frame follows the last).
+            // Drawn as a render draws: the frame before copied outside the
+            // box, then the box drawn (a whole number of cycles, so the
+            // first frame follows the last).
             let t = Instant::now();
             for k in 0..frames / poses.len() * poses.len() {
                 std::mem::swap(&mut frame, &mut before);
-                frame.copy_from_slice(&before);
                 let i = k % poses.len();
+                crate::render::copy_outside(&before, &mut frame, boxes[i]);
                 subject.render_pose_within(&poses[i], &mut frame, boxes[i]);
             }
             changed = changed.min(t.elapsed().as_secs_f64() / (frames / poses.len() * poses.len()) as f64);

@@ -293,7 +293,7 @@ fn draw_window<P: Painter>(
 
 /// Copies `from` into `to` (the same size) outside `clip`, which is drawn
 /// anew.
-fn copy_outside(from: &RgbaImage, to: &mut RgbaImage, clip: Bounds) {
+pub(crate) fn copy_outside(from: &RgbaImage, to: &mut RgbaImage, clip: Bounds) {
     let stride = from.width() as usize * 4;
     let (x0, x1) = (clip.x0 as usize * 4, clip.x1 as usize * 4);
     for (y, (a, b)) in from
