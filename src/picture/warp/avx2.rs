@@ -13,13 +13,15 @@
 //! rather than four of eight pixels: on CPUs whose gathers cost about a
 //! load an element (AMD's), that made the warp about a fifth faster.
 //!
-//! A span's last few pixels (fewer than eight) are gathered and stored
-//! under a lane mask. Whole groups of eight read their pairs with plain
-//! 64-bit loads, four to a vector: on this AMD CPU (Zen 3) gathers under a
-//! mask were a tenth slower than gathers without one, and those about a
-//! twentieth slower than the plain loads. In the alpha-weighted loop, the
-//! pixels whose four neighbours' alphas differ are left to the portable
-//! sampler.
+//! The pairs are read with plain 64-bit loads, four to a vector, not
+//! gathered: on this AMD CPU (Zen 3) gathers were about a twentieth slower
+//! than the loads, and gathers under a lane mask a tenth slower again. A
+//! span's last few pixels (fewer than eight) are stored under a lane mask;
+//! the lanes past the span read the first lane's pixels, which lie in the
+//! image, so they too are plain loads (the warp was 8–10 % faster than with
+//! masked gathers there: spans are short, and a third of the time was in
+//! those). In the alpha-weighted loop, the pixels whose four neighbours'
+//! alphas differ are left to the portable sampler.
 
 use std::arch::x86_64::*;
 
@@ -96,26 +98,20 @@ fn check(len: usize, w: usize, n: usize, u: i32, v: i32, du: i32, dv: i32) {
 /// Where eight samples read and how they weigh their four neighbours,
 /// worked out once for every picture sampled at them.
 struct Positions {
-    /// Pixel indices of pixels 0, 1, 4, 5 and of 2, 3, 6, 7 ([`gather`]),
-    /// and the lanes read, as 64-bit masks in the same order.
-    ia: __m128i,
-    ib: __m128i,
-    /// The same indices as arrays, for plain loads.
+    /// Pixel indices of pixels 0, 1, 4, 5 and of 2, 3, 6, 7 ([`gather`]).
     ja: [i32; 4],
     jb: [i32; 4],
-    ma: __m256i,
-    mb: __m256i,
     wts: [__m256i; 4],
     fx: __m256i,
     fy: __m256i,
-    /// Every lane is read (no mask needed).
-    full: bool,
 }
 
-/// The positions in `s` (row stride `w`), in the lanes whose `lanes` mask
-/// is set, and their weights as [`super::neighbours`] works them out.
+/// The positions in `s` (row stride `w`) and their weights as
+/// [`super::neighbours`] works them out, for the first `m` lanes: the
+/// lanes after them read the first lane's pixels (their results are not
+/// stored).
 #[target_feature(enable = "avx2")]
-fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
+fn positions(w: usize, s: &Steps, m: usize) -> Positions {
     let byte = _mm256_set1_epi32(0xFF);
     let fx = _mm256_and_si256(_mm256_srli_epi32(s.u, 8), byte);
     let fy = _mm256_and_si256(_mm256_srli_epi32(s.v, 8), byte);
@@ -123,14 +119,15 @@ fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
         _mm256_mullo_epi32(_mm256_srli_epi32(s.v, 16), _mm256_set1_epi32(w as i32)),
         _mm256_srli_epi32(s.u, 16),
     );
-    // Pixels 0, 1, 4, 5 go in the first gather and 2, 3, 6, 7 in the
+    let idx = if m == 8 {
+        idx
+    } else {
+        _mm256_blendv_epi8(_mm256_permutevar8x32_epi32(idx, _mm256_setzero_si256()), idx, first(m))
+    };
+    // Pixels 0, 1, 4, 5 go in the first vector and 2, 3, 6, 7 in the
     // second, so that one in-lane shuffle of the two puts eight pixels in
     // order ([`gather`]).
-    let order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
-    let (idx, lanes) = (
-        _mm256_permutevar8x32_epi32(idx, order),
-        _mm256_permutevar8x32_epi32(lanes, order),
-    );
+    let idx = _mm256_permutevar8x32_epi32(idx, _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7));
     // fx · fy ≤ 255²: the 16-bit product is exact (the high lanes are 0).
     let w11 = _mm256_srli_epi32(_mm256_add_epi32(_mm256_mullo_epi16(fx, fy), _mm256_set1_epi32(128)), 8);
     let w00 = _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(256), w11), _mm256_add_epi32(fx, fy));
@@ -138,12 +135,8 @@ fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
     let (ia, ib) = (_mm256_castsi256_si128(idx), _mm256_extracti128_si256::<1>(idx));
     let lanes4 = |v: __m128i| -> [i32; 4] { bytemuck::cast(v) };
     Positions {
-        ia,
-        ib,
         ja: lanes4(ia),
         jb: lanes4(ib),
-        ma: _mm256_cvtepi32_epi64(_mm256_castsi256_si128(lanes)),
-        mb: _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(lanes)),
         wts: [
             both(w00),
             both(_mm256_sub_epi32(fx, w11)),
@@ -152,44 +145,31 @@ fn positions(w: usize, s: &Steps, lanes: __m256i, full: bool) -> Positions {
         ],
         fx,
         fy,
-        full,
     }
 }
 
 /// The four neighbours of the eight positions `at` from `src` (row stride
-/// `w`), in the lanes read (the others are 0). A pixel and its right
-/// neighbour are one 64-bit load: two vectors of four pairs a row instead
-/// of two gathers of eight pixels (a gather costs about a load an element),
-/// loaded one by one where every lane is read ([`Positions::full`]).
+/// `w`). A pixel and its right neighbour are one 64-bit load: two vectors
+/// of four pairs a row, loaded one by one (faster than gathers on this AMD
+/// CPU: module comment).
 ///
 /// # Safety
-/// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in the
-/// lanes set, must lie in `src` ([`check`]).
+/// Every index read, (v >> 16) · w + (u >> 16) + {0, 1, w, w + 1} in each
+/// lane's position (the lanes past a span's end hold its first lane's),
+/// must lie in `src` ([`check`]).
 #[target_feature(enable = "avx2")]
 unsafe fn gather(src: *const u32, w: usize, at: &Positions) -> [__m256i; 4] {
-    let zero = _mm256_setzero_si256();
     let pairs = |row: *const u32| {
-        // SAFETY: the caller vouches for every index of the lanes read and
-        // its right neighbour; the others are not read.
-        let (a, b) = unsafe {
-            if at.full {
-                // Four 64-bit loads a vector instead of a gather: faster
-                // on this AMD CPU (module comment).
-                let load = |idx: &[i32; 4]| {
-                    let pair = |k: usize| (row.add(idx[k] as usize) as *const i64).read_unaligned();
-                    _mm256_castsi256_ps(_mm256_set_m128i(
-                        _mm_set_epi64x(pair(3), pair(2)),
-                        _mm_set_epi64x(pair(1), pair(0)),
-                    ))
-                };
-                (load(&at.ja), load(&at.jb))
-            } else {
-                (
-                    _mm256_castsi256_ps(_mm256_mask_i32gather_epi64::<4>(zero, row as *const i64, at.ia, at.ma)),
-                    _mm256_castsi256_ps(_mm256_mask_i32gather_epi64::<4>(zero, row as *const i64, at.ib, at.mb)),
-                )
-            }
+        let load = |idx: &[i32; 4]| {
+            // SAFETY: the caller vouches for every index and its right
+            // neighbour.
+            let pair = |k: usize| unsafe { (row.add(idx[k] as usize) as *const i64).read_unaligned() };
+            _mm256_castsi256_ps(_mm256_set_m128i(
+                _mm_set_epi64x(pair(3), pair(2)),
+                _mm_set_epi64x(pair(1), pair(0)),
+            ))
         };
+        let (a, b) = (load(&at.ja), load(&at.jb));
         (
             _mm256_castps_si256(_mm256_shuffle_ps::<0b10_00_10_00>(a, b)),
             _mm256_castps_si256(_mm256_shuffle_ps::<0b11_01_11_01>(a, b)),
@@ -264,10 +244,9 @@ fn sharp_span_avx2(src: &[u32], sharp: &[u32], w: usize, row: &mut [u8], u: i32,
     let half = _mm256_set1_epi32(HALF);
     for k in (0..n).step_by(8) {
         let m = (n - k).min(8);
-        let lanes = first(m);
-        let at = positions(w, &s, lanes, m == 8);
-        // SAFETY: `check` bounded every index of the span's pixels, the
-        // lanes set.
+        let at = positions(w, &s, m);
+        // SAFETY: `check` bounded every index of the span's pixels (the
+        // lanes past its end read its first pixel's).
         let (a, b) = unsafe { (gather(src.as_ptr(), w, &at), gather(sharp.as_ptr(), w, &at)) };
         let [p0, p1, p2, p3] = a;
         let lo = _mm256_min_epu8(_mm256_min_epu8(p0, p1), _mm256_min_epu8(p2, p3));
@@ -299,10 +278,9 @@ fn span_avx2(src: &[u32], w: usize, row: &mut [u8], u: i32, v: i32, du: i32, dv:
     let mut s = Steps::new(u, v, du, dv);
     for k in (0..n).step_by(8) {
         let m = (n - k).min(8);
-        let lanes = first(m);
-        let at = positions(w, &s, lanes, m == 8);
-        // SAFETY: `check` bounded every index of the span's pixels, the
-        // lanes set.
+        let at = positions(w, &s, m);
+        // SAFETY: `check` bounded every index of the span's pixels (the
+        // lanes past its end read its first pixel's).
         let a = unsafe { gather(src.as_ptr(), w, &at) };
         let alpha = |p: __m256i| _mm256_srli_epi32(p, 24);
         let a0 = alpha(a[0]);
