@@ -412,6 +412,16 @@ fn differs(a: &[u8; 4], b: &[u8; 4]) -> bool {
     (a != b) & !((a[3] < ALPHA_CUT) & (b[3] < ALPHA_CUT))
 }
 
+/// [`differs`] of two pixels read as little-endian `u32`s: alpha is the top
+/// byte, and an alpha under [`ALPHA_CUT`] (128) is one whose top bit is
+/// clear. In this form the compiler compares a row's pixels eight at a
+/// time.
+#[inline(always)]
+fn differs_packed(a: u32, b: u32) -> bool {
+    const _: () = assert!(ALPHA_CUT == 128, "transparent means the top bit clear");
+    (a != b) & ((a | b) >> 31 != 0)
+}
+
 /// Whether any pixel of `img` is transparent (alpha under the cut a GIF
 /// makes): then the clip needs the transparent index and clearing frames.
 pub fn has_transparency(img: &RgbaImage) -> bool {
@@ -718,9 +728,9 @@ impl GifSink {
                 for (y, row) in (y0..y0 + rh).zip(changed.chunks_exact_mut(rw as usize)) {
                     let span = (y * w + x0) as usize * 4..(y * w + x0 + rw) as usize * 4;
                     let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
-                    let (a, b): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
-                    for ((c, a), b) in row.iter_mut().zip(a).zip(b) {
-                        *c = differs(a, b);
+                    for ((c, a), b) in row.iter_mut().zip(a.chunks_exact(4)).zip(b.chunks_exact(4)) {
+                        let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
+                        *c = differs_packed(word(a), word(b));
                     }
                     if let Some((cx, cy, cw, ch)) = cleared
                         && (cy..cy + ch).contains(&y)
