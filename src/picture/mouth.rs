@@ -87,6 +87,28 @@ pub fn grain(face: &Face, image: &RgbaImage) -> f32 {
 
 /// A uniform value in [−1, 1] for the cell (i, j): the same cell always
 /// gets the same value, whatever the thread (a hash, not a generator).
+/// `x.floor() as i32`, without the call to libm's `floorf` that the x86-64
+/// baseline (no SSE4.1 rounding) makes of `floor`: per pixel of an open
+/// mouth with grain, it was a tenth of the interior's time with
+/// [`round_to_u8`]'s. Exact for |x| < 2³¹ (NaN gives 0, as the cast does).
+#[inline(always)]
+fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t - i32::from(x < t as f32)
+}
+
+/// `x.round().clamp(0.0, 255.0) as u8` without libm's `roundf` (as
+/// [`floor_i32`]): x's truncation, one more where the fraction left is at
+/// least a half (a fraction of |x| < 2²³ is exact). Beyond that, where
+/// every float is whole, the truncation is the rounding.
+#[inline(always)]
+fn round_to_u8(x: f32) -> u8 {
+    let t = x as i32;
+    let f = x - t as f32;
+    t.saturating_add(i32::from(f >= 0.5) - i32::from(f <= -0.5))
+        .clamp(0, 255) as u8
+}
+
 fn cell_noise(i: i32, j: i32) -> f32 {
     let mut h = (i as u32).wrapping_mul(0x9E37_79B1) ^ (j as u32).wrapping_mul(0x85EB_CA77);
     h ^= h >> 15;
@@ -478,9 +500,9 @@ pub fn paint(
                 // noise up to the face's RMS at the lips' brightness, less
                 // in the dark (as a photo's noise is).
                 let lit = (luma(colour) / palette.lip_luma).clamp(0.2, 1.5);
-                let n = cell_noise(q.x.floor() as i32, q.y.floor() as i32) * palette.grain * lit;
+                let n = cell_noise(floor_i32(q.x), floor_i32(q.y)) * palette.grain * lit;
                 for c in &mut colour[..3] {
-                    *c = (*c as f32 + n).round().clamp(0.0, 255.0) as u8;
+                    *c = round_to_u8(*c as f32 + n);
                 }
             }
             if let Some(kept) = &kept {
@@ -612,15 +634,98 @@ fn row_coverage(poly: &[Vec2], y: u32, x0: u32, cover: &mut [f32]) {
     }
 }
 
+/// `a` moved toward `b` by `t` (0 to 1), rounded: each channel
+/// `(a + (b − a) t + 0.5) as u8`, the four in one vector (the same floats,
+/// lane by lane; truncated and packed to bytes with saturation, which is
+/// the cast's clamp for every value short of 2³¹ and for NaN). Called two
+/// to four times a pixel of an open mouth, it was a sixth of its time as
+/// four scalar channels.
+#[inline(always)]
 fn mix(a: &mut [u8; 4], b: [u8; 4], t: f32) {
-    for k in 0..4 {
-        a[k] = (a[k] as f32 + (b[k] as f32 - a[k] as f32) * t + 0.5) as u8;
+    use wide::f32x4;
+    let (x, y) = (f32x4::from(a.map(f32::from)), f32x4::from(b.map(f32::from)));
+    let v = (x + (y - x) * f32x4::splat(t) + f32x4::splat(0.5)).fast_trunc_int();
+    *a = bytes(v);
+}
+
+/// Four i32 lanes clamped to bytes.
+#[inline(always)]
+fn bytes(v: wide::i32x4) -> [u8; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use safe_arch::{m128i, pack_i16_to_u8_m128i, pack_i32_to_i16_m128i};
+        let q: m128i = bytemuck::cast(v);
+        let words = pack_i32_to_i16_m128i(q, q);
+        let packed: [u8; 16] = bytemuck::cast(pack_i16_to_u8_m128i(words, words));
+        [packed[0], packed[1], packed[2], packed[3]]
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        v.to_array().map(|c| c.clamp(0, 255) as u8)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mixing_four_lanes_at_once_is_mixing_each_channel() {
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        for k in 0..200_000 {
+            let a: [u8; 4] = std::array::from_fn(|_| next() as u8);
+            let b: [u8; 4] = std::array::from_fn(|_| next() as u8);
+            let t = match k % 4 {
+                0 => 0.0,
+                1 => 1.0,
+                _ => (next() % 4097) as f32 / 4096.0,
+            };
+            let mut got = a;
+            mix(&mut got, b, t);
+            let want: [u8; 4] = std::array::from_fn(|c| (a[c] as f32 + (b[c] as f32 - a[c] as f32) * t + 0.5) as u8);
+            assert_eq!(got, want, "{a:?} {b:?} {t}");
+        }
+    }
+
+    #[test]
+    fn floor_and_round_without_libm_are_libms() {
+        let mut seed = 11u64;
+        let mut values: Vec<f32> = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            254.5,
+            255.5,
+            256.0,
+            -300.7,
+            f32::NAN,
+        ];
+        for k in -2000..2000 {
+            let x = k as f32 * 0.25;
+            values.extend([
+                x,
+                f32::from_bits(x.to_bits() + 1),
+                f32::from_bits(x.to_bits().saturating_sub(1)),
+            ]);
+        }
+        for _ in 0..100_000 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            values.push(((seed >> 40) as f32 / (1u32 << 24) as f32 - 0.5) * 700.0);
+        }
+        values.extend([0.49999997f32, -0.49999997, 8388607.5, 1e9, -1e9]);
+        for x in values {
+            assert_eq!(round_to_u8(x), x.round().clamp(0.0, 255.0) as u8, "{x}");
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+    }
     use std::path::Path;
 
     /// The shortcut through the cells gives, at every point of the box
