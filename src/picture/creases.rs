@@ -255,8 +255,33 @@ pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame
         }
         let length = at.last().copied().unwrap_or(0.0).max(1e-3);
         let polyline = Polyline::new(&line.pts);
+        // Each segment's box, a pixel wider than the reach (more than any
+        // float error): a pixel centre outside every box it shares rows
+        // with is farther than the reach from the line, so is skipped as
+        // the test below would skip it. Most of a slanted line's box is.
+        let margin = reach + 1.0;
+        let boxes: Vec<(Vec2, Vec2)> = line
+            .pts
+            .windows(2)
+            .map(|s| {
+                (
+                    s[0].min(s[1]) - Vec2::splat(margin),
+                    s[0].max(s[1]) + Vec2::splat(margin),
+                )
+            })
+            .collect();
         for y in b.y0..b.y1 {
-            for x in b.x0..b.x1 {
+            let yc = y as f32 + 0.5;
+            let (lo, hi) = boxes
+                .iter()
+                .filter(|(lo, hi)| (lo.y..=hi.y).contains(&yc))
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), (lo, hi)| {
+                    (l.min(lo.x), h.max(hi.x))
+                });
+            // Centres x + 0.5 in [lo, hi].
+            let x0 = ((lo - 0.5).max(0.0) as u32).max(b.x0);
+            let x1 = ((hi.max(0.0) as u32).saturating_add(1)).min(b.x1);
+            for x in x0..x1 {
                 let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
                 // Nearest point of the polyline: distance and where along.
                 let Some((best, k, part)) = polyline.nearest(q) else {
