@@ -113,3 +113,34 @@ fn pose_only(bencher: divan::Bencher) {
         .faps;
     bencher.bench_local(|| subject.pose(&profiles.rig, &faps));
 }
+
+/// The mouth interior alone on a photo (the astronaut, 512×512, laughing):
+/// its teeth kept from the picture and its grain, which the drawn sample
+/// face has neither of.
+#[divan::bench]
+fn mouth_only_photo(bencher: divan::Bencher) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let subject = Subject::load(
+        &root.join("tests/photos/astronaut.jpg"),
+        &root.join("tests/photos/astronaut.pts"),
+    )
+    .unwrap();
+    let profiles = Profiles::builtin().unwrap();
+    let faps = profiles.expressions.iter().find(|p| p.name == "laugh").unwrap().faps;
+    let pose = subject.pose(&profiles.rig, &faps);
+    let mut out = subject.image().clone();
+    let whole = mien::picture::Bounds::whole(out.width(), out.height());
+    bencher.bench_local(|| {
+        mien::picture::mouth::paint(
+            subject.face(),
+            subject.mesh(),
+            subject.source(),
+            subject.palette(),
+            subject.teeth(),
+            pose.points(),
+            pose.vertices(),
+            &mut out,
+            whole,
+        )
+    });
+}
