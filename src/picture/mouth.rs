@@ -85,8 +85,6 @@ pub fn grain(face: &Face, image: &RgbaImage) -> f32 {
     }
 }
 
-/// A uniform value in [−1, 1] for the cell (i, j): the same cell always
-/// gets the same value, whatever the thread (a hash, not a generator).
 /// `x.floor() as i32`, without the call to libm's `floorf` that the x86-64
 /// baseline (no SSE4.1 rounding) makes of `floor`: per pixel of an open
 /// mouth with grain, it was a tenth of the interior's time with
@@ -109,6 +107,8 @@ fn round_to_u8(x: f32) -> u8 {
         .clamp(0, 255) as u8
 }
 
+/// A uniform value in [−1, 1] for the cell (i, j): the same cell always
+/// gets the same value, whatever the thread (a hash, not a generator).
 fn cell_noise(i: i32, j: i32) -> f32 {
     let mut h = (i as u32).wrapping_mul(0x9E37_79B1) ^ (j as u32).wrapping_mul(0x85EB_CA77);
     h ^= h >> 15;
@@ -668,6 +668,7 @@ fn bytes(v: wide::i32x4) -> [u8; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn mixing_four_lanes_at_once_is_mixing_each_channel() {
@@ -726,7 +727,6 @@ mod tests {
             assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
         }
     }
-    use std::path::Path;
 
     /// The shortcut through the cells gives, at every point of the box
     /// (a grid finer than the cells, and the cells' own edges), what

@@ -8,9 +8,9 @@
 //! byte by byte. So the bytes are the portable loops' bytes; a test renders
 //! real faces both ways and compares them.
 //!
-//! Each sample's left and right neighbours are gathered as one 64-bit
-//! pair, so eight samples of a picture take four gathers of four pairs
-//! rather than four of eight pixels: on CPUs whose gathers cost about a
+//! Each sample's left and right neighbours are read as one 64-bit pair, so
+//! eight samples of a picture take four vectors of four pairs rather than
+//! four of eight pixels: with gathers, on CPUs whose gathers cost about a
 //! load an element (AMD's), that made the warp about a fifth faster.
 //!
 //! The pairs are read with plain 64-bit loads, four to a vector, not
@@ -19,8 +19,8 @@
 //! span's last few pixels (fewer than eight) are stored under a lane mask;
 //! the lanes past the span read the first lane's pixels, which lie in the
 //! image, so they too are plain loads (the warp was 8–10 % faster than with
-//! masked gathers there: spans are short, and a third of the time was in
-//! those). In the alpha-weighted loop, the pixels whose four neighbours'
+//! masked gathers there: spans are short, and a quarter of the span loop's
+//! time was in those). In the alpha-weighted loop, the pixels whose four neighbours'
 //! alphas differ are left to the portable sampler.
 
 use std::arch::x86_64::*;
