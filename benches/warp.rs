@@ -84,6 +84,11 @@ fn copy_whole_frame(bencher: divan::Bencher) {
 #[divan::bench]
 fn mouth_only(bencher: divan::Bencher) {
     let (subject, pose, _) = setup();
+    time_mouth(bencher, &subject, &pose);
+}
+
+/// Times painting `pose`'s mouth interior over the whole frame.
+fn time_mouth(bencher: divan::Bencher, subject: &Subject, pose: &Pose) {
     let mut out = subject.image().clone();
     let whole = mien::picture::Bounds::whole(out.width(), out.height());
     bencher.bench_local(|| {
@@ -128,19 +133,5 @@ fn mouth_only_photo(bencher: divan::Bencher) {
     let profiles = Profiles::builtin().unwrap();
     let faps = profiles.expressions.iter().find(|p| p.name == "laugh").unwrap().faps;
     let pose = subject.pose(&profiles.rig, &faps);
-    let mut out = subject.image().clone();
-    let whole = mien::picture::Bounds::whole(out.width(), out.height());
-    bencher.bench_local(|| {
-        mien::picture::mouth::paint(
-            subject.face(),
-            subject.mesh(),
-            subject.source(),
-            subject.palette(),
-            subject.teeth(),
-            pose.points(),
-            pose.vertices(),
-            &mut out,
-            whole,
-        )
-    });
+    time_mouth(bencher, &subject, &pose);
 }
