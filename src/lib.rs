@@ -90,13 +90,14 @@
 //!              │          │           │
 //!  model     face ────────┘           │
 //!              │                      │
-//!  ground    input ─ limits, cancel ─ error, clip
+//!  ground    input ─ limits, cancel ─ error, clip, lanes
 //! ```
 //!
 //! The ground modules are what every stage shares: the error type
 //! (`error`), the clip's time unit, repeat and output kind (`clip`), resource
-//! limits (`limits`), bounded reading of input files (`input`) and stopping
-//! on a signal (`cancel`). Folders group a stage's files so that adding to a
+//! limits (`limits`), bounded reading of input files (`input`), stopping on
+//! a signal (`cancel`) and a pixel's four channels packed to bytes from one
+//! vector (`lanes`). Folders group a stage's files so that adding to a
 //! stage (a landmark finder in `face/`, an encoder in `encode/`) touches one
 //! folder.
 #![deny(unsafe_code)]
@@ -110,6 +111,7 @@ pub mod encode;
 pub mod error;
 pub mod face;
 pub mod input;
+pub mod lanes;
 pub mod limits;
 pub mod motion;
 pub mod picture;

@@ -309,15 +309,13 @@ impl Mapper {
 /// The first three lanes rounded to channel values as [`round_channels`]
 /// rounds them, packed as red | green << 8 | blue << 16 (the top byte is
 /// the fourth lane's). On x86-64, truncating and then packing with
-/// saturation to bytes does the clamping.
+/// saturation to bytes ([`crate::lanes::saturated_bytes`]) does the
+/// clamping.
 #[inline(always)]
 fn rounded_bytes(v: wide::f32x4) -> u32 {
     #[cfg(target_arch = "x86_64")]
     {
-        use safe_arch::{get_i32_from_m128i_s, m128i, pack_i16_to_u8_m128i, pack_i32_to_i16_m128i};
-        let q: m128i = bytemuck::cast((v + wide::f32x4::splat(0.5)).fast_trunc_int());
-        let words = pack_i32_to_i16_m128i(q, q);
-        get_i32_from_m128i_s(pack_i16_to_u8_m128i(words, words)) as u32
+        crate::lanes::saturated_bytes((v + wide::f32x4::splat(0.5)).fast_trunc_int())
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -409,13 +407,13 @@ fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
 /// Branch-free: changed pixels are scattered.
 #[inline(always)]
 fn differs(a: &[u8; 4], b: &[u8; 4]) -> bool {
-    (a != b) & !((a[3] < ALPHA_CUT) & (b[3] < ALPHA_CUT))
+    differs_packed(u32::from_le_bytes(*a), u32::from_le_bytes(*b))
 }
 
 /// [`differs`] of two pixels read as little-endian `u32`s: alpha is the top
 /// byte, and an alpha under [`ALPHA_CUT`] (128) is one whose top bit is
-/// clear. In this form the compiler compares a row's pixels eight at a
-/// time.
+/// clear. In this form the compiler compares a row's pixels several at a
+/// time (a frame's mask of changed pixels).
 #[inline(always)]
 fn differs_packed(a: u32, b: u32) -> bool {
     const _: () = assert!(ALPHA_CUT == 128, "transparent means the top bit clear");

@@ -645,24 +645,7 @@ fn mix(a: &mut [u8; 4], b: [u8; 4], t: f32) {
     use wide::f32x4;
     let (x, y) = (f32x4::from(a.map(f32::from)), f32x4::from(b.map(f32::from)));
     let v = (x + (y - x) * f32x4::splat(t) + f32x4::splat(0.5)).fast_trunc_int();
-    *a = bytes(v);
-}
-
-/// Four i32 lanes clamped to bytes.
-#[inline(always)]
-fn bytes(v: wide::i32x4) -> [u8; 4] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use safe_arch::{m128i, pack_i16_to_u8_m128i, pack_i32_to_i16_m128i};
-        let q: m128i = bytemuck::cast(v);
-        let words = pack_i32_to_i16_m128i(q, q);
-        let packed: [u8; 16] = bytemuck::cast(pack_i16_to_u8_m128i(words, words));
-        [packed[0], packed[1], packed[2], packed[3]]
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        v.to_array().map(|c| c.clamp(0, 255) as u8)
-    }
+    *a = crate::lanes::saturated_bytes(v).to_le_bytes();
 }
 
 #[cfg(test)]

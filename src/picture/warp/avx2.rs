@@ -20,8 +20,8 @@
 //! the lanes past the span read the first lane's pixels, which lie in the
 //! image, so they too are plain loads (the warp was 8–10 % faster than with
 //! masked gathers there: spans are short, and a quarter of the span loop's
-//! time was in those). In the alpha-weighted loop, the pixels whose four neighbours'
-//! alphas differ are left to the portable sampler.
+//! time was in those). In the alpha-weighted loop, the pixels whose four
+//! neighbours' alphas differ are left to the portable sampler.
 
 use std::arch::x86_64::*;
 
