@@ -9,7 +9,10 @@
 //! Runs of one byte (a frame's unchanged pixels, stored transparent; a
 //! cartoon's flat colours) follow a list of their codes per byte instead
 //! of the table: LZW took 18–19 % of a cartoon clip's GIF render's CPU,
-//! 10–11 % with the lists (a photo's share is the same either way).
+//! 10–11 % with the lists (a photo's share is the same either way). A
+//! stretch of one byte is measured eight bytes at a time and then crossed
+//! a code at a time, from the lengths of that byte's runs: most of a
+//! photo clip's transparent bytes lie in stretches of 64 or more.
 //!
 //! The stream: a clear code first; codes start one bit wider than the
 //! smallest code size that holds every index (at least 2) and grow by a
@@ -57,6 +60,65 @@ impl Bits {
     }
 }
 
+/// The dictionary as it grows: hashed strings, and runs of one byte.
+struct Dict {
+    table: Vec<u32>,
+    /// Runs of one byte (the transparent pixels of what did not change, a
+    /// flat colour) skip the table: runs[c][j] is the code of c repeated
+    /// j + 2 times (those strings are in no slot).
+    runs: Vec<Vec<u16>>,
+    /// The next code to add.
+    next: u32,
+    /// The width codes are written at now.
+    width: u32,
+    first: u32,
+    clear: u32,
+    min: u32,
+}
+
+impl Dict {
+    /// The string `prefix` + `b` is not in the dictionary: `prefix` goes
+    /// out, and the string comes in, at `slot` (its table slot and key) or
+    /// (None) as the next of b's runs; the codes widen, or, spent, start
+    /// afresh after a clear code.
+    #[inline(always)]
+    fn miss(&mut self, bits: &mut Bits, prefix: u32, slot: Option<(usize, u32)>, b: u8) {
+        bits.put(prefix, self.width);
+        if self.next < MAX_CODES {
+            match slot {
+                Some((s, key)) => self.table[s] = key << MAX_BITS | self.next,
+                None => self.runs[b as usize].push(self.next as u16),
+            }
+        }
+        self.next += 1;
+        if self.next > 1 << self.width && self.width < MAX_BITS {
+            self.width += 1;
+        }
+        if self.next > MAX_CODES {
+            bits.put(self.clear, self.width);
+            self.table.fill(0);
+            self.runs.iter_mut().for_each(Vec::clear);
+            self.next = self.first;
+            self.width = self.min + 1;
+        }
+    }
+}
+
+/// How many of `s`'s first bytes are `b`, eight at a time.
+fn run_length(s: &[u8], b: u8) -> usize {
+    let pattern = u64::from_le_bytes([b; 8]);
+    let mut words = s.chunks_exact(8);
+    let mut n = 0;
+    for w in &mut words {
+        let x = u64::from_le_bytes(w.try_into().expect("8 bytes")) ^ pattern;
+        if x != 0 {
+            return n + (x.trailing_zeros() / 8) as usize;
+        }
+        n += 8;
+    }
+    n + words.remainder().iter().take_while(|&&x| x == b).count()
+}
+
 /// The frame data the gif crate's `write_lzw_pre_encoded_frame` takes: the
 /// minimum code size, then the LZW stream of `data`.
 pub fn encode(data: &[u8]) -> Vec<u8> {
@@ -69,73 +131,73 @@ pub fn encode(data: &[u8]) -> Vec<u8> {
         len: 0,
     };
     bits.out.push(min as u8);
-    let mut width = min + 1;
+    let width = min + 1;
     bits.put(clear, width);
     let Some((&head, rest)) = data.split_first() else {
         bits.put(clear + 1, width);
         return bits.finish();
     };
-    // A slot holds (prefix code << 8 | byte) << 12 | code, or 0 if empty (a
-    // code is never 0: codes added start at `first`).
-    let mut table = vec![0u32; SLOTS];
-    // Runs of one byte (the transparent pixels of what did not change, a
-    // flat colour) skip the table: runs[c][j] is the code of c repeated
-    // j + 2 times (those strings are in no slot).
-    let mut runs: Vec<Vec<u16>> = vec![Vec::new(); 256];
-    let mut next = first;
+    let mut dict = Dict {
+        // A slot holds (prefix code << 8 | byte) << 12 | code, or 0 if
+        // empty (a code is never 0: codes added start at `first`).
+        table: vec![0u32; SLOTS],
+        runs: vec![Vec::new(); 256],
+        next: first,
+        width,
+        first,
+        clear,
+        min,
+    };
     let mut prefix = u32::from(head);
     // The string so far is `run_byte` repeated `run` times (0: not a run).
     let (mut run_byte, mut run) = (head, 1usize);
-    'bytes: for &b in rest {
-        // Where the string + b goes if it is not in the dictionary: a
-        // slot, or (None) the runs.
-        let mut slot = None;
+    let mut i = 0;
+    'bytes: while let Some(&b) = rest.get(i) {
         if run > 0 && b == run_byte {
-            if let Some(&code) = runs[b as usize].get(run - 1) {
-                prefix = u32::from(code);
-                run += 1;
-                continue 'bytes;
-            }
-        } else {
-            let key = prefix << 8 | u32::from(b);
-            let mut s = (key.wrapping_mul(0x9E37_79B1) >> (32 - SLOTS.trailing_zeros())) as usize;
+            // The string is b repeated, and so are the bytes ahead: the
+            // whole stretch is worked out from the lengths of b's runs in
+            // the dictionary, a code at a time, not a byte at a time.
+            let mut left = run_length(&rest[i..], b);
+            i += left;
             loop {
-                let e = table[s];
-                if e == 0 {
-                    break;
+                // Known: b repeated up to have + 1 times.
+                let have = dict.runs[b as usize].len();
+                let can = (have + 1).saturating_sub(run).min(left);
+                (run, left) = (run + can, left - can);
+                if run >= 2 {
+                    prefix = u32::from(dict.runs[b as usize][run - 2]);
                 }
-                if e >> MAX_BITS == key {
-                    prefix = e & (MAX_CODES - 1);
-                    run = 0;
+                if left == 0 {
                     continue 'bytes;
                 }
-                s = (s + 1) & (SLOTS - 1);
-            }
-            slot = Some((s, key));
-        }
-        // Not in the dictionary: the prefix goes out, prefix + byte comes in.
-        bits.put(prefix, width);
-        if next < MAX_CODES {
-            match slot {
-                Some((s, key)) => table[s] = key << MAX_BITS | next,
-                // The run one longer: runs[b] holds every shorter one.
-                None => runs[b as usize].push(next as u16),
+                // One more b is not in the dictionary: the run one longer
+                // comes in (runs[b] holds every shorter one).
+                dict.miss(&mut bits, prefix, None, b);
+                (prefix, run, left) = (u32::from(b), 1, left - 1);
             }
         }
-        next += 1;
-        if next > 1 << width && width < MAX_BITS {
-            width += 1;
+        i += 1;
+        let key = prefix << 8 | u32::from(b);
+        let mut s = (key.wrapping_mul(0x9E37_79B1) >> (32 - SLOTS.trailing_zeros())) as usize;
+        loop {
+            let e = dict.table[s];
+            if e == 0 {
+                break;
+            }
+            if e >> MAX_BITS == key {
+                prefix = e & (MAX_CODES - 1);
+                run = 0;
+                continue 'bytes;
+            }
+            s = (s + 1) & (SLOTS - 1);
         }
-        if next > MAX_CODES {
-            bits.put(clear, width);
-            table.fill(0);
-            runs.iter_mut().for_each(Vec::clear);
-            next = first;
-            width = min + 1;
-        }
+        // Not in the dictionary: the prefix goes out, prefix + byte comes
+        // in, in slot s.
+        dict.miss(&mut bits, prefix, Some((s, key)), b);
         prefix = u32::from(b);
         (run_byte, run) = (b, 1);
     }
+    let (mut width, next) = (dict.width, dict.next);
     bits.put(prefix, width);
     // Reading that code, a decoder adds one more entry, and may widen.
     if next >= 1 << width && width < MAX_BITS {
