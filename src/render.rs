@@ -209,46 +209,60 @@ struct Reference<P> {
 }
 
 /// The frames of `chunk` (a window), drawn in parallel into `buffers`
-/// (one per frame, whatever they held). A frame is the reference's (the
-/// last frame of the window before) redrawn only where its pose differs
-/// from the reference's ([`Painter::changed`]): while an expression holds
-/// and the mouth talks, only the mouth is drawn. The first window, with no
-/// reference, is drawn whole. A frame whose vector is the one before's (a
-/// held pose) is a copy of it. Every frame is the same, pixel for pixel,
-/// as drawn whole. `reference` becomes the window's last frame.
+/// (one per frame, with the pose whose frame it holds, if known). A frame
+/// is the reference's (the last frame of the window before) redrawn only
+/// where its pose differs from the reference's ([`Painter::changed`]):
+/// while an expression holds and the mouth talks, only the mouth is drawn.
+/// The reference is copied into the buffer only where the frame the
+/// buffer holds differs from it (all of it, if unknown). The first window,
+/// with no reference, is drawn whole. A frame whose vector is the one
+/// before's (a held pose) is a copy of it, again only where the buffer
+/// differs. Every frame is the same, pixel for pixel, as drawn whole.
+/// `reference` becomes the window's last frame (copied where it changed).
 fn draw_window<P: Painter>(
     chunk: &[FapVector],
-    buffers: Vec<RgbaImage>,
+    buffers: Vec<Spare<P::Pose>>,
     painter: &P,
     reference: &mut Option<Reference<P::Pose>>,
-) -> Vec<Drawn> {
+) -> Vec<Drawn<P::Pose>> {
     assert_eq!(chunk.len(), buffers.len(), "one buffer a frame");
     let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
     let poses: Vec<P::Pose> = chunk.par_iter().map(|v| painter.pose(v)).collect();
     let from = reference.as_ref();
-    let mut frames: Vec<(RgbaImage, bool)> = buffers
+    // A repeat is copied from the frame before once that is drawn (it
+    // keeps what its buffer holds until then).
+    #[allow(clippy::type_complexity)]
+    let mut frames: Vec<(RgbaImage, Option<Option<P::Pose>>)> = buffers
         .into_par_iter()
         .enumerate()
-        .map(|(k, mut f)| {
+        .map(|(k, (mut f, holds))| {
             if repeat(k) {
-                return (f, false);
+                return (f, Some(holds));
             }
             let whole = Bounds::whole(f.width(), f.height());
             match from.filter(|r| r.frame.dimensions() == f.dimensions()) {
                 Some(r) => {
                     let clip = painter.changed(&r.pose, &poses[k]);
-                    copy_outside(&r.frame, &mut f, clip);
+                    // Outside `clip` the frame is the reference's, which a
+                    // buffer holding an earlier frame already is outside
+                    // where the two differ: only that is copied.
+                    let stale = holds.map_or(whole, |q| painter.changed(&q, &r.pose));
+                    copy_outside_within(&r.frame, &mut f, stale, clip);
                     painter.paint(&poses[k], &mut f, clip);
                 }
                 None => painter.paint(&poses[k], &mut f, whole),
             }
-            (f, true)
+            (f, None)
         })
         .collect();
     for k in 1..frames.len() {
-        if !frames[k].1 {
+        if let Some(holds) = frames[k].1.take() {
             let (done, rest) = frames.split_at_mut(k);
-            rest[0].0.copy_from_slice(&done[k - 1].0);
+            let to = &mut rest[0].0;
+            let stale = holds.map_or(Bounds::whole(to.width(), to.height()), |q| {
+                painter.changed(&q, &poses[k - 1])
+            });
+            copy_outside_within(&done[k - 1].0, to, stale, Bounds::EMPTY);
         }
     }
     // Where each frame differs from the one before it, for the encoder.
@@ -268,7 +282,9 @@ fn draw_window<P: Painter>(
     if let (Some((last, _)), Some(pose)) = (frames.last(), poses.last()) {
         match reference {
             Some(r) if r.frame.dimensions() == last.dimensions() => {
-                r.frame.copy_from_slice(last);
+                // Only where the old reference differs from the new.
+                let stale = painter.changed(&r.pose, pose);
+                copy_outside_within(last, &mut r.frame, stale, Bounds::EMPTY);
                 r.pose = pose.clone();
             }
             _ => {
@@ -287,6 +303,7 @@ fn draw_window<P: Painter>(
             frame: f,
             limited: painter.limited(p),
             since,
+            pose: p.clone(),
         })
         .collect()
 }
@@ -294,29 +311,52 @@ fn draw_window<P: Painter>(
 /// Copies `from` into `to` (the same size) outside `clip`, which is drawn
 /// anew.
 pub(crate) fn copy_outside(from: &RgbaImage, to: &mut RgbaImage, clip: Bounds) {
+    copy_outside_within(from, to, Bounds::whole(from.width(), from.height()), clip);
+}
+
+/// [`copy_outside`] but only inside `within` (where `to` may differ from
+/// `from`).
+fn copy_outside_within(from: &RgbaImage, to: &mut RgbaImage, within: Bounds, clip: Bounds) {
+    let within = within.meet(Bounds::whole(from.width(), from.height()));
+    if within.is_empty() {
+        return;
+    }
     let stride = from.width() as usize * 4;
-    let (x0, x1) = (clip.x0 as usize * 4, clip.x1 as usize * 4);
-    for (y, (a, b)) in from
-        .as_raw()
-        .chunks_exact(stride)
-        .zip(to.chunks_exact_mut(stride))
-        .enumerate()
-    {
+    let (w0, w1) = (within.x0 as usize * 4, within.x1 as usize * 4);
+    let (c0, c1) = (clip.x0 as usize * 4, clip.x1 as usize * 4);
+    let rows = within.y0 as usize..within.y1 as usize;
+    let bytes = rows.start * stride..rows.end * stride;
+    let to: &mut [u8] = to;
+    let (a, b) = (&from.as_raw()[bytes.clone()], &mut to[bytes]);
+    for (y, (a, b)) in rows.zip(a.chunks_exact(stride).zip(b.chunks_exact_mut(stride))) {
         if clip.is_empty() || !(clip.y0..clip.y1).contains(&(y as u32)) {
-            b.copy_from_slice(a);
+            b[w0..w1].copy_from_slice(&a[w0..w1]);
         } else {
-            b[..x0].copy_from_slice(&a[..x0]);
-            b[x1..].copy_from_slice(&a[x1..]);
+            // Left of the clip, and right of it.
+            let (l0, l1) = (w0, w1.min(c0));
+            if l0 < l1 {
+                b[l0..l1].copy_from_slice(&a[l0..l1]);
+            }
+            let (r0, r1) = (w0.max(c1), w1);
+            if r0 < r1 {
+                b[r0..r1].copy_from_slice(&a[r0..r1]);
+            }
         }
     }
 }
 
+/// A frame buffer to draw into, and the pose whose frame it holds, pixel
+/// for pixel (None: unknown).
+type Spare<Pose> = (RgbaImage, Option<Pose>);
+
 /// A frame drawn, what the fold guard did to its pose, and the box where
 /// it differs from the frame before it.
-struct Drawn {
+struct Drawn<Pose> {
     frame: RgbaImage,
     limited: Limited,
     since: Bounds,
+    /// The pose drawn.
+    pose: Pose,
 }
 
 /// Frame buffers handed back by the encoder ([`FrameSink::spent`]), drawn
@@ -324,30 +364,74 @@ struct Drawn {
 /// every window's anew (each allocation zeroed, then overwritten; and
 /// frames drawn on one thread and freed on another left the allocator's
 /// per-thread arenas holding several frames more).
-struct Buffers {
-    spare: Vec<RgbaImage>,
+/// A buffer handed back remembers the pose whose frame it holds (the
+/// encoder hands frames back as they were pushed), so that drawing into it
+/// copies only where that frame differs from the one it is drawn from.
+struct Buffers<Pose> {
+    spare: Vec<Spare<Pose>>,
     width: u32,
     height: u32,
+    /// The frames pushed to the encoder and not yet handed back: where
+    /// each one's pixels are, and its pose.
+    pushed: std::collections::VecDeque<(usize, Pose)>,
 }
 
-impl Buffers {
-    fn take(&mut self, n: usize) -> Vec<RgbaImage> {
+impl<Pose> Buffers<Pose> {
+    fn new(width: u32, height: u32) -> Self {
+        Buffers {
+            spare: Vec::new(),
+            width,
+            height,
+            pushed: Default::default(),
+        }
+    }
+
+    fn take(&mut self, n: usize) -> Vec<Spare<Pose>> {
         (0..n)
             .map(|_| {
                 self.spare
                     .pop()
-                    .unwrap_or_else(|| RgbaImage::new(self.width, self.height))
+                    .unwrap_or_else(|| (RgbaImage::new(self.width, self.height), None))
             })
             .collect()
     }
 
     /// Keeps the frames of this size, at most `keep` of them.
-    fn give(&mut self, frames: Vec<RgbaImage>, keep: usize) {
+    fn give(&mut self, frames: Vec<Spare<Pose>>, keep: usize) {
         let fits = frames
             .into_iter()
-            .filter(|f| f.dimensions() == (self.width, self.height));
+            .filter(|f| f.0.dimensions() == (self.width, self.height));
         self.spare.extend(fits);
         self.spare.truncate(keep);
+    }
+
+    /// Notes a frame of `pose` going to the encoder; at most `keep` are
+    /// remembered (the oldest are forgotten: their buffers then count as
+    /// unknown).
+    fn pushing(&mut self, frame: &RgbaImage, pose: Pose, keep: usize) {
+        self.pushed.push_back((frame.as_raw().as_ptr() as usize, pose));
+        while self.pushed.len() > keep {
+            self.pushed.pop_front();
+        }
+    }
+
+    /// Frames the encoder handed back ([`FrameSink::spent`]), with the
+    /// poses they were pushed with, kept as [`Self::give`] keeps them.
+    fn give_back(&mut self, frames: Vec<RgbaImage>, keep: usize) {
+        let spares = frames
+            .into_iter()
+            .map(|f| {
+                let at = f.as_raw().as_ptr() as usize;
+                let pose = self
+                    .pushed
+                    .iter()
+                    .position(|(p, _)| *p == at)
+                    .and_then(|k| self.pushed.remove(k))
+                    .map(|(_, pose)| pose);
+                (f, pose)
+            })
+            .collect();
+        self.give(spares, keep);
     }
 }
 
@@ -380,11 +464,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
     let mut reference = None;
     let window = window(w, h);
     let chunks: Vec<&[FapVector]> = faps.chunks(window).collect();
-    let mut buffers = Buffers {
-        spare: Vec::new(),
-        width: w,
-        height: h,
-    };
+    let mut buffers = Buffers::new(w, h);
     let (mut render_s, mut encode_s, mut palette_s) = (0.0, 0.0, 0.0);
     let mut sink: Box<dyn FrameSink> = match tl.format {
         Format::Gif => {
@@ -400,10 +480,11 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
             let mut colours = Vec::with_capacity(picks.len() * w as usize * h as usize);
             for batch in picks.chunks(rayon::current_num_threads().max(1)) {
                 let mut frames = buffers.take(batch.len());
-                frames.par_iter_mut().zip(batch).for_each(|(f, &i)| {
+                frames.par_iter_mut().zip(batch).for_each(|((f, holds), &i)| {
                     draw(&faps[i], f);
+                    *holds = None;
                 });
-                frames.iter().for_each(|f| colours.extend(gif::opaque_colours(f)));
+                frames.iter().for_each(|f| colours.extend(gif::opaque_colours(&f.0)));
                 buffers.give(frames, window);
             }
             // The palette is the render's peak of memory: its sample frames'
@@ -454,7 +535,7 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
         if let Some((pushed, n, encoding)) = pushed {
             pushed?;
             encode_s += encoding;
-            buffers.give(sink.spent(), 2 * window);
+            buffers.give_back(sink.spent(), 2 * window);
             if !progress.advance(n as u64) {
                 crate::cancel::check()?;
                 return Err(Error::Cancelled { signal: 0 });
@@ -471,6 +552,9 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
                 }
             }
             done += frames.len();
+            for f in &frames {
+                buffers.pushing(&f.frame, f.pose.clone(), 4 * window);
+            }
             drawn = Some(frames.into_iter().map(|f| (f.frame, f.since.rect())).unzip());
         }
     }
@@ -547,6 +631,54 @@ mod tests {
     }
 
     #[test]
+    fn buffers_handed_back_are_drawn_into_knowing_what_they_hold_and_give_the_frames_drawn_whole() {
+        let v = |x: u32| {
+            let mut f = FapVector([0.0; crate::motion::fap::N_FAPS]);
+            f.0[3] = x as f32;
+            f
+        };
+        // Rises, holds, falls back, repeats: buffers holding wider or
+        // narrower frames than the reference, or the same. (Any of the
+        // three partial copies, made too small, fails this.)
+        let poses = [5, 5, 6, 6, 6, 2, 0, 0, 4, 3, 3, 6, 1, 1, 1, 0, 0, 0, 2, 2, 5, 0, 1, 0];
+        let faps: Vec<FapVector> = poses.map(v).to_vec();
+        let painter = Columns {
+            painted: AtomicUsize::new(0),
+            whole: AtomicUsize::new(0),
+        };
+        let mut buffers: Buffers<u32> = Buffers::new(7, 2);
+        let mut reference = None;
+        let mut held = 0;
+        let mut at = 0;
+        // Windows of 3; the encoder hands back the window before last, in
+        // reverse order, and one frame it has never seen (unknown).
+        let mut encoder: std::collections::VecDeque<Vec<RgbaImage>> = Default::default();
+        for chunk in faps.chunks(3) {
+            let spares = buffers.take(chunk.len());
+            held += spares.iter().filter(|s| s.1.is_some()).count();
+            for (f, p) in draw_window(chunk, spares, &painter, &mut reference)
+                .into_iter()
+                .zip(&poses[at..])
+            {
+                let mut want = RgbaImage::new(7, 2);
+                painter.paint(p, &mut want, Bounds::whole(7, 2));
+                assert_eq!(f.frame, want, "frame {at}, pose {p}");
+                assert_eq!(f.pose, *p);
+                buffers.pushing(&f.frame, f.pose, 12);
+                encoder.push_back(vec![f.frame]);
+                at += 1;
+            }
+            while encoder.len() > 4 {
+                let mut back: Vec<RgbaImage> = encoder.drain(..2).flatten().rev().collect();
+                back.push(RgbaImage::from_pixel(7, 2, image::Rgba([9, 9, 9, 9])));
+                buffers.give_back(back, 6);
+            }
+        }
+        assert_eq!(at, poses.len());
+        assert!(held >= 6, "only {held} buffers came back known");
+    }
+
+    #[test]
     fn frames_drawn_from_the_window_before_only_where_they_change_are_the_frames_drawn_whole() {
         let v = |x: u32| {
             let mut f = FapVector([0.0; crate::motion::fap::N_FAPS]);
@@ -564,7 +696,7 @@ mod tests {
         let mut frames = Vec::new();
         for chunk in faps.chunks(3) {
             // Buffers holding something else: every pixel is written.
-            let buffers = vec![RgbaImage::from_pixel(6, 2, image::Rgba([9, 9, 9, 9])); chunk.len()];
+            let buffers = vec![(RgbaImage::from_pixel(6, 2, image::Rgba([9, 9, 9, 9])), None); chunk.len()];
             frames.extend(draw_window(chunk, buffers, &painter, &mut reference));
         }
         assert_eq!(frames.len(), faps.len());

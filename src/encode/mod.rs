@@ -36,6 +36,8 @@ pub trait FrameSink: Send {
     /// Frames pushed earlier that the sink no longer needs, handed back so
     /// that the render draws the next frames into them instead of
     /// allocating (none, for sinks that keep or send away what they take).
+    /// They must be the frames pushed, pixel for pixel: the render copies
+    /// into them only where they differ from the frame they become.
     fn spent(&mut self) -> Vec<RgbaImage> {
         Vec::new()
     }
