@@ -364,6 +364,7 @@ struct Drawn<Pose> {
 /// every window's anew (each allocation zeroed, then overwritten; and
 /// frames drawn on one thread and freed on another left the allocator's
 /// per-thread arenas holding several frames more).
+///
 /// A buffer handed back remembers the pose whose frame it holds (the
 /// encoder hands frames back as they were pushed), so that drawing into it
 /// copies only where that frame differs from the one it is drawn from.
