@@ -297,13 +297,13 @@ fn draw_window<P: Painter>(
     }
     frames
         .into_iter()
-        .zip(&poses)
+        .zip(poses)
         .zip(since)
-        .map(|(((f, _), p), since)| Drawn {
+        .map(|(((f, _), pose), since)| Drawn {
             frame: f,
-            limited: painter.limited(p),
+            limited: painter.limited(&pose),
             since,
-            pose: p.clone(),
+            pose,
         })
         .collect()
 }
@@ -553,10 +553,15 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
                 }
             }
             done += frames.len();
-            for f in &frames {
-                buffers.pushing(&f.frame, f.pose.clone(), 4 * window);
-            }
-            drawn = Some(frames.into_iter().map(|f| (f.frame, f.since.rect())).unzip());
+            drawn = Some(
+                frames
+                    .into_iter()
+                    .map(|f| {
+                        buffers.pushing(&f.frame, f.pose, 4 * window);
+                        (f.frame, f.since.rect())
+                    })
+                    .unzip(),
+            );
         }
     }
     let t = Instant::now();
