@@ -107,13 +107,31 @@ pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
     c
 }
 
-/// Signed distance to a closed polygon's outline: negative inside.
+/// Signed distance to a closed polygon's outline: negative inside
+/// (infinite for no points).
+///
+/// One pass over the edges, each taken as the point before it to the point
+/// (the last point's edge to the first comes first): the nearest edge as
+/// [`segment_distance`] measures it, and [`inside`]'s crossing test on the
+/// same edge the other way round, as it takes it, so that both are the
+/// same floats as in two passes. (Indexing the next point as `(i + 1) % n`
+/// took an integer division an edge; per pixel of an open mouth's kept
+/// teeth this was a quarter of the interior's time.)
 pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
-    let d = (0..poly.len())
-        .map(|i| segment_distance_squared(p, poly[i], poly[(i + 1) % poly.len()]))
-        .fold(f32::INFINITY, f32::min)
-        .sqrt();
-    if inside(p, poly) { -d } else { d }
+    let Some(&last) = poly.last() else {
+        return f32::INFINITY;
+    };
+    let (mut nearest, mut inside, mut before) = (f32::INFINITY, false, last);
+    for &at in poly {
+        nearest = nearest.min(segment_distance_squared(p, before, at));
+        // inside()'s test with a = `at`, b = the point before it.
+        if (at.y > p.y) != (before.y > p.y) && p.x < (before.x - at.x) * (p.y - at.y) / (before.y - at.y) + at.x {
+            inside = !inside;
+        }
+        before = at;
+    }
+    let d = nearest.sqrt();
+    if inside { -d } else { d }
 }
 
 /// Pixel bounding box of points grown by `pad`, clipped to the image:
@@ -256,5 +274,74 @@ pub fn fill_clipped(img: &mut RgbaImage, layers: &[(Vec<Vec2>, [u8; 4])], clip: 
         let mut c = src.0;
         c[3] = (c[3] as u32 * m.0[3] as u32 / 255) as u8;
         blend(&mut dst.0, c, 1.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-pass definition: the least distance to each edge i → i + 1
+    /// (wrapping), negated where the even-odd test puts `p` inside.
+    fn two_passes(p: Vec2, poly: &[Vec2]) -> f32 {
+        let d = (0..poly.len())
+            .map(|i| segment_distance_squared(p, poly[i], poly[(i + 1) % poly.len()]))
+            .fold(f32::INFINITY, f32::min)
+            .sqrt();
+        if inside(p, poly) { -d } else { d }
+    }
+
+    #[test]
+    fn one_pass_signed_distance_is_the_two_passes_bit_for_bit() {
+        let mut seed = 11u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut inside_seen = (0, 0);
+        for round in 0..400 {
+            let n = 1 + round % 13;
+            // Points on a coarse grid repeat and line up (zero-length and
+            // collinear edges, points on edges), as well as falling anywhere.
+            let coarse = round % 3 == 0;
+            let point = |next: &mut dyn FnMut() -> f32| {
+                let v = Vec2::new(next() * 40.0, next() * 40.0);
+                if coarse { v.round() } else { v }
+            };
+            let poly: Vec<Vec2> = (0..n).map(|_| point(&mut next)).collect();
+            // Points exactly on an edge's crossing of their row, as the
+            // even-odd test computes it, and an ulp either side: where the
+            // order of an edge's ends would change the answer.
+            for k in 0..n {
+                let (a, b) = (poly[k], poly[(k + n - 1) % n]);
+                if a.y == b.y {
+                    continue;
+                }
+                let y = a.y.min(b.y) + (a.y - b.y).abs() * next();
+                let x = (b.x - a.x) * (y - a.y) / (b.y - a.y) + a.x;
+                for x in [x, x.next_down(), x.next_up()] {
+                    let p = Vec2::new(x, y);
+                    let (got, want) = (signed_distance(p, &poly), two_passes(p, &poly));
+                    assert_eq!(got.to_bits(), want.to_bits(), "p {p} poly {poly:?}: {got} ≠ {want}");
+                }
+            }
+            for _ in 0..50 {
+                let p = point(&mut next)
+                    + if coarse {
+                        Vec2::splat(0.5) * (round % 2) as f32
+                    } else {
+                        Vec2::ZERO
+                    };
+                let (got, want) = (signed_distance(p, &poly), two_passes(p, &poly));
+                assert_eq!(got.to_bits(), want.to_bits(), "p {p} poly {poly:?}: {got} ≠ {want}");
+                if got < 0.0 {
+                    inside_seen.0 += 1;
+                } else {
+                    inside_seen.1 += 1;
+                }
+            }
+        }
+        assert!(inside_seen.0 > 1000 && inside_seen.1 > 1000, "{inside_seen:?}");
+        assert_eq!(signed_distance(Vec2::ZERO, &[]), f32::INFINITY);
     }
 }

@@ -402,7 +402,13 @@ impl Kept<'_> {
             }
             let mid = 0.5 * (self.teeth.upper.at(f.x) + self.teeth.lower.at(f.x));
             let half = if upper_half { f.y - mid } else { mid - f.y };
-            let w = self.teeth.cover(s) * (half + 0.5).clamp(0.0, 1.0);
+            // The other half's side of the midline: no weight, whatever the
+            // gap's cover (which may walk the gap's outline) would be.
+            let in_half = (half + 0.5).clamp(0.0, 1.0);
+            if in_half <= 0.0 {
+                continue;
+            }
+            let w = self.teeth.cover(s) * in_half;
             if w > 0.0 {
                 mix(colour, warp::sample(self.source, s), w);
             }
