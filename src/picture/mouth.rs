@@ -22,6 +22,10 @@ use crate::picture::draw::{bbox, blend, luma, signed_distance};
 use crate::picture::mesh::Mesh;
 use crate::picture::warp::{self, Source};
 
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod avx2;
+
 /// The interior's colours, taken from the face once (Palette::of).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Palette {
@@ -380,11 +384,19 @@ impl Kept<'_> {
                 (s - self.teeth.centre).dot(self.teeth.h_axis),
                 (s - self.teeth.centre).dot(self.teeth.up),
             );
+            // The height of this half's lip line here, and (below) of the
+            // other's: drawing on moves only across them, so both stay the
+            // heights at the point drawn from.
+            let edge = if upper_half {
+                self.teeth.upper.at(f.x)
+            } else {
+                self.teeth.lower.at(f.x)
+            };
             // Beyond the gap's edge row (1.5 px inside its line), by `over`.
             let over = if upper_half {
-                f.y - (self.teeth.upper.at(f.x) - 1.5)
+                f.y - (edge - 1.5)
             } else {
-                (self.teeth.lower.at(f.x) + 1.5) - f.y
+                (edge + 1.5) - f.y
             };
             // Only the upper teeth are drawn on: the gap's lower edge is
             // mostly lip, which drawn on would streak.
@@ -400,7 +412,13 @@ impl Kept<'_> {
             if s.x < self.teeth.lo.x || s.y < self.teeth.lo.y || s.x > self.teeth.hi.x || s.y > self.teeth.hi.y {
                 continue;
             }
-            let mid = 0.5 * (self.teeth.upper.at(f.x) + self.teeth.lower.at(f.x));
+            let other = if upper_half {
+                self.teeth.lower.at(f.x)
+            } else {
+                self.teeth.upper.at(f.x)
+            };
+            // (The sum is the same float either way round.)
+            let mid = 0.5 * (edge + other);
             let half = if upper_half { f.y - mid } else { mid - f.y };
             // The other half's side of the midline: no weight, whatever the
             // gap's cover (which may walk the gap's outline) would be.
@@ -466,6 +484,18 @@ pub fn paint(
         jaw: p(9) - face.landmarks.get(9),
         reach: teeth_band,
     });
+    let interior = Interior {
+        centre,
+        h_axis,
+        up,
+        half_width: half_width.max(1.0),
+        tongue,
+        teeth_band,
+        palette,
+        upper: &upper,
+        lower: &lower,
+    };
+    let kernel = warp::Kernel::best();
     let (x0, y0, x1, y1) = bbox(frame, &poly, 1.0);
     let mut cover = vec![0.0f32; (x1 - x0) as usize];
     // A row's coverage is found across the whole box (its sums start at
@@ -474,53 +504,105 @@ pub fn paint(
     let ks = (within.x0.saturating_sub(x0) as usize)..(within.x1.saturating_sub(x0) as usize);
     for y in within.y0..within.y1 {
         row_coverage(&poly, y, x0, &mut cover);
-        for (k, &c) in cover.iter().enumerate().take(ks.end).skip(ks.start) {
-            if c <= 0.0 {
+        // [`LANES`] pixels' colours at a time, where any of them is inside.
+        for from in ks.clone().step_by(LANES) {
+            let to = (from + LANES).min(ks.end);
+            if cover[from..to].iter().all(|&c| c <= 0.0) {
                 continue;
             }
-            let x = x0 + k as u32;
-            let q = to_face(Vec2::new(x as f32 + 0.5, y as f32 + 0.5));
-            // Teeth hang from the upper lip, the tongue rests on the lower;
-            // both taper toward the corners, with 1 px ramps.
-            let across = (q.x / half_width.max(1.0)).clamp(-1.0, 1.0);
-            let taper = (1.0 - across * across).sqrt();
-            // Darker toward the corners, where less light gets in.
-            let light = 0.55 + 0.45 * taper;
-            let mut colour = shade(palette.cavity, light);
-            let above_lower = q.y - lower.at(q.x);
-            mix(
-                &mut colour,
-                shade(palette.tongue, light),
-                0.7 * (tongue * taper - above_lower + 0.5).clamp(0.0, 1.0),
-            );
-            let below_upper = upper.at(q.x) - q.y;
-            // The upper lip's contact shadow on the teeth: a pixel's worth.
-            let contact = 0.8 + 0.2 * below_upper.clamp(0.0, 1.0);
-            mix(
-                &mut colour,
-                shade(palette.teeth, light.sqrt() * contact),
-                (teeth_band * taper - below_upper + 0.5).clamp(0.0, 1.0),
-            );
-            if palette.grain > 0.0 {
-                // Grain fixed to the face (cells of its own frame): uniform
-                // noise up to the face's RMS at the lips' brightness, less
-                // in the dark (as a photo's noise is).
-                let lit = (luma(colour) / palette.lip_luma).clamp(0.2, 1.5);
-                let n = cell_noise(floor_i32(q.x), floor_i32(q.y)) * palette.grain * lit;
-                for c in &mut colour[..3] {
-                    *c = round_to_u8(*c as f32 + n);
+            let colours = interior.colours(kernel, x0 + from as u32, y, to - from);
+            for (k, mut colour) in (from..to).zip(colours) {
+                let c = cover[k];
+                if c <= 0.0 {
+                    continue;
+                }
+                let x = x0 + k as u32;
+                if let Some(kept) = &kept {
+                    kept.at(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &mut colour);
+                }
+                let px = &mut frame.get_pixel_mut(x, y).0;
+                if c * fade >= 1.0 {
+                    *px = colour;
+                } else {
+                    blend(px, colour, c * fade);
                 }
             }
-            if let Some(kept) = &kept {
-                kept.at(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &mut colour);
-            }
-            let px = &mut frame.get_pixel_mut(x, y).0;
-            if c * fade >= 1.0 {
-                *px = colour;
-            } else {
-                blend(px, colour, c * fade);
+        }
+    }
+}
+
+/// Pixels whose painted colour [`Interior::colours`] finds at once.
+const LANES: usize = 8;
+
+/// What the painted interior's colour at a pixel depends on in one posed
+/// frame ([`paint`]): the face's frame at the mouth, the mouth's half
+/// width (at least 1), the tongue's and the teeth's heights, the colours,
+/// and the inner lip lines as heights over the across-axis.
+struct Interior<'a> {
+    centre: Vec2,
+    h_axis: Vec2,
+    up: Vec2,
+    half_width: f32,
+    tongue: f32,
+    teeth_band: f32,
+    palette: &'a Palette,
+    upper: &'a Heights,
+    lower: &'a Heights,
+}
+
+impl Interior<'_> {
+    /// The painted colours of the `n` (at most [`LANES`]) pixels from
+    /// (x, y) along the row (the rest of the array is unused): with AVX2,
+    /// eight at once, the same bytes as [`Self::colour`] gives each.
+    fn colours(&self, kernel: warp::Kernel, x: u32, y: u32, n: usize) -> [[u8; 4]; LANES] {
+        #[cfg(target_arch = "x86_64")]
+        if kernel == warp::Kernel::Avx2 && n == LANES {
+            // SAFETY: `Kernel::Avx2` is only chosen where the CPU has AVX2.
+            #[allow(unsafe_code)]
+            return unsafe { avx2::colours(self, x, y) };
+        }
+        let _ = kernel;
+        std::array::from_fn(|l| if l < n { self.colour(x + l as u32, y) } else { [0; 4] })
+    }
+
+    /// The painted colour of pixel (x, y), before any kept teeth.
+    fn colour(&self, x: u32, y: u32) -> [u8; 4] {
+        let palette = self.palette;
+        let d = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) - self.centre;
+        // In the face's frame.
+        let q = Vec2::new(d.dot(self.h_axis), d.dot(self.up));
+        // Teeth hang from the upper lip, the tongue rests on the lower;
+        // both taper toward the corners, with 1 px ramps.
+        let across = (q.x / self.half_width).clamp(-1.0, 1.0);
+        let taper = (1.0 - across * across).sqrt();
+        // Darker toward the corners, where less light gets in.
+        let light = 0.55 + 0.45 * taper;
+        let mut colour = shade(palette.cavity, light);
+        let above_lower = q.y - self.lower.at(q.x);
+        mix(
+            &mut colour,
+            shade(palette.tongue, light),
+            0.7 * (self.tongue * taper - above_lower + 0.5).clamp(0.0, 1.0),
+        );
+        let below_upper = self.upper.at(q.x) - q.y;
+        // The upper lip's contact shadow on the teeth: a pixel's worth.
+        let contact = 0.8 + 0.2 * below_upper.clamp(0.0, 1.0);
+        mix(
+            &mut colour,
+            shade(palette.teeth, light.sqrt() * contact),
+            (self.teeth_band * taper - below_upper + 0.5).clamp(0.0, 1.0),
+        );
+        if palette.grain > 0.0 {
+            // Grain fixed to the face (cells of its own frame): uniform
+            // noise up to the face's RMS at the lips' brightness, less
+            // in the dark (as a photo's noise is).
+            let lit = (luma(colour) / palette.lip_luma).clamp(0.2, 1.5);
+            let n = cell_noise(floor_i32(q.x), floor_i32(q.y)) * palette.grain * lit;
+            for c in &mut colour[..3] {
+                *c = round_to_u8(*c as f32 + n);
             }
         }
+        colour
     }
 }
 
@@ -658,6 +740,85 @@ fn mix(a: &mut [u8; 4], b: [u8; 4], t: f32) {
 mod tests {
     use super::*;
     use std::path::Path;
+
+    #[test]
+    fn the_interiors_colours_eight_at_a_time_are_its_colours_one_at_a_time() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let simd = warp::Kernel::Avx2.available();
+        let (mut checked, mut grained, mut toothy) = (0, 0, 0);
+        for round in 0..300 {
+            let mut byte = || (next() * 256.0) as u8;
+            let colour = |b: &mut dyn FnMut() -> u8| [b(), b(), b(), if round % 4 == 0 { b() } else { 255 }];
+            let palette = Palette {
+                cavity: colour(&mut byte),
+                tongue: colour(&mut byte),
+                teeth: colour(&mut byte),
+                shows_teeth: false,
+                grain: if round % 3 == 0 { 0.0 } else { next() * MAX_GRAIN },
+                lip_luma: 1.0 + next() * 200.0,
+            };
+            // A mouth somewhere in a 512² frame, turned by up to ±0.4 rad,
+            // its lip lines wavy polylines across it.
+            let angle = (next() - 0.5) * 0.8;
+            let h_axis = Vec2::new(angle.cos(), angle.sin());
+            let up = Vec2::new(angle.sin(), -angle.cos());
+            let centre = Vec2::new(100.0 + next() * 300.0, 100.0 + next() * 300.0);
+            let width = 10.0 + next() * 80.0;
+            let line = |lift: f32, next: &mut dyn FnMut() -> f32| {
+                let n = 3 + (next() * 8.0) as usize;
+                (0..n)
+                    .map(|k| {
+                        let x = -width + 2.0 * width * k as f32 / (n - 1) as f32;
+                        Vec2::new(x, lift + (next() - 0.5) * 6.0)
+                    })
+                    .collect::<Vec<_>>()
+            };
+            let gap = next() * 30.0;
+            let (upper, lower) = (
+                Heights::new(&line(gap * 0.5, &mut next)),
+                Heights::new(&line(-gap * 0.5, &mut next)),
+            );
+            let interior = Interior {
+                centre,
+                h_axis,
+                up,
+                half_width: (width * (0.5 + next())).max(1.0),
+                tongue: 0.3 * gap,
+                teeth_band: next() * 0.3 * gap,
+                palette: &palette,
+                upper: &upper,
+                lower: &lower,
+            };
+            for _ in 0..40 {
+                let x = (centre.x - width * 1.5 + next() * width * 3.0).max(0.0) as u32;
+                let y = (centre.y - width + next() * width * 2.0).max(0.0) as u32;
+                let one: [[u8; 4]; LANES] = std::array::from_fn(|l| interior.colour(x + l as u32, y));
+                assert_eq!(interior.colours(warp::Kernel::Portable, x, y, LANES), one);
+                let some = interior.colours(warp::Kernel::Avx2, x, y, 3);
+                assert_eq!(some[..3], one[..3]);
+                if simd {
+                    assert_eq!(
+                        interior.colours(warp::Kernel::Avx2, x, y, LANES),
+                        one,
+                        "round {round}, pixels from ({x}, {y})"
+                    );
+                    checked += 1;
+                }
+                grained += usize::from(palette.grain > 0.0);
+                toothy += one.iter().filter(|c| c[..3] != palette.cavity[..3]).count();
+            }
+        }
+        assert!(grained > 1000 && toothy > 10_000, "{grained} {toothy}");
+        if !simd {
+            eprintln!("no AVX2 here: only the portable path was checked");
+        } else {
+            assert_eq!(checked, 12_000);
+        }
+    }
 
     #[test]
     fn mixing_four_lanes_at_once_is_mixing_each_channel() {
