@@ -287,10 +287,10 @@ pub fn paint(face: &Face, points: &[Vec2; N_POINTS], depths: [f32; COUNT], frame
                 let Some((best, k, part)) = polyline.nearest(q) else {
                     continue;
                 };
-                let along = (at[k] + part * polyline.vector(k).length()) / length;
                 if best > reach {
                     continue;
                 }
+                let along = (at[k] + part * polyline.vector(k).length()) / length;
                 let taper = (std::f32::consts::PI * along).sin().max(0.0).sqrt();
                 let k = line.depth * taper * (-0.5 * (best / line.sigma).powi(2)).exp();
                 if k < 1.0 / 512.0 {
