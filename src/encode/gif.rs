@@ -213,10 +213,11 @@ impl Mapper {
     ) {
         let w = up.len();
         let mut state: [Row; N] = std::array::from_fn(|_| Row::default());
+        let flags: [&[bool]; N] = std::array::from_fn(|j| rows[j].0.1);
         // Step x: row j does pixel x − j, if in the row (`checked`: the
         // step may reach past either end of a row).
         let mut rows = rows;
-        let mut step = |x: usize, checked: bool| {
+        let mut step = |x: usize, checked: bool, below: &mut [wide::f32x4]| {
             let mut above = wide::f32x4::ZERO;
             for j in 0..N {
                 let Some(at) = x.checked_sub(j) else { break };
@@ -246,13 +247,34 @@ impl Mapper {
         };
         let lead = (N - 1).min(w);
         for x in 0..lead {
-            step(x, true);
+            step(x, true, below);
         }
-        for x in lead..w {
-            step(x, false);
+        // Whether every row's pixel of step x is one the frame keeps
+        // (stored transparent, taking and passing no error).
+        let kept = |x: usize| (0..N).all(|j| !flags[j][x - j]);
+        let mut x = lead;
+        while x < w {
+            if x + 2 < w && kept(x) && kept(x + 1) && kept(x + 2) {
+                // A stretch of kept pixels: after two of them no row holds
+                // any error, so each step after writes only a zero below
+                // (the last row's, for its pixel to the left) and leaves
+                // every index transparent, as it already is. The same
+                // floats as stepping through, zeros and all.
+                let mut end = x + 3;
+                while end < w && kept(end) {
+                    end += 1;
+                }
+                step(x, false, below);
+                step(x + 1, false, below);
+                below[x + 2 - N..end - N].fill(wide::f32x4::ZERO);
+                x = end;
+                continue;
+            }
+            step(x, false, below);
+            x += 1;
         }
         for x in w.max(lead)..w + N {
-            step(x, true);
+            step(x, true, below);
         }
     }
 
@@ -1022,8 +1044,14 @@ mod tests {
                     y % 3 != 1 && (x + 2 * y) % 7 < 2 && next() % 4 != 0
                 })
                 .collect();
+            // Blocks of changed and kept pixels, a band of rows high, in
+            // diagonal stripes (two bands changed, one kept): under a kept
+            // stretch the row below changes, and two bands above it the
+            // rows did (the error a kept stretch passes down must be zero,
+            // not what the band two before left in the buffer).
+            let blocks: Vec<bool> = (0..w * h).map(|i| ((i % w) / 5 + (i / w) / 2) % 3 != 1).collect();
             for diffusion in [0.0, DIFFUSION, 1.0] {
-                for changed in [None, Some(&mask[..]), Some(&sparse[..])] {
+                for changed in [None, Some(&mask[..]), Some(&sparse[..]), Some(&blocks[..])] {
                     assert_eq!(
                         m.dither_masked(&img, rect, diffusion, changed),
                         dither_one_row_at_a_time(&m, &img, rect, diffusion, changed),
