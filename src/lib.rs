@@ -120,6 +120,8 @@ pub mod sample;
 pub mod sticker;
 pub mod studio;
 mod subject;
+#[cfg(test)]
+mod test_rng;
 
 pub use error::{Error, Result};
 pub use subject::{Pose, Subject, load_face_files, load_image, load_image_within};

@@ -1067,11 +1067,8 @@ mod tests {
     fn the_sorted_search_finds_what_the_whole_search_finds() {
         // A small LCG: palettes of 2 to 255 colours (some repeated, some
         // sharing a green) and colours all over the cube.
-        let mut seed = 12345u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as u32
-        };
+        let mut rng = crate::test_rng::Lcg::new(12345u64);
+        let mut next = || rng.next_u32();
         for size in [2usize, 3, 16, 100, 255] {
             let mut palette: Vec<[u8; 3]> = (0..size)
                 .map(|_| [next() as u8, (next() % 8 * 32) as u8, next() as u8])

@@ -229,11 +229,8 @@ mod tests {
 
     #[test]
     fn the_stream_decodes_back_and_is_the_gif_crates_or_smaller() {
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as u32
-        };
+        let mut rng = crate::test_rng::Lcg::new(7u64);
+        let mut next = || rng.next_u32();
         let mut cases: Vec<Vec<u8>> = vec![vec![], vec![0], vec![255], vec![3, 3], vec![200; 60_000]];
         // Long runs of a few bytes (a frame's unchanged pixels, transparent,
         // between changed ones), lengths up to 700: runs that outgrow what

@@ -293,11 +293,8 @@ mod tests {
 
     #[test]
     fn one_pass_signed_distance_is_the_two_passes_bit_for_bit() {
-        let mut seed = 11u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::test_rng::Lcg::new(11);
+        let mut next = move || rng.unit();
         let mut inside_seen = (0, 0);
         for round in 0..400 {
             let n = 1 + round % 13;

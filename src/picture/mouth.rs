@@ -743,11 +743,8 @@ mod tests {
 
     #[test]
     fn the_interiors_colours_eight_at_a_time_are_its_colours_one_at_a_time() {
-        let mut seed = 3u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::test_rng::Lcg::new(3);
+        let mut next = move || rng.unit();
         let simd = warp::Kernel::Avx2.available();
         let (mut checked, mut grained, mut toothy) = (0, 0, 0);
         for round in 0..300 {
@@ -822,11 +819,8 @@ mod tests {
 
     #[test]
     fn mixing_four_lanes_at_once_is_mixing_each_channel() {
-        let mut seed = 5u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as u32
-        };
+        let mut rng = crate::test_rng::Lcg::new(5u64);
+        let mut next = || rng.next_u32();
         for k in 0..200_000 {
             let a: [u8; 4] = std::array::from_fn(|_| next() as u8);
             let b: [u8; 4] = std::array::from_fn(|_| next() as u8);
@@ -844,7 +838,7 @@ mod tests {
 
     #[test]
     fn floor_and_round_without_libm_are_libms() {
-        let mut seed = 11u64;
+        let mut rng = crate::test_rng::Lcg::new(11);
         let mut values: Vec<f32> = vec![
             0.0,
             -0.0,
@@ -868,8 +862,7 @@ mod tests {
             ]);
         }
         for _ in 0..100_000 {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            values.push(((seed >> 40) as f32 / (1u32 << 24) as f32 - 0.5) * 700.0);
+            values.push((rng.unit() - 0.5) * 700.0);
         }
         values.extend([0.49999997f32, -0.49999997, 8388607.5, 1e9, -1e9]);
         for x in values {

@@ -782,11 +782,8 @@ mod tests {
             eprintln!("no AVX2 on this CPU: nothing to compare");
             return;
         }
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 33) as u32
-        };
+        let mut rng = crate::test_rng::Lcg::new(0x9E37_79B9_7F4A_7C15u64);
+        let mut next = || rng.next_u32();
         let (w, h) = (67usize, 41usize);
         let mut src: Vec<u32> = (0..w * h)
             .map(|i| {
