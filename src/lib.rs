@@ -97,7 +97,8 @@
 //! (`error`), the clip's time unit, repeat and output kind (`clip`), resource
 //! limits (`limits`), bounded reading of input files (`input`), stopping on
 //! a signal (`cancel`) and a pixel's four channels packed to bytes from one
-//! vector (`lanes`). Folders group a stage's files so that adding to a
+//! vector (`lanes`); and, for the unit tests only, a seeded generator
+//! (`test_rng`). Folders group a stage's files so that adding to a
 //! stage (a landmark finder in `face/`, an encoder in `encode/`) touches one
 //! folder.
 #![deny(unsafe_code)]

@@ -7,7 +7,7 @@ use std::path::Path;
 /// its own stage.
 fn stage_of(module: &str) -> (&'static str, u8) {
     match module {
-        "error" | "clip" | "lanes" => ("ground", 0),
+        "error" | "clip" | "lanes" | "test_rng" => ("ground", 0),
         "limits" | "cancel" => ("ground", 1),
         "input" => ("ground", 2),
         "face" => ("face", 3),
