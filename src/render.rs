@@ -229,15 +229,21 @@ fn draw_window<P: Painter>(
     let repeat = |k: usize| k > 0 && chunk[k] == chunk[k - 1];
     let poses: Vec<P::Pose> = chunk.par_iter().map(|v| painter.pose(v)).collect();
     let from = reference.as_ref();
-    // A repeat is copied from the frame before once that is drawn (it
-    // keeps what its buffer holds until then).
-    #[allow(clippy::type_complexity)]
-    let mut frames: Vec<(RgbaImage, Option<Option<P::Pose>>)> = buffers
+    // Where a buffer holding the frame of pose `holds` (None: unknown) may
+    // differ from the frame of pose `of`.
+    let stale = |holds: &Option<P::Pose>, of: &P::Pose, f: &RgbaImage| {
+        holds
+            .as_ref()
+            .map_or(Bounds::whole(f.width(), f.height()), |q| painter.changed(q, of))
+    };
+    // A repeat keeps its buffer (and what it holds) until the frame before
+    // it is drawn, then is copied from it.
+    let mut frames: Vec<Spare<P::Pose>> = buffers
         .into_par_iter()
         .enumerate()
         .map(|(k, (mut f, holds))| {
             if repeat(k) {
-                return (f, Some(holds));
+                return (f, holds);
             }
             let whole = Bounds::whole(f.width(), f.height());
             match from.filter(|r| r.frame.dimensions() == f.dimensions()) {
@@ -246,7 +252,7 @@ fn draw_window<P: Painter>(
                     // Outside `clip` the frame is the reference's, which a
                     // buffer holding an earlier frame already is outside
                     // where the two differ: only that is copied.
-                    let stale = holds.map_or(whole, |q| painter.changed(&q, &r.pose));
+                    let stale = stale(&holds, &r.pose, &f);
                     copy_outside_within(&r.frame, &mut f, stale, clip);
                     painter.paint(&poses[k], &mut f, clip);
                 }
@@ -255,15 +261,11 @@ fn draw_window<P: Painter>(
             (f, None)
         })
         .collect();
-    for k in 1..frames.len() {
-        if let Some(holds) = frames[k].1.take() {
-            let (done, rest) = frames.split_at_mut(k);
-            let to = &mut rest[0].0;
-            let stale = holds.map_or(Bounds::whole(to.width(), to.height()), |q| {
-                painter.changed(&q, &poses[k - 1])
-            });
-            copy_outside_within(&done[k - 1].0, to, stale, Bounds::EMPTY);
-        }
+    for k in (1..frames.len()).filter(|&k| repeat(k)) {
+        let (done, rest) = frames.split_at_mut(k);
+        let (to, holds) = &mut rest[0];
+        let stale = stale(holds, &poses[k - 1], to);
+        copy_outside_within(&done[k - 1].0, to, stale, Bounds::EMPTY);
     }
     // Where each frame differs from the one before it, for the encoder.
     let (w, h) = frames.first().map_or((0, 0), |f| f.0.dimensions());

@@ -98,13 +98,19 @@ pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
     let mut c = false;
     let mut j = poly.len() - 1;
     for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[j]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+        if crosses(p, poly[i], poly[j]) {
             c = !c;
         }
         j = i;
     }
     c
+}
+
+/// Whether the edge a–b crosses the ray from `p` to the right ([`inside`]'s
+/// even-odd test; the order of a and b changes the float near the crossing).
+#[inline(always)]
+fn crosses(p: Vec2, a: Vec2, b: Vec2) -> bool {
+    (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x
 }
 
 /// Signed distance to a closed polygon's outline: negative inside
@@ -114,9 +120,7 @@ pub fn inside(p: Vec2, poly: &[Vec2]) -> bool {
 /// (the last point's edge to the first comes first): the nearest edge as
 /// [`segment_distance`] measures it, and [`inside`]'s crossing test on the
 /// same edge the other way round, as it takes it, so that both are the
-/// same floats as in two passes. (Indexing the next point as `(i + 1) % n`
-/// took an integer division an edge; per pixel of an open mouth's kept
-/// teeth this was a quarter of the interior's time.)
+/// same floats as in two passes.
 pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     let Some(&last) = poly.last() else {
         return f32::INFINITY;
@@ -124,8 +128,8 @@ pub fn signed_distance(p: Vec2, poly: &[Vec2]) -> f32 {
     let (mut nearest, mut inside, mut before) = (f32::INFINITY, false, last);
     for &at in poly {
         nearest = nearest.min(segment_distance_squared(p, before, at));
-        // inside()'s test with a = `at`, b = the point before it.
-        if (at.y > p.y) != (before.y > p.y) && p.x < (before.x - at.x) * (p.y - at.y) / (before.y - at.y) + at.x {
+        // As inside() takes the edge: a = `at`, b = the point before it.
+        if crosses(p, at, before) {
             inside = !inside;
         }
         before = at;
