@@ -6,9 +6,10 @@
 //!   at a quarter strength (`DIFFUSION`), two rows at a time (the bytes of
 //!   one row at a time, faster).
 //! - Only the changed rectangle of a frame is stored; inside it, pixels that
-//!   did not change are transparent ("keep what is there"), which both stops
-//!   dither flicker and compresses well. A frame identical to the one before
-//!   is not stored: its delay is added to that one's.
+//!   did not move more than [`DRIFT`] from the colour last stored there are
+//!   transparent ("keep what is there"), which both stops dither flicker and
+//!   compresses well. A frame where nothing moved that far is not stored:
+//!   its delay is added to the one before's.
 //! - Transparency from the image's alpha (alpha < 128 is transparent). A GIF
 //!   frame cannot make a pixel transparent: when pixels turn transparent
 //!   (a chin rising over a cut-out's empty background), their box is
@@ -310,13 +311,19 @@ impl Mapper {
         (idx, done)
     }
 
+    /// The memo's entry for a colour given as red | green << 8 | blue << 16
+    /// (the top byte ignored).
+    #[inline(always)]
+    fn memo_at(c: u32) -> usize {
+        let spread = |v: u32| SPREAD[(v & 0xff) as usize] as usize;
+        (spread(c) << 2 | spread(c >> 8) << 1 | spread(c >> 16)) & (MEMO - 1)
+    }
+
     /// The palette index for a colour given as red | green << 8 | blue << 16
     /// (the top byte ignored).
     #[inline(always)]
     fn lookup_packed(&self, c: u32) -> u8 {
-        let spread = |v: u32| SPREAD[(v & 0xff) as usize] as usize;
-        let at = (spread(c) << 2 | spread(c >> 8) << 1 | spread(c >> 16)) & (MEMO - 1);
-        let slot = &self.memo[at];
+        let slot = &self.memo[Self::memo_at(c)];
         match slot.load(Ordering::Relaxed) {
             UNSET => {
                 let i = nearest(&self.by_green, [0, 8, 16].map(|s| (c >> s & 0xff) as i32));
@@ -425,21 +432,43 @@ fn nearest(by_green: &[([i32; 3], u8)], c: [i32; 3]) -> u8 {
     best.1
 }
 
-/// Whether two pixels look different: not equal, and not both transparent.
-/// Branch-free: changed pixels are scattered.
+/// Levels (0–255) a stored pixel's channel may drift from the colour last
+/// stored for it before it is stored again. A frame stores the pixels that
+/// moved further from what the screen shows (or that turned transparent or
+/// opaque); the others stay transparent, showing what is there. Compared
+/// with the frame before instead, a slow change of a level a frame would
+/// never be stored. Most of a photo clip's changed pixels change by a level
+/// or two as the mesh eases: 36 300 a frame changed at all on a 20 s
+/// 512² clip, 15 500 by more than two levels. Those few levels are under
+/// the palette's own error (its 255 colours and the dither): mapping and
+/// compressing them was most of a GIF render's CPU, for no visible change.
+pub const DRIFT: u8 = 2;
+
+/// Whether a pixel `cur` must be stored over `shown`, the colour last
+/// stored there (both read as little-endian `u32`s: alpha is the top byte,
+/// and an alpha under [`ALPHA_CUT`] is one whose top bit is clear): some
+/// channel is more than [`DRIFT`] away, or it turned transparent or
+/// opaque; never when both are transparent. Branch-free, so that the
+/// compiler compares a row's pixels several at a time.
 #[inline(always)]
-fn differs(a: &[u8; 4], b: &[u8; 4]) -> bool {
-    differs_packed(u32::from_le_bytes(*a), u32::from_le_bytes(*b))
+fn moved(shown: u32, cur: u32) -> bool {
+    const _: () = assert!(ALPHA_CUT == 128, "transparent means the top bit clear");
+    let far = |s: u32| ((shown >> s) as u8).abs_diff((cur >> s) as u8) > DRIFT;
+    let flipped = (shown ^ cur) >> 31 != 0;
+    (far(0) | far(8) | far(16) | far(24) | flipped) & ((shown | cur) >> 31 != 0)
 }
 
-/// [`differs`] of two pixels read as little-endian `u32`s: alpha is the top
-/// byte, and an alpha under [`ALPHA_CUT`] (128) is one whose top bit is
-/// clear. In this form the compiler compares a row's pixels several at a
-/// time (a frame's mask of changed pixels).
+/// [`moved`] for four pixels at once (their `u32`s): all ones in a lane
+/// that moved, else zeros.
 #[inline(always)]
-fn differs_packed(a: u32, b: u32) -> bool {
-    const _: () = assert!(ALPHA_CUT == 128, "transparent means the top bit clear");
-    (a != b) & ((a | b) >> 31 != 0)
+fn moved4(shown: wide::u32x4, cur: wide::u32x4) -> wide::u32x4 {
+    use wide::{u8x16, u32x4};
+    let (s, c): (u8x16, u8x16) = (bytemuck::cast(shown), bytemuck::cast(cur));
+    // Each byte's distance, less the drift: not zero where it is further.
+    let far: u32x4 = bytemuck::cast((s.saturating_sub(c) | c.saturating_sub(s)).saturating_sub(u8x16::splat(DRIFT)));
+    let top = u32x4::splat(1 << 31);
+    let any = far | ((shown ^ cur) & top);
+    !any.simd_eq(u32x4::ZERO) & ((shown | cur) & top).simd_eq(top)
 }
 
 /// Whether any pixel of `img` is transparent (alpha under the cut a GIF
@@ -573,8 +602,9 @@ pub struct GifSink {
     next: usize,
     /// The last frame pushed, not yet encoded (it needs its successor).
     carry: Option<(RgbaImage, Option<Rect>)>,
-    /// The frame before `carry`, already encoded.
-    before: Option<RgbaImage>,
+    /// Each pixel's colour as last stored (None before the first frame):
+    /// what the screen shows, but for the palette's error ([`moved`]).
+    shown: Option<RgbaImage>,
     /// Frames encoded and no longer needed ([`FrameSink::spent`]).
     spent: super::Spent,
     /// The box cleared after `before` showed, which `carry` redraws
@@ -643,7 +673,7 @@ impl GifSink {
             delays: gif_delays(clip.frames, clip.fps),
             next: 0,
             carry: None,
-            before: None,
+            shown: None,
             spent: Default::default(),
             cleared: None,
             split: true,
@@ -654,14 +684,100 @@ impl GifSink {
         })
     }
 
-    /// The rectangle of `cur` that differs from `prev` ([`differs`]; all
-    /// of it for a first frame; None if nothing does), looked for only in
-    /// `within` (None: the two are the same).
-    fn changed(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, within: Option<Rect>) -> Option<Rect> {
-        match prev {
-            Some(p) => super::part::changed_rect_within(p, cur, differs, within?),
-            None => Some((0, 0, cur.width(), cur.height())),
+    /// Which pixels of `cur` are stored ([`moved`] from what shows, or in
+    /// the box `cleared` after the frame before showed, where the canvas is
+    /// empty and every pixel is drawn anew), looked for only in `within`
+    /// (where `cur` differs from the frame before; None: nowhere) and
+    /// `cleared`; what shows becomes `cur` there. Also returns the bounding
+    /// box of the pixels that moved (None: none did). The first frame is
+    /// stored whole. Rows are compared in parallel: a pixel's comparisons
+    /// depend only on its own earlier ones.
+    fn store(&mut self, cur: &RgbaImage, within: Option<Rect>, cleared: Option<Rect>) -> (Stored, Option<Rect>) {
+        let (w, h) = cur.dimensions();
+        let Some(shown) = self.shown.as_mut().filter(|s| s.dimensions() == (w, h)) else {
+            self.shown = Some(cur.clone());
+            let whole = (0, 0, w, h);
+            let flags = vec![true; (w * h) as usize];
+            return (
+                Stored {
+                    region: Some(whole),
+                    flags,
+                },
+                Some(whole),
+            );
+        };
+        let Some(region) = union(within, cleared) else {
+            return (
+                Stored {
+                    region: None,
+                    flags: Vec::new(),
+                },
+                None,
+            );
+        };
+        let (rx, ry, rw, rh) = region;
+        let mut flags = vec![false; (rw * rh) as usize];
+        let stride = w as usize * 4;
+        let span = (rx as usize * 4)..((rx + rw) as usize * 4);
+        let rows = ry as usize * stride..(ry + rh) as usize * stride;
+        // Each row's first and one past its last moved pixel, if any.
+        let moved_in: Vec<Option<(u32, u32)>> = shown.as_mut()[rows.clone()]
+            .par_chunks_mut(stride)
+            .zip(cur.as_raw()[rows].par_chunks(stride))
+            .zip(flags.par_chunks_mut(rw as usize))
+            .enumerate()
+            .with_min_len(8)
+            .map(|(j, ((s, c), f))| {
+                let (s, c) = (&mut s[span.clone()], &c[span.clone()]);
+                let mut quads = s
+                    .chunks_exact_mut(16)
+                    .zip(c.chunks_exact(16))
+                    .zip(f.chunks_exact_mut(4));
+                for ((s, c), f) in &mut quads {
+                    let (was, now) = (bytemuck::pod_read_unaligned(s), bytemuck::pod_read_unaligned(c));
+                    let m = moved4(was, now);
+                    s.copy_from_slice(bytemuck::bytes_of(&m.bitselect(now, was)));
+                    f.copy_from_slice(&m.to_array().map(|m| m != 0));
+                }
+                let done = rw as usize / 4 * 4;
+                for ((s, c), f) in s[done * 4..]
+                    .chunks_exact_mut(4)
+                    .zip(c[done * 4..].chunks_exact(4))
+                    .zip(&mut f[done..])
+                {
+                    let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
+                    *f = moved(word(s), word(c));
+                    if *f {
+                        s.copy_from_slice(c);
+                    }
+                }
+                let s: &mut [[u8; 4]] = bytemuck::cast_slice_mut(s);
+                let c: &[[u8; 4]] = bytemuck::cast_slice(c);
+                let first = f.iter().position(|&m| m);
+                let span = first.map(|a| (a as u32, f.iter().rposition(|&m| m).expect("one moved") as u32 + 1));
+                if let Some((cx, cy, cw, ch)) = cleared
+                    && (cy..cy + ch).contains(&(ry + j as u32))
+                {
+                    let (lo, hi) = ((cx - rx) as usize, (cx + cw - rx) as usize);
+                    f[lo..hi].fill(true);
+                    s[lo..hi].copy_from_slice(&c[lo..hi]);
+                }
+                span
+            })
+            .collect();
+        let mut bound: Option<Rect> = None;
+        for (j, m) in moved_in.into_iter().enumerate() {
+            if let Some((a, b)) = m {
+                bound = union(bound, Some((rx + a, ry + j as u32, b - a, 1)));
+            }
         }
+        (
+            Stored {
+                region: Some(region),
+                flags,
+            },
+            bound,
+        )
     }
 
     /// The bounding box of the pixels opaque in `a` and transparent in `b`
@@ -731,41 +847,25 @@ impl GifSink {
         self.split && self.delays.get(index).is_some_and(|&d| d >= 2 * TRAILING)
     }
 
-    /// Encodes `cur` after `prev` as its [`Step`] says (None: it repeats the
-    /// frame before): its rectangle; inside the box cleared after the frame
-    /// before showed, every opaque pixel drawn anew; disposed after showing
-    /// for [`After::Dispose`].
-    fn encode(&self, prev: Option<&RgbaImage>, cur: &RgbaImage, step: Step) -> Option<Box<Frame<'static>>> {
+    /// Encodes `cur` as its [`Step`] says (None: it repeats the frame
+    /// before): its rectangle, the pixels `stored` names drawn and the rest
+    /// transparent; disposed after showing for [`After::Dispose`].
+    fn encode(&self, cur: &RgbaImage, stored: &Stored, step: Step) -> Option<Box<Frame<'static>>> {
         let rect = step.rect?;
-        let (cleared, clear_after) = (step.cleared, step.after == After::Dispose);
+        let clear_after = step.after == After::Dispose;
         let (x0, y0, rw, rh) = rect;
-        let w = cur.width();
-        // Which pixels of the rectangle are drawn: all, for a first frame;
-        // else those that changed, and those the clear took away.
-        let changed: Vec<bool> = match prev {
-            Some(p) => {
-                let mut changed = vec![false; (rw * rh) as usize];
-                for (y, row) in (y0..y0 + rh).zip(changed.chunks_exact_mut(rw as usize)) {
-                    let span = (y * w + x0) as usize * 4..(y * w + x0 + rw) as usize * 4;
-                    let (a, b) = (&p.as_raw()[span.clone()], &cur.as_raw()[span]);
-                    for ((c, a), b) in row.iter_mut().zip(a.chunks_exact(4)).zip(b.chunks_exact(4)) {
-                        let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
-                        *c = differs_packed(word(a), word(b));
-                    }
-                    if let Some((cx, cy, cw, ch)) = cleared
-                        && (cy..cy + ch).contains(&y)
-                    {
-                        // Inside the cleared box the canvas is empty: every
-                        // pixel is drawn (a transparent one draws nothing).
-                        let lo = cx.max(x0) - x0;
-                        let hi = (cx + cw).min(x0 + rw) - x0;
-                        row[lo as usize..hi as usize].iter_mut().for_each(|c| *c = true);
-                    }
-                }
-                changed
+        let mut changed = vec![false; (rw * rh) as usize];
+        if let Some((sx, sy, sw, sh)) = stored.region {
+            // The rectangle holds what is stored, and may reach past it (a
+            // box to be cleared after it shows).
+            let (lo, hi) = (sx.max(x0), (sx + sw).min(x0 + rw));
+            for y in sy.max(y0)..(sy + sh).min(y0 + rh) {
+                let from = ((y - sy) * sw + lo - sx) as usize;
+                let to = ((y - y0) * rw + lo - x0) as usize;
+                let n = hi.saturating_sub(lo) as usize;
+                changed[to..to + n].copy_from_slice(&stored.flags[from..from + n]);
             }
-            None => vec![true; (rw * rh) as usize],
-        };
+        }
         let indices = self.mapper.dither(cur, rect, &changed);
         // Every side and offset is at most the frame's, which `create`
         // checked fits a u16.
@@ -780,6 +880,13 @@ impl GifSink {
         f.buffer = super::lzw::encode(&f.buffer).into();
         Some(Box::new(f))
     }
+}
+
+/// Which pixels of a frame are stored ([`GifSink::store`]): those of
+/// `region` whose flag (one a pixel, row by row) is set; none outside it.
+struct Stored {
+    region: Option<Rect>,
+    flags: Vec<bool>,
 }
 
 /// The smallest rectangle holding both (either may be absent).
@@ -815,12 +922,10 @@ enum After {
 struct Step {
     /// None: the frame repeats the one before.
     rect: Option<Rect>,
-    /// The box cleared after the frame before, drawn anew.
-    cleared: Option<Rect>,
     after: After,
 }
 
-/// How each frame of a run is stored. A GIF frame cannot make a pixel
+/// How frame k of a run is stored. A GIF frame cannot make a pixel
 /// transparent, so the pixels frame k + 1 turns transparent (the box
 /// `clears[k]`, a chin rising over a cut-out's empty background) are
 /// cleared after frame k shows: by a trailing frame clearing just that box
@@ -829,31 +934,23 @@ struct Step {
 /// cleared. Disposing frame k instead every time, its successor would have
 /// to redraw all of its rectangle and then be disposed in turn: each
 /// rectangle holding the last, a few frames grow to the whole picture.
-/// `changed[k]`: the box where frame k differs from the one before;
-/// `cleared`: the box cleared before the run. Returns the steps and the box
-/// cleared after the run.
-fn plan(
-    changed: &[Option<Rect>],
-    clears: &[Option<Rect>],
-    long: &[bool],
-    mut cleared: Option<Rect>,
-) -> (Vec<Step>, Option<Rect>) {
-    let mut steps = Vec::with_capacity(changed.len());
-    for k in 0..changed.len() {
-        let own = union(changed[k], cleared);
-        let (rect, after) = match clears[k] {
-            None => (own, After::Keep),
-            Some(b) if long[k] && own.is_some() => (own, After::Trailing(b)),
-            Some(b) => (union(own, Some(b)), After::Dispose),
-        };
-        steps.push(Step { rect, cleared, after });
-        cleared = match after {
-            After::Keep => None,
-            After::Dispose => rect,
-            After::Trailing(b) => Some(b),
-        };
-    }
-    (steps, cleared)
+/// `changed`: the box where frame k moved from what shows ([`moved`]);
+/// `clears`: the box frame k + 1 turns transparent; `cleared`: the box
+/// cleared after the frame before showed, which frame k draws anew.
+/// Returns the step and the box cleared after frame k shows.
+fn plan_step(changed: Option<Rect>, clears: Option<Rect>, long: bool, cleared: Option<Rect>) -> (Step, Option<Rect>) {
+    let own = union(changed, cleared);
+    let (rect, after) = match clears {
+        None => (own, After::Keep),
+        Some(b) if long && own.is_some() => (own, After::Trailing(b)),
+        Some(b) => (union(own, Some(b)), After::Dispose),
+    };
+    let cleared = match after {
+        After::Keep => None,
+        After::Dispose => rect,
+        After::Trailing(b) => Some(b),
+    };
+    (Step { rect, after }, cleared)
 }
 
 impl FrameSink for GifSink {
@@ -873,40 +970,40 @@ impl FrameSink for GifSink {
         let carry = all.pop().zip(within.pop());
         // Encode every frame but the last (it waits for its successor).
         let n = all.len();
-        let before = self.before.as_ref();
-        let prev = |k: usize| if k == 0 { before } else { all.get(k - 1) };
         let frame = |k: usize| match all.get(k) {
             Some(f) => (f, within[k]),
             None => carry.as_ref().map(|(f, b)| (f, *b)).expect("frame k ≤ n exists"),
         };
-        // Each pair of frames scanned once, only where the renderer says
-        // they differ: where frame k changes from the one before, and the
-        // box frame k + 1 turns transparent (the carry's change is scanned
-        // with the next window, where it is encoded).
-        let (changed, clears): (Vec<Option<Rect>>, Vec<Option<Rect>>) = (0..n)
+        // The box frame k + 1 turns transparent, scanned only where the
+        // renderer says the two differ (the carry's is scanned with the
+        // next window, where it is encoded).
+        let clears: Vec<Option<Rect>> = (0..n)
             .into_par_iter()
             .map(|k| {
                 let (next, next_within) = frame(k + 1);
-                (
-                    self.changed(prev(k), &all[k], within[k]),
-                    self.turned_clear(&all[k], next, next_within),
-                )
+                self.turned_clear(&all[k], next, next_within)
             })
-            .unzip();
-        let long: Vec<bool> = (0..n).map(|k| self.long(self.next + k)).collect();
-        let (steps, cleared) = plan(&changed, &clears, &long, self.cleared);
-        let encoded: Vec<Option<Box<Frame<'static>>>> = (0..n)
-            .into_par_iter()
-            .map(|k| self.encode(prev(k), &all[k], steps[k]))
             .collect();
-        for (e, s) in encoded.into_iter().zip(steps) {
+        // What each frame stores depends on what the ones before left
+        // showing, and on the box the one before clears.
+        let mut steps = Vec::with_capacity(n);
+        for k in 0..n {
+            let (stored, moved) = self.store(&all[k], within[k], self.cleared);
+            let (step, cleared) = plan_step(moved, clears[k], self.long(self.next + k), self.cleared);
+            self.cleared = cleared;
+            steps.push((stored, step));
+        }
+        let encoded: Vec<Option<Box<Frame<'static>>>> = steps
+            .par_iter()
+            .enumerate()
+            .map(|(k, (stored, step))| self.encode(&all[k], stored, *step))
+            .collect();
+        for (e, (_, s)) in encoded.into_iter().zip(steps) {
             let i = self.next;
             self.next += 1;
             self.write(e, s.after, i)?;
         }
-        self.cleared = cleared;
-        let before = all.pop().and_then(|last| self.before.replace(last));
-        self.spent.set(before.into_iter().chain(all));
+        self.spent.set(all);
         self.carry = carry;
         Ok(())
     }
@@ -921,13 +1018,12 @@ impl FrameSink for GifSink {
             // A looping clip with transparency ends on an empty canvas, so
             // that its first frame draws as it did the first time.
             let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
-            let changed = self.changed(self.before.as_ref(), &last, within);
-            let (steps, _) = plan(&[changed], &[end], &[self.long(self.next)], self.cleared);
-            let s = steps[0];
-            let e = self.encode(self.before.as_ref(), &last, s);
+            let (stored, moved) = self.store(&last, within, self.cleared);
+            let (step, _) = plan_step(moved, end, self.long(self.next), self.cleared);
+            let e = self.encode(&last, &stored, step);
             let i = self.next;
             self.next += 1;
-            self.write(e, s.after, i)?;
+            self.write(e, step.after, i)?;
         }
         let mut enc = self.encoder.take().expect("finish once");
         if let Some(p) = self.pending.take() {
@@ -1132,6 +1228,24 @@ mod tests {
         assert_eq!(m.dither_masked(&img, (0, 0, 8, 2), 1.0, Some(&[true; 16])), all);
     }
 
+    /// [`plan_step`] over a run of frames: each step with the box cleared
+    /// before it, and the box cleared after the run.
+    #[allow(clippy::type_complexity)]
+    fn plan(
+        changed: &[Option<Rect>],
+        clears: &[Option<Rect>],
+        long: &[bool],
+        mut cleared: Option<Rect>,
+    ) -> (Vec<(Step, Option<Rect>)>, Option<Rect>) {
+        let mut steps = Vec::new();
+        for k in 0..changed.len() {
+            let (step, after) = plan_step(changed[k], clears[k], long[k], cleared);
+            steps.push((step, cleared));
+            cleared = after;
+        }
+        (steps, cleared)
+    }
+
     #[test]
     fn a_clearing_frame_keeps_every_rectangle_to_what_changed() {
         let b = |x| Some((x, x, 2, 2));
@@ -1143,16 +1257,18 @@ mod tests {
         let (steps, cleared) = plan(&changed, &clears, &[true; 4], None);
         assert_eq!(
             steps[0],
-            Step {
-                rect: b(0),
-                cleared: None,
-                after: After::Trailing((5, 5, 2, 2))
-            }
+            (
+                Step {
+                    rect: b(0),
+                    after: After::Trailing((5, 5, 2, 2))
+                },
+                None
+            )
         );
         for k in 1..4 {
-            assert_eq!(steps[k].cleared, clears[k - 1]);
-            assert_eq!(steps[k].rect, union(changed[k], clears[k - 1]));
-            assert_eq!(steps[k].after, After::Trailing(clears[k].unwrap()));
+            assert_eq!(steps[k].1, clears[k - 1]);
+            assert_eq!(steps[k].0.rect, union(changed[k], clears[k - 1]));
+            assert_eq!(steps[k].0.after, After::Trailing(clears[k].unwrap()));
         }
         assert_eq!(cleared, b(35));
         // Too short to split: each frame is disposed, so each must hold the
@@ -1163,18 +1279,20 @@ mod tests {
             let want = union(union(changed[k], last), clears[k]);
             assert_eq!(
                 steps[k],
-                Step {
-                    rect: want,
-                    cleared: last,
-                    after: After::Dispose
-                }
+                (
+                    Step {
+                        rect: want,
+                        after: After::Dispose
+                    },
+                    last
+                )
             );
             last = want;
         }
         assert_eq!(cleared, last);
         // Nothing changes and nothing clears: the frame repeats.
         let (steps, _) = plan(&[None], &[None], &[true], None);
-        assert_eq!(steps[0].rect, None);
+        assert_eq!(steps[0].0.rect, None);
     }
 
     /// Each frame of the GIF at `path` as it shows (disposal applied), with
@@ -1203,6 +1321,91 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn four_pixels_move_as_each_one_moves() {
+        let mut rng = crate::test_rng::Lcg::new(11u64);
+        // Channels near each other (around the drift) and alphas either
+        // side of the cut, as well as any values.
+        let near = |rng: &mut crate::test_rng::Lcg, a: u32| {
+            let d = (rng.next_u32() % (2 * DRIFT as u32 + 5)) as i32 - DRIFT as i32 - 2;
+            (a as i32 + d).clamp(0, 255) as u32
+        };
+        for case in 0..200_000 {
+            let (mut s, mut c) = ([0u32; 4], [0u32; 4]);
+            for lane in 0..4 {
+                let a = rng.next_u32();
+                let b = if case % 3 == 0 {
+                    rng.next_u32()
+                } else {
+                    let bytes = a.to_le_bytes().map(|v| near(&mut rng, u32::from(v)) as u8);
+                    u32::from_le_bytes(bytes)
+                };
+                (s[lane], c[lane]) = (a, b);
+            }
+            let m = moved4(wide::u32x4::from(s), wide::u32x4::from(c)).to_array();
+            for lane in 0..4 {
+                let want = if moved(s[lane], c[lane]) { u32::MAX } else { 0 };
+                assert_eq!(m[lane], want, "{:08x} {:08x}", s[lane], c[lane]);
+            }
+        }
+        // The edges: a level past the drift moves, the drift does not; a
+        // turn to transparent moves however near; two transparent never do.
+        let px = |r: u8, a: u8| u32::from_le_bytes([r, 9, 9, a]);
+        assert!(!moved(px(100, 255), px(100 + DRIFT, 255)));
+        assert!(moved(px(100, 255), px(101 + DRIFT, 255)));
+        assert!(moved(px(100, 128), px(100, 127)));
+        assert!(!moved(px(0, 0), px(200, 100)));
+    }
+
+    #[test]
+    fn a_slow_change_shows_within_the_drift_and_is_stored_only_past_it() {
+        // The right side brightens a level a frame (twelve frames); the
+        // left never changes. The palette holds every colour, so what shows
+        // is exactly what was last stored. (26 pixels: rows are compared
+        // four at a time, and the last two one at a time.)
+        let frames: Vec<RgbaImage> = (0..13u8)
+            .map(|k| {
+                RgbaImage::from_fn(26, 8, |x, _| {
+                    image::Rgba([if x < 12 { 100 } else { 100 + k }, 50, 50, 255])
+                })
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ramp.gif");
+        let clip = ClipInfo {
+            width: 26,
+            height: 8,
+            frames: frames.len(),
+            fps: crate::clip::Fps::new(25.0).unwrap(),
+            repeat: Repeat::Once,
+            quality: None,
+        };
+        let palette: Vec<[u8; 3]> = (100..=112).map(|r| [r, 50, 50]).collect();
+        let mut sink: Box<dyn FrameSink> = Box::new(GifSink::create(&path, &clip, palette, false).unwrap());
+        sink.push(frames[..5].to_vec()).unwrap();
+        sink.push(frames[5..].to_vec()).unwrap();
+        sink.finish().unwrap();
+        let shown = shown(&path);
+        // Stored when the ramp is DRIFT + 1 levels past what shows: frames
+        // 0, 3, 6, 9 and 12 for a drift of 2 (compared with the frame
+        // before instead, a level a frame, it would never be stored again).
+        let step = DRIFT as usize + 1;
+        assert_eq!(shown.len(), 1 + 12 / step);
+        let mut at = 0;
+        for (k, f) in frames.iter().enumerate() {
+            if k > 0 && k % step == 0 {
+                at += 1;
+                // Only the ramp is stored.
+                assert_eq!(shown[at].1, (12, 0, 14, 8), "frame {k}");
+            }
+            for (p, q) in f.pixels().zip(shown[at].0.pixels()) {
+                let far = (0..3).map(|c| p.0[c].abs_diff(q.0[c])).max().unwrap();
+                assert!(far <= DRIFT, "frame {k}: shows {q:?} for {p:?}");
+            }
+        }
+        assert_eq!(shown.last().unwrap().0.get_pixel(20, 4).0, [112, 50, 50, 255]);
     }
 
     #[test]
