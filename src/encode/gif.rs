@@ -458,6 +458,21 @@ fn moved(shown: u32, cur: u32) -> bool {
     (far(0) | far(8) | far(16) | far(24) | flipped) & ((shown | cur) >> 31 != 0)
 }
 
+/// A lane mask's four bits ([`wide::u32x4::to_bitmask`]) as four flags.
+const FLAGS: [[bool; 4]; 16] = {
+    let mut t = [[false; 4]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut lane = 0;
+        while lane < 4 {
+            t[m][lane] = m >> lane & 1 != 0;
+            lane += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
 /// [`moved`] for four pixels at once (their `u32`s): all ones in a lane
 /// that moved, else zeros.
 #[inline(always)]
@@ -693,91 +708,7 @@ impl GifSink {
     /// stored whole. Rows are compared in parallel: a pixel's comparisons
     /// depend only on its own earlier ones.
     fn store(&mut self, cur: &RgbaImage, within: Option<Rect>, cleared: Option<Rect>) -> (Stored, Option<Rect>) {
-        let (w, h) = cur.dimensions();
-        let Some(shown) = self.shown.as_mut().filter(|s| s.dimensions() == (w, h)) else {
-            self.shown = Some(cur.clone());
-            let whole = (0, 0, w, h);
-            let flags = vec![true; (w * h) as usize];
-            return (
-                Stored {
-                    region: Some(whole),
-                    flags,
-                },
-                Some(whole),
-            );
-        };
-        let Some(region) = union(within, cleared) else {
-            return (
-                Stored {
-                    region: None,
-                    flags: Vec::new(),
-                },
-                None,
-            );
-        };
-        let (rx, ry, rw, rh) = region;
-        let mut flags = vec![false; (rw * rh) as usize];
-        let stride = w as usize * 4;
-        let span = (rx as usize * 4)..((rx + rw) as usize * 4);
-        let rows = ry as usize * stride..(ry + rh) as usize * stride;
-        // Each row's first and one past its last moved pixel, if any.
-        let moved_in: Vec<Option<(u32, u32)>> = shown.as_mut()[rows.clone()]
-            .par_chunks_mut(stride)
-            .zip(cur.as_raw()[rows].par_chunks(stride))
-            .zip(flags.par_chunks_mut(rw as usize))
-            .enumerate()
-            .with_min_len(8)
-            .map(|(j, ((s, c), f))| {
-                let (s, c) = (&mut s[span.clone()], &c[span.clone()]);
-                let mut quads = s
-                    .chunks_exact_mut(16)
-                    .zip(c.chunks_exact(16))
-                    .zip(f.chunks_exact_mut(4));
-                for ((s, c), f) in &mut quads {
-                    let (was, now) = (bytemuck::pod_read_unaligned(s), bytemuck::pod_read_unaligned(c));
-                    let m = moved4(was, now);
-                    s.copy_from_slice(bytemuck::bytes_of(&m.bitselect(now, was)));
-                    f.copy_from_slice(&m.to_array().map(|m| m != 0));
-                }
-                let done = rw as usize / 4 * 4;
-                for ((s, c), f) in s[done * 4..]
-                    .chunks_exact_mut(4)
-                    .zip(c[done * 4..].chunks_exact(4))
-                    .zip(&mut f[done..])
-                {
-                    let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
-                    *f = moved(word(s), word(c));
-                    if *f {
-                        s.copy_from_slice(c);
-                    }
-                }
-                let s: &mut [[u8; 4]] = bytemuck::cast_slice_mut(s);
-                let c: &[[u8; 4]] = bytemuck::cast_slice(c);
-                let first = f.iter().position(|&m| m);
-                let span = first.map(|a| (a as u32, f.iter().rposition(|&m| m).expect("one moved") as u32 + 1));
-                if let Some((cx, cy, cw, ch)) = cleared
-                    && (cy..cy + ch).contains(&(ry + j as u32))
-                {
-                    let (lo, hi) = ((cx - rx) as usize, (cx + cw - rx) as usize);
-                    f[lo..hi].fill(true);
-                    s[lo..hi].copy_from_slice(&c[lo..hi]);
-                }
-                span
-            })
-            .collect();
-        let mut bound: Option<Rect> = None;
-        for (j, m) in moved_in.into_iter().enumerate() {
-            if let Some((a, b)) = m {
-                bound = union(bound, Some((rx + a, ry + j as u32, b - a, 1)));
-            }
-        }
-        (
-            Stored {
-                region: Some(region),
-                flags,
-            },
-            bound,
-        )
+        store(&mut self.shown, cur, within, cleared)
     }
 
     /// The bounding box of the pixels opaque in `a` and transparent in `b`
@@ -880,6 +811,111 @@ impl GifSink {
         f.buffer = super::lzw::encode(&f.buffer).into();
         Some(Box::new(f))
     }
+}
+
+/// [`GifSink::store`], with what shows in `shown`.
+fn store(
+    shown: &mut Option<RgbaImage>,
+    cur: &RgbaImage,
+    within: Option<Rect>,
+    cleared: Option<Rect>,
+) -> (Stored, Option<Rect>) {
+    let (w, h) = cur.dimensions();
+    let Some(screen) = shown.as_mut().filter(|s| s.dimensions() == (w, h)) else {
+        *shown = Some(cur.clone());
+        let whole = (0, 0, w, h);
+        let flags = vec![true; (w * h) as usize];
+        return (
+            Stored {
+                region: Some(whole),
+                flags,
+            },
+            Some(whole),
+        );
+    };
+    let Some(region) = union(within, cleared) else {
+        return (
+            Stored {
+                region: None,
+                flags: Vec::new(),
+            },
+            None,
+        );
+    };
+    let (rx, ry, rw, rh) = region;
+    let mut flags = vec![false; (rw * rh) as usize];
+    let stride = w as usize * 4;
+    let span = (rx as usize * 4)..((rx + rw) as usize * 4);
+    let rows = ry as usize * stride..(ry + rh) as usize * stride;
+    // Each row's first and one past its last moved pixel, if any.
+    let moved_in: Vec<Option<(u32, u32)>> = screen.as_mut()[rows.clone()]
+        .par_chunks_mut(stride)
+        .zip(cur.as_raw()[rows].par_chunks(stride))
+        .zip(flags.par_chunks_mut(rw as usize))
+        .enumerate()
+        .with_min_len(8)
+        .map(|(j, ((s, c), f))| {
+            let (s, c) = (&mut s[span.clone()], &c[span.clone()]);
+            // The first and one past the last pixel that moved.
+            let mut span: Option<(u32, u32)> = None;
+            let mut note = |x: u32| span = Some(span.map_or((x, x + 1), |(a, _)| (a, x + 1)));
+            let quads = s
+                .chunks_exact_mut(16)
+                .zip(c.chunks_exact(16))
+                .zip(f.chunks_exact_mut(4));
+            for (q, ((s, c), f)) in quads.enumerate() {
+                let (was, now) = (bytemuck::pod_read_unaligned(s), bytemuck::pod_read_unaligned(c));
+                let m = moved4(was, now);
+                s.copy_from_slice(bytemuck::bytes_of(&m.bitselect(now, was)));
+                let bits = m.to_bitmask();
+                f.copy_from_slice(&FLAGS[bits as usize]);
+                if bits != 0 {
+                    let x = q as u32 * 4;
+                    // (The first keeps a span's start, the second
+                    // sets its end.)
+                    note(x + bits.trailing_zeros());
+                    note(x + 31 - bits.leading_zeros());
+                }
+            }
+            let done = rw as usize / 4 * 4;
+            for (x, ((s, c), f)) in s[done * 4..]
+                .chunks_exact_mut(4)
+                .zip(c[done * 4..].chunks_exact(4))
+                .zip(&mut f[done..])
+                .enumerate()
+            {
+                let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
+                *f = moved(word(s), word(c));
+                if *f {
+                    s.copy_from_slice(c);
+                    note((done + x) as u32);
+                }
+            }
+            let s: &mut [[u8; 4]] = bytemuck::cast_slice_mut(s);
+            let c: &[[u8; 4]] = bytemuck::cast_slice(c);
+            if let Some((cx, cy, cw, ch)) = cleared
+                && (cy..cy + ch).contains(&(ry + j as u32))
+            {
+                let (lo, hi) = ((cx - rx) as usize, (cx + cw - rx) as usize);
+                f[lo..hi].fill(true);
+                s[lo..hi].copy_from_slice(&c[lo..hi]);
+            }
+            span
+        })
+        .collect();
+    let mut bound: Option<Rect> = None;
+    for (j, m) in moved_in.into_iter().enumerate() {
+        if let Some((a, b)) = m {
+            bound = union(bound, Some((rx + a, ry + j as u32, b - a, 1)));
+        }
+    }
+    (
+        Stored {
+            region: Some(region),
+            flags,
+        },
+        bound,
+    )
 }
 
 /// Which pixels of a frame are stored ([`GifSink::store`]): those of
@@ -1357,6 +1393,61 @@ mod tests {
         assert!(moved(px(100, 255), px(101 + DRIFT, 255)));
         assert!(moved(px(100, 128), px(100, 127)));
         assert!(!moved(px(0, 0), px(200, 100)));
+    }
+
+    #[test]
+    fn what_is_stored_is_each_pixel_that_moved_with_its_box() {
+        // Frames of scattered small and large changes (some turning
+        // transparent), widths that leave 0 to 3 pixels after the groups of
+        // four, boxes to look in and boxes cleared at random: the flags,
+        // the box of what moved and what shows afterwards, against
+        // `moved` a pixel at a time.
+        let mut rng = crate::test_rng::Lcg::new(5u64);
+        for (w, h) in [(1u32, 1u32), (7, 3), (16, 5), (37, 9), (64, 4)] {
+            let mut cur = RgbaImage::from_fn(w, h, |_, _| image::Rgba(rng.next_u32().to_le_bytes()));
+            let mut shown = None;
+            store(&mut shown, &cur, None, None);
+            assert!(shown.as_ref() == Some(&cur), "the first frame shows whole");
+            for _ in 0..60 {
+                let before = shown.clone().unwrap();
+                for p in cur.pixels_mut() {
+                    match rng.next_u32() % 8 {
+                        0 => p.0 = rng.next_u32().to_le_bytes(),
+                        1 | 2 => {
+                            let c = (rng.next_u32() % 4) as usize;
+                            let d = (rng.next_u32() % (2 * DRIFT as u32 + 3)) as i32 - DRIFT as i32 - 1;
+                            p.0[c] = (p.0[c] as i32 + d).clamp(0, 255) as u8;
+                        }
+                        _ => {}
+                    }
+                }
+                // `within` must hold every pixel that differs from the frame
+                // before; here every pixel may, so it is the whole frame.
+                let within = Some((0, 0, w, h));
+                let cleared = rng.next_u32().is_multiple_of(3).then(|| {
+                    let (x, y) = (rng.next_u32() % w, rng.next_u32() % h);
+                    (x, y, 1 + rng.next_u32() % (w - x), 1 + rng.next_u32() % (h - y))
+                });
+                let (stored, bound) = store(&mut shown, &cur, within, cleared);
+                let region = union(within, cleared).unwrap();
+                assert_eq!(stored.region, Some(region));
+                let mut want_bound = None;
+                for (x, y, p) in cur.enumerate_pixels() {
+                    let was = u32::from_le_bytes(before.get_pixel(x, y).0);
+                    let m = moved(was, u32::from_le_bytes(p.0));
+                    let forced = cleared
+                        .is_some_and(|(cx, cy, cw, ch)| (cx..cx + cw).contains(&x) && (cy..cy + ch).contains(&y));
+                    if m {
+                        want_bound = union(want_bound, Some((x, y, 1, 1)));
+                    }
+                    let flag = stored.flags[((y - region.1) * region.2 + x - region.0) as usize];
+                    assert_eq!(flag, m || forced, "{w}×{h}: pixel ({x}, {y})");
+                    let now = shown.as_ref().unwrap().get_pixel(x, y);
+                    assert_eq!(now, if m || forced { p } else { before.get_pixel(x, y) }, "({x}, {y})");
+                }
+                assert_eq!(bound, want_bound, "{w}×{h}");
+            }
+        }
     }
 
     #[test]
