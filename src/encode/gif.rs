@@ -856,41 +856,9 @@ fn store(
         .with_min_len(8)
         .map(|(j, ((s, c), f))| {
             let (s, c) = (&mut s[span.clone()], &c[span.clone()]);
-            // The first and one past the last pixel that moved.
-            let mut span: Option<(u32, u32)> = None;
-            let mut note = |x: u32| span = Some(span.map_or((x, x + 1), |(a, _)| (a, x + 1)));
-            let quads = s
-                .chunks_exact_mut(16)
-                .zip(c.chunks_exact(16))
-                .zip(f.chunks_exact_mut(4));
-            for (q, ((s, c), f)) in quads.enumerate() {
-                let (was, now) = (bytemuck::pod_read_unaligned(s), bytemuck::pod_read_unaligned(c));
-                let m = moved4(was, now);
-                s.copy_from_slice(bytemuck::bytes_of(&m.bitselect(now, was)));
-                let bits = m.to_bitmask();
-                f.copy_from_slice(&FLAGS[bits as usize]);
-                if bits != 0 {
-                    let x = q as u32 * 4;
-                    // (The first keeps a span's start, the second
-                    // sets its end.)
-                    note(x + bits.trailing_zeros());
-                    note(x + 31 - bits.leading_zeros());
-                }
-            }
-            let done = rw as usize / 4 * 4;
-            for (x, ((s, c), f)) in s[done * 4..]
-                .chunks_exact_mut(4)
-                .zip(c[done * 4..].chunks_exact(4))
-                .zip(&mut f[done..])
-                .enumerate()
-            {
-                let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
-                *f = moved(word(s), word(c));
-                if *f {
-                    s.copy_from_slice(c);
-                    note((done + x) as u32);
-                }
-            }
+            // A row the same as what shows (compared as bytes, quickly)
+            // has nothing that moved.
+            let span = if s == c { None } else { compare_row(s, c, f) };
             let s: &mut [[u8; 4]] = bytemuck::cast_slice_mut(s);
             let c: &[[u8; 4]] = bytemuck::cast_slice(c);
             if let Some((cx, cy, cw, ch)) = cleared
@@ -916,6 +884,47 @@ fn store(
         },
         bound,
     )
+}
+
+/// [`store`] in one row: `s` what shows, `c` the frame (as bytes), `f` the
+/// flags, set where a pixel moved (and what shows becomes the frame's
+/// there). Returns the first and one past the last pixel that moved.
+fn compare_row(s: &mut [u8], c: &[u8], f: &mut [bool]) -> Option<(u32, u32)> {
+    // The first and one past the last pixel that moved.
+    let mut span: Option<(u32, u32)> = None;
+    let mut note = |x: u32| span = Some(span.map_or((x, x + 1), |(a, _)| (a, x + 1)));
+    let quads = s
+        .chunks_exact_mut(16)
+        .zip(c.chunks_exact(16))
+        .zip(f.chunks_exact_mut(4));
+    for (q, ((s, c), f)) in quads.enumerate() {
+        let (was, now) = (bytemuck::pod_read_unaligned(s), bytemuck::pod_read_unaligned(c));
+        let m = moved4(was, now);
+        s.copy_from_slice(bytemuck::bytes_of(&m.bitselect(now, was)));
+        let bits = m.to_bitmask();
+        f.copy_from_slice(&FLAGS[bits as usize]);
+        if bits != 0 {
+            let x = q as u32 * 4;
+            // (The first keeps a span's start, the second sets its end.)
+            note(x + bits.trailing_zeros());
+            note(x + 31 - bits.leading_zeros());
+        }
+    }
+    let done = f.len() / 4 * 4;
+    for (x, ((s, c), f)) in s[done * 4..]
+        .chunks_exact_mut(4)
+        .zip(c[done * 4..].chunks_exact(4))
+        .zip(&mut f[done..])
+        .enumerate()
+    {
+        let word = |p: &[u8]| u32::from_le_bytes([p[0], p[1], p[2], p[3]]);
+        *f = moved(word(s), word(c));
+        if *f {
+            s.copy_from_slice(c);
+            note((done + x) as u32);
+        }
+    }
+    span
 }
 
 /// Which pixels of a frame are stored ([`GifSink::store`]): those of
