@@ -856,9 +856,12 @@ fn store(
         .with_min_len(8)
         .map(|(j, ((s, c), f))| {
             let (s, c) = (&mut s[span.clone()], &c[span.clone()]);
-            // A row the same as what shows (compared as bytes, quickly)
-            // has nothing that moved.
-            let span = if s == c { None } else { compare_row(s, c, f) };
+            // Nothing moved outside the pixels that differ from what
+            // shows (compared as bytes, quickly).
+            let span = differing(s, c).and_then(|(lo, hi)| {
+                let (a, b) = compare_row(&mut s[lo * 4..hi * 4], &c[lo * 4..hi * 4], &mut f[lo..hi])?;
+                Some((a + lo as u32, b + lo as u32))
+            });
             let s: &mut [[u8; 4]] = bytemuck::cast_slice_mut(s);
             let c: &[[u8; 4]] = bytemuck::cast_slice(c);
             if let Some((cx, cy, cw, ch)) = cleared
@@ -884,6 +887,29 @@ fn store(
         },
         bound,
     )
+}
+
+/// The pixels of a row (as bytes) from the first where `s` and `c` differ
+/// to one past the last (None: they are the same), found two pixels at a
+/// time.
+fn differing(s: &[u8], c: &[u8]) -> Option<(usize, usize)> {
+    let word = |p: &[u8]| u64::from_ne_bytes(p.try_into().expect("8 bytes"));
+    let pixel = |x: usize| s[x * 4..x * 4 + 4] != c[x * 4..x * 4 + 4];
+    let pairs = || s.chunks_exact(8).zip(c.chunks_exact(8));
+    let odd = s.len() / 8 * 2;
+    let tail = s.len() / 4 > odd && pixel(odd);
+    // In a pair that differs, the first pixel or else the second.
+    let first = pairs()
+        .position(|(a, b)| word(a) != word(b))
+        .map(|k| if pixel(2 * k) { 2 * k } else { 2 * k + 1 });
+    let first = first.or(tail.then_some(odd))?;
+    let last = if tail {
+        odd + 1
+    } else {
+        let k = pairs().rposition(|(a, b)| word(a) != word(b)).expect("a pair differs");
+        if pixel(2 * k + 1) { 2 * k + 2 } else { 2 * k + 1 }
+    };
+    Some((first, last))
 }
 
 /// [`store`] in one row: `s` what shows, `c` the frame (as bytes), `f` the
@@ -1455,6 +1481,25 @@ mod tests {
                     assert_eq!(now, if m || forced { p } else { before.get_pixel(x, y) }, "({x}, {y})");
                 }
                 assert_eq!(bound, want_bound, "{w}×{h}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_pixels_that_differ_are_found_from_the_first_to_the_last() {
+        // Rows of 1 to 9 pixels (an odd last pixel or none after the
+        // pairs) with one or two pixels differing in one byte of the four:
+        // the span against a pixel at a time.
+        for n in 1..=9usize {
+            let s = vec![7u8; n * 4];
+            assert_eq!(differing(&s, &s), None, "{n} the same");
+            for a in 0..n {
+                for b in a..n {
+                    let mut c = s.clone();
+                    c[a * 4 + (a + b) % 4] ^= 1;
+                    c[b * 4 + b % 4] ^= 2;
+                    assert_eq!(differing(&s, &c), Some((a, b + 1)), "{n} pixels, {a} and {b}");
+                }
             }
         }
     }
