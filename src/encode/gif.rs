@@ -719,7 +719,7 @@ impl GifSink {
         if !self.has_alpha {
             return None;
         }
-        super::part::changed_rect_within(a, b, |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT), within?)
+        turned_clear(a, b, within?)
     }
 
     /// Queues frame `index` (None: it repeats the one before, whose delay
@@ -889,27 +889,78 @@ fn store(
     )
 }
 
+/// [`GifSink::turned_clear`]: the box of the pixels opaque in `a` and
+/// transparent in `b`, looked for only in `within`, row by row.
+fn turned_clear(a: &RgbaImage, b: &RgbaImage, (wx, wy, ww, wh): Rect) -> Option<Rect> {
+    let stride = a.width() as usize * 4;
+    let span = wx as usize * 4..(wx + ww) as usize * 4;
+    let mut found: Option<Rect> = None;
+    for y in wy..wy + wh {
+        let at = y as usize * stride;
+        let (ra, rb) = (&a.as_raw()[at..][span.clone()], &b.as_raw()[at..][span.clone()]);
+        if ra == rb {
+            continue;
+        }
+        if let Some((first, last)) = turning_clear(ra, rb) {
+            found = union(found, Some((wx + first as u32, y, (last - first) as u32, 1)));
+        }
+    }
+    found
+}
+
 /// The pixels of a row (as bytes) from the first where `s` and `c` differ
-/// to one past the last (None: they are the same), found two pixels at a
-/// time.
+/// to one past the last (None: they are the same), found four pixels (one
+/// vector comparison) at a time.
 fn differing(s: &[u8], c: &[u8]) -> Option<(usize, usize)> {
-    let word = |p: &[u8]| u64::from_ne_bytes(p.try_into().expect("8 bytes"));
-    let pixel = |x: usize| s[x * 4..x * 4 + 4] != c[x * 4..x * 4 + 4];
-    let pairs = || s.chunks_exact(8).zip(c.chunks_exact(8));
-    let odd = s.len() / 8 * 2;
-    let tail = s.len() / 4 > odd && pixel(odd);
-    // In a pair that differs, the first pixel or else the second.
-    let first = pairs()
-        .position(|(a, b)| word(a) != word(b))
-        .map(|k| if pixel(2 * k) { 2 * k } else { 2 * k + 1 });
-    let first = first.or(tail.then_some(odd))?;
-    let last = if tail {
-        odd + 1
-    } else {
-        let k = pairs().rposition(|(a, b)| word(a) != word(b)).expect("a pair differs");
-        if pixel(2 * k + 1) { 2 * k + 2 } else { 2 * k + 1 }
+    span_where(s, c, |a, b| !a.simd_eq(b).to_bitmask() & 0xffff, |p, q| p != q)
+}
+
+/// The pixels of a row (as bytes) from the first opaque in `a` and
+/// transparent in `b` to one past the last (None: there are none): alpha's
+/// top bit (the cut, 128) set in `a` and clear in `b`.
+fn turning_clear(a: &[u8], b: &[u8]) -> Option<(usize, usize)> {
+    const _: () = assert!(ALPHA_CUT == 128, "the top bit of alpha is the cut");
+    span_where(
+        a,
+        b,
+        |p, q| (p & !q).to_bitmask() & 0x8888,
+        |p, q| p[3] >= ALPHA_CUT && q[3] < ALPHA_CUT,
+    )
+}
+
+/// The pixels of a row from the first where `pixel` holds (of `a`'s and
+/// `b`'s) to one past the last, four at a time: `quad` gives bit 4i + j set
+/// (some j) where `pixel` holds for pixel i of the four, and `pixel` does
+/// the last few.
+fn span_where(
+    a: &[u8],
+    b: &[u8],
+    quad: impl Fn(wide::u8x16, wide::u8x16) -> u32,
+    pixel: impl Fn(&[u8], &[u8]) -> bool,
+) -> Option<(usize, usize)> {
+    let n = a.len() / 4;
+    let quads = n / 4;
+    let load = |p: &[u8], k: usize| bytemuck::pod_read_unaligned::<wide::u8x16>(&p[k * 16..k * 16 + 16]);
+    let bits = |k: usize| quad(load(a, k), load(b, k));
+    let one = |x: &usize| pixel(&a[x * 4..x * 4 + 4], &b[x * 4..x * 4 + 4]);
+    let first = (0..quads).find_map(|k| {
+        let m = bits(k);
+        (m != 0).then(|| k * 4 + m.trailing_zeros() as usize / 4)
+    });
+    let first = match first {
+        Some(x) => x,
+        None => (quads * 4..n).find(one)?,
     };
-    Some((first, last))
+    let last = (quads * 4..n).rev().find(one).unwrap_or_else(|| {
+        (first / 4..quads)
+            .rev()
+            .find_map(|k| {
+                let m = bits(k);
+                (m != 0).then(|| k * 4 + (31 - m.leading_zeros()) as usize / 4)
+            })
+            .expect("the first is in a quad")
+    });
+    Some((first, last + 1))
 }
 
 /// [`store`] in one row: `s` what shows, `c` the frame (as bytes), `f` the
@@ -1487,10 +1538,10 @@ mod tests {
 
     #[test]
     fn the_pixels_that_differ_are_found_from_the_first_to_the_last() {
-        // Rows of 1 to 9 pixels (an odd last pixel or none after the
-        // pairs) with one or two pixels differing in one byte of the four:
-        // the span against a pixel at a time.
-        for n in 1..=9usize {
+        // Rows of 1 to 20 pixels (0 to 7 left after the groups of eight)
+        // with one or two pixels differing in one byte of the four: the
+        // span against a pixel at a time.
+        for n in 1..=20usize {
             let s = vec![7u8; n * 4];
             assert_eq!(differing(&s, &s), None, "{n} the same");
             for a in 0..n {
@@ -1499,6 +1550,49 @@ mod tests {
                     c[a * 4 + (a + b) % 4] ^= 1;
                     c[b * 4 + b % 4] ^= 2;
                     assert_eq!(differing(&s, &c), Some((a, b + 1)), "{n} pixels, {a} and {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_box_turning_clear_is_found_four_pixels_at_a_time_as_one_at_a_time() {
+        // Frames whose pixels are each opaque or transparent at random
+        // (alpha near the cut too), sparse and dense, widths leaving 0 to 3
+        // after the groups of four, random boxes to look in: against the
+        // pixel-at-a-time scan.
+        let mut rng = crate::test_rng::Lcg::new(21u64);
+        let alphas = [0u8, 1, 126, 127, 128, 129, 200, 255];
+        for (w, h) in [(1u32, 1u32), (5, 4), (8, 3), (19, 7), (34, 5)] {
+            for density in [2u32, 16, 200] {
+                let frame = |rng: &mut crate::test_rng::Lcg, base: &RgbaImage| {
+                    let mut f = base.clone();
+                    for p in f.pixels_mut() {
+                        if rng.next_u32().is_multiple_of(density) {
+                            p.0[3] = alphas[(rng.next_u32() % 8) as usize];
+                            p.0[0] ^= rng.next_u32() as u8;
+                        }
+                    }
+                    f
+                };
+                let a = frame(&mut rng, &RgbaImage::from_pixel(w, h, image::Rgba([9, 9, 9, 255])));
+                let b = frame(&mut rng, &a);
+                let (x, y) = (rng.next_u32() % w, rng.next_u32() % h);
+                for within in [
+                    (0, 0, w, h),
+                    (x, y, 1 + rng.next_u32() % (w - x), 1 + rng.next_u32() % (h - y)),
+                ] {
+                    let want = crate::encode::part::changed_rect_within(
+                        &a,
+                        &b,
+                        |p, q| (p[3] >= ALPHA_CUT) & (q[3] < ALPHA_CUT),
+                        within,
+                    );
+                    assert_eq!(
+                        turned_clear(&a, &b, within),
+                        want,
+                        "{w}×{h} in {within:?}, 1 in {density}"
+                    );
                 }
             }
         }
