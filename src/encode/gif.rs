@@ -14,7 +14,7 @@
 //!   frame cannot make a pixel transparent: when pixels turn transparent
 //!   (a chin rising over a cut-out's empty background), their box is
 //!   cleared after the frame before shows, by a short trailing frame, and
-//!   the next frame draws that box anew (`plan`).
+//!   the next frame draws that box anew (`plan_step`).
 //! - Delays rounded so the running total stays exact ([`super::gif_delays`]);
 //!   LZW compression ([`super::lzw`]) runs in parallel, frames are written
 //!   in order.
@@ -622,10 +622,10 @@ pub struct GifSink {
     shown: Option<RgbaImage>,
     /// Frames encoded and no longer needed ([`FrameSink::spent`]).
     spent: super::Spent,
-    /// The box cleared after `before` showed, which `carry` redraws
-    /// ([`plan`]).
+    /// The box cleared after the last frame encoded showed, which `carry` redraws
+    /// ([`plan_step`]).
     cleared: Option<Rect>,
-    /// Whether a frame may end in a short one that clears ([`plan`]).
+    /// Whether a frame may end in a short one that clears ([`plan_step`]).
     split: bool,
     /// The clip has transparent pixels at all.
     has_alpha: bool,
@@ -714,7 +714,7 @@ impl GifSink {
     /// The bounding box of the pixels opaque in `a` and transparent in `b`
     /// (looked for in `within`, where `b` differs from `a`): the frame
     /// showing `a` must have them cleared before `b` draws, since `b`
-    /// cannot clear them ([`plan`]).
+    /// cannot clear them ([`plan_step`]).
     fn turned_clear(&self, a: &RgbaImage, b: &RgbaImage, within: Option<Rect>) -> Option<Rect> {
         if !self.has_alpha {
             return None;
@@ -764,7 +764,7 @@ impl GifSink {
 
     /// Stores only rendered frames: pixels turning transparent are cleared
     /// by disposing the frame before, never by a short frame of its own
-    /// (see `plan`). For a platform that holds a GIF to a frame rate (the
+    /// (see `plan_step`). For a platform that holds a GIF to a frame rate (the
     /// stored frames can be larger).
     pub fn frames_as_rendered(mut self) -> GifSink {
         self.split = false;
@@ -1039,7 +1039,7 @@ enum After {
     Trailing(Rect),
 }
 
-/// How one frame is stored ([`plan`]).
+/// How one frame is stored ([`plan_step`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Step {
     /// None: the frame repeats the one before.
