@@ -699,18 +699,6 @@ impl GifSink {
         })
     }
 
-    /// Which pixels of `cur` are stored ([`moved`] from what shows, or in
-    /// the box `cleared` after the frame before showed, where the canvas is
-    /// empty and every pixel is drawn anew), looked for only in `within`
-    /// (where `cur` differs from the frame before; None: nowhere) and
-    /// `cleared`; what shows becomes `cur` there. Also returns the bounding
-    /// box of the pixels that moved (None: none did). The first frame is
-    /// stored whole. Rows are compared in parallel: a pixel's comparisons
-    /// depend only on its own earlier ones.
-    fn store(&mut self, cur: &RgbaImage, within: Option<Rect>, cleared: Option<Rect>) -> (Stored, Option<Rect>) {
-        store(&mut self.shown, cur, within, cleared)
-    }
-
     /// The bounding box of the pixels opaque in `a` and transparent in `b`
     /// (looked for in `within`, where `b` differs from `a`): the frame
     /// showing `a` must have them cleared before `b` draws, since `b`
@@ -719,7 +707,7 @@ impl GifSink {
         if !self.has_alpha {
             return None;
         }
-        turned_clear(a, b, within?)
+        super::part::span_box(a, b, within?, turning_clear)
     }
 
     /// Queues frame `index` (None: it repeats the one before, whose delay
@@ -813,7 +801,14 @@ impl GifSink {
     }
 }
 
-/// [`GifSink::store`], with what shows in `shown`.
+/// Which pixels of `cur` are stored ([`moved`] from `shown`, what shows,
+/// or in the box `cleared` after the frame before showed, where the canvas
+/// is empty and every pixel is drawn anew), looked for only in `within`
+/// (where `cur` differs from the frame before; None: nowhere) and
+/// `cleared`; what shows becomes `cur` there. Also returns the bounding
+/// box of the pixels that moved (None: none did). The first frame is
+/// stored whole. Rows are compared in parallel: a pixel's comparisons
+/// depend only on its own earlier ones.
 fn store(
     shown: &mut Option<RgbaImage>,
     cur: &RgbaImage,
@@ -887,25 +882,6 @@ fn store(
         },
         bound,
     )
-}
-
-/// [`GifSink::turned_clear`]: the box of the pixels opaque in `a` and
-/// transparent in `b`, looked for only in `within`, row by row.
-fn turned_clear(a: &RgbaImage, b: &RgbaImage, (wx, wy, ww, wh): Rect) -> Option<Rect> {
-    let stride = a.width() as usize * 4;
-    let span = wx as usize * 4..(wx + ww) as usize * 4;
-    let mut found: Option<Rect> = None;
-    for y in wy..wy + wh {
-        let at = y as usize * stride;
-        let (ra, rb) = (&a.as_raw()[at..][span.clone()], &b.as_raw()[at..][span.clone()]);
-        if ra == rb {
-            continue;
-        }
-        if let Some((first, last)) = turning_clear(ra, rb) {
-            found = union(found, Some((wx + first as u32, y, (last - first) as u32, 1)));
-        }
-    }
-    found
 }
 
 /// The pixels of a row (as bytes) from the first where `s` and `c` differ
@@ -1004,7 +980,7 @@ fn compare_row(s: &mut [u8], c: &[u8], f: &mut [bool]) -> Option<(u32, u32)> {
     span
 }
 
-/// Which pixels of a frame are stored ([`GifSink::store`]): those of
+/// Which pixels of a frame are stored ([`store`]): those of
 /// `region` whose flag (one a pixel, row by row) is set; none outside it.
 struct Stored {
     region: Option<Rect>,
@@ -1110,7 +1086,7 @@ impl FrameSink for GifSink {
         // showing, and on the box the one before clears.
         let mut steps = Vec::with_capacity(n);
         for k in 0..n {
-            let (stored, moved) = self.store(&all[k], within[k], self.cleared);
+            let (stored, moved) = store(&mut self.shown, &all[k], within[k], self.cleared);
             let (step, cleared) = plan_step(moved, clears[k], self.long(self.next + k), self.cleared);
             self.cleared = cleared;
             steps.push((stored, step));
@@ -1140,7 +1116,7 @@ impl FrameSink for GifSink {
             // A looping clip with transparency ends on an empty canvas, so
             // that its first frame draws as it did the first time.
             let end = (self.next + 1 == self.total && self.clear_at_end).then_some((0, 0, w, h));
-            let (stored, moved) = self.store(&last, within, self.cleared);
+            let (stored, moved) = store(&mut self.shown, &last, within, self.cleared);
             let (step, _) = plan_step(moved, end, self.long(self.next), self.cleared);
             let e = self.encode(&last, &stored, step);
             let i = self.next;
@@ -1589,7 +1565,7 @@ mod tests {
                         within,
                     );
                     assert_eq!(
-                        turned_clear(&a, &b, within),
+                        crate::encode::part::span_box(&a, &b, within, turning_clear),
                         want,
                         "{w}×{h} in {within:?}, 1 in {density}"
                     );

@@ -40,24 +40,41 @@ pub fn changed_rect_within(
     differs: impl Fn(&[u8; 4], &[u8; 4]) -> bool,
     within: Rect,
 ) -> Option<Rect> {
-    let w = a.width() as usize;
-    let (wx, wy) = (within.0 as usize, within.1 as usize);
-    let (ww, wh) = (within.2 as usize, within.3 as usize);
+    span_box(a, b, within, |ra, rb| {
+        let (pa, pb): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(ra), bytemuck::cast_slice(rb));
+        let differs = |x: &usize| differs(&pa[*x], &pb[*x]);
+        let first = (0..pa.len()).find(differs)?;
+        let last = (first..pa.len()).rev().find(differs).expect("a pixel differs");
+        Some((first, last + 1))
+    })
+}
+
+/// The bounding box of what `span` finds in the rows of `within`: given a
+/// row's bytes in `a` and in `b` there (only rows whose bytes differ: the
+/// others are skipped whole, by one slice compare), the first pixel it
+/// finds and one past the last, counted from `within`'s left edge.
+pub fn span_box(
+    a: &RgbaImage,
+    b: &RgbaImage,
+    (wx, wy, ww, wh): Rect,
+    span: impl Fn(&[u8], &[u8]) -> Option<(usize, usize)>,
+) -> Option<Rect> {
+    let stride = a.width() as usize * 4;
+    let cols = wx as usize * 4..(wx + ww) as usize * 4;
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for y in wy..wy + wh {
-        let span = (y * w + wx) * 4..(y * w + wx + ww) * 4;
-        let (ra, rb) = (&a.as_raw()[span.clone()], &b.as_raw()[span]);
+    for y in wy as usize..(wy + wh) as usize {
+        let (ra, rb) = (
+            &a.as_raw()[y * stride..][cols.clone()],
+            &b.as_raw()[y * stride..][cols.clone()],
+        );
         if ra == rb {
             continue;
         }
-        let (pa, pb): (&[[u8; 4]], &[[u8; 4]]) = (bytemuck::cast_slice(ra), bytemuck::cast_slice(rb));
-        let differs = |x: usize| differs(&pa[x], &pb[x]);
-        let Some(first) = (0..ww).find(|&x| differs(x)) else {
+        let Some((first, end)) = span(ra, rb) else {
             continue;
         };
-        let last = (first..ww).rev().find(|&x| differs(x)).expect("a pixel differs");
-        x0 = x0.min(wx + first);
-        x1 = x1.max(wx + last + 1);
+        x0 = x0.min(wx as usize + first);
+        x1 = x1.max(wx as usize + end);
         y0 = y0.min(y);
         y1 = y1.max(y + 1);
     }
