@@ -517,23 +517,41 @@ pub fn render(tl: &Timeline, profiles: &Profiles, progress: &dyn Progress) -> Re
             break;
         }
         let spares = chunk.map(|c| buffers.take(c.len()));
-        // The encoder runs on this thread, not on one of rayon's: a sink
-        // with a thread of its own (WebP, WebM) may block on its channel,
-        // which must never hold up a rayon worker that thread waits for.
         let mut frames = None;
         let mut drawing = 0.0;
-        let pushed = rayon::in_place_scope(|scope| {
-            let (frames, drawing, reference, painter) = (&mut frames, &mut drawing, &mut reference, &painter);
-            scope.spawn(move |_| {
+        let off_pool = sink.waits_on_a_thread();
+        let pushed = {
+            let (frames, drawing, reference, painter, sink) =
+                (&mut frames, &mut drawing, &mut reference, &painter, &mut sink);
+            let draw = move || {
                 let t = Instant::now();
                 *frames = chunk.zip(spares).map(|(c, b)| draw_window(c, b, painter, reference));
                 *drawing = t.elapsed().as_secs_f64();
-            });
-            encode.map(|(f, changed)| {
-                let (t, n) = (Instant::now(), f.len());
-                (sink.push_changed(f, changed), n, t.elapsed().as_secs_f64())
-            })
-        });
+            };
+            let push = move || {
+                encode.map(|(f, changed)| {
+                    let (t, n) = (Instant::now(), f.len());
+                    (sink.push_changed(f, changed), n, t.elapsed().as_secs_f64())
+                })
+            };
+            if off_pool {
+                // On this thread, not on one of rayon's: a sink with a
+                // thread of its own (WebP, WebM) may block on its channel,
+                // which must never hold up a rayon worker that thread
+                // waits for.
+                rayon::in_place_scope(|scope| {
+                    scope.spawn(move |_| draw());
+                    push()
+                })
+            } else {
+                // Both on rayon's workers, so that the encoder's parallel
+                // work and the drawing share their queues. Pushed from this
+                // thread, the encoder's work waited in rayon's queue for
+                // jobs from outside the pool, which a worker takes only
+                // when it has nothing else: until the window was drawn.
+                rayon::join(draw, push).1
+            }
+        };
         render_s += drawing;
         if let Some((pushed, n, encoding)) = pushed {
             pushed?;

@@ -41,6 +41,14 @@ pub trait FrameSink: Send {
     fn spent(&mut self) -> Vec<RgbaImage> {
         Vec::new()
     }
+    /// Whether a push may wait on a thread of the sink's own (through a
+    /// bounded channel): such a sink is pushed to from outside rayon's
+    /// pool, since a worker it held up might be one that thread waits for.
+    /// A sink that only computes (in parallel with rayon, if at all) is
+    /// pushed to from a worker, beside the next window's drawing.
+    fn waits_on_a_thread(&self) -> bool {
+        false
+    }
 }
 
 /// Every frame's box its whole (nothing known of where frames changed):

@@ -87,6 +87,10 @@ impl FrameSink for ThreadedSink {
         Ok(())
     }
 
+    fn waits_on_a_thread(&self) -> bool {
+        true
+    }
+
     fn finish(mut self: Box<Self>) -> Result<Finished> {
         let encoded = self.join()?;
         let out = self.out.take().expect("finish once");
