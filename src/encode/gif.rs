@@ -156,9 +156,10 @@ impl Mapper {
         let mut up: Vec<f32x4> = vec![f32x4::ZERO; w_us];
         let mut below: Vec<f32x4> = vec![f32x4::ZERO; w_us];
         // Entry i + 1 is palette entry i: indexed by a memo slot's value.
+        // Each channel holds the half that rounds ([`halved`]).
         let mut colours = [f32x4::ZERO; 256];
         for (c, p) in colours[1..].iter_mut().zip(&self.palette) {
-            *c = f32x4::from([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
+            *c = halved([p[0], p[1], p[2], 0]);
         }
         let all = vec![true; w_us];
         let stride = img.width() as usize * 4;
@@ -297,9 +298,13 @@ impl Mapper {
             r.carry = f32x4::ZERO;
             (TRANSPARENT, f32x4::ZERO)
         } else {
-            let px = f32x4::from([p[0] as f32, p[1] as f32, p[2] as f32, 0.0]);
-            let want = px + (above + r.carry);
-            let slot = self.lookup_packed(rounded_bytes(want));
+            // The colour wanted, + 0.5 a channel: the error from above
+            // is added first, as it is known a step before the error from
+            // the left, which ends the chain of work from one pixel to the
+            // next (round, look up, subtract: each addition in it costs
+            // the whole band its latency).
+            let want = (halved(p) + above) + r.carry;
+            let slot = self.lookup_packed(truncated_bytes(want));
             let diff = want - colours[slot as usize];
             let idx = slot.wrapping_sub(1);
             r.carry = diff * k.right;
@@ -335,22 +340,22 @@ impl Mapper {
     }
 }
 
-/// The first three lanes rounded to channel values as [`round_channels`]
-/// rounds them, packed as red | green << 8 | blue << 16 (the top byte is
-/// the fourth lane's). On x86-64, truncating and then packing with
-/// saturation to bytes ([`crate::lanes::saturated_bytes`]) does the
-/// clamping.
+/// A pixel's channels as floats, each + 0.5 (the fourth lane 0): what
+/// rounding a channel adds, added once to the pixel and to each palette
+/// colour (whose difference it leaves as it was) rather than to every
+/// colour wanted, so that truncating rounds ([`truncated_bytes`]).
 #[inline(always)]
-fn rounded_bytes(v: wide::f32x4) -> u32 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        crate::lanes::saturated_bytes((v + wide::f32x4::splat(0.5)).fast_trunc_int())
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let [r, g, b] = round_channels(v.to_array());
-        (r | g << 8 | b << 16) as u32
-    }
+fn halved(p: [u8; 4]) -> wide::f32x4 {
+    wide::f32x4::from([p[0] as f32 + 0.5, p[1] as f32 + 0.5, p[2] as f32 + 0.5, 0.0])
+}
+
+/// The first three lanes truncated toward zero and clamped to 0–255,
+/// packed as red | green << 8 | blue << 16 (the top byte is the fourth
+/// lane's): a channel + 0.5 ([`halved`]) rounded. On x86-64 the packing
+/// with saturation ([`crate::lanes::saturated_bytes`]) does the clamping.
+#[inline(always)]
+fn truncated_bytes(v: wide::f32x4) -> u32 {
+    crate::lanes::saturated_bytes(v.fast_trunc_int())
 }
 
 /// The weights of Floyd–Steinberg's error diffusion, at `diffusion`.
@@ -373,21 +378,6 @@ struct Row {
     carry: wide::f32x4,
     left: wide::f32x4,
     under: wide::f32x4,
-}
-
-/// Each of the first three lanes + 0.5, clamped to 0–255 and truncated:
-/// rounded to a channel value (the same as `(v + 0.5).clamp(0.0, 255.0) as
-/// i32` lane by lane, without a saturating conversion's checks: the lanes
-/// are finite and in range).
-#[cfg(any(test, not(target_arch = "x86_64")))]
-fn round_channels(v: [f32; 4]) -> [i32; 3] {
-    use wide::f32x4;
-    let q = (f32x4::from(v) + f32x4::splat(0.5))
-        .fast_max(f32x4::ZERO)
-        .fast_min(f32x4::splat(255.0))
-        .fast_trunc_int()
-        .to_array();
-    [q[0], q[1], q[2]]
 }
 
 /// Squared distance between two colours, weighted 3:4:2 for R, G, B as the
@@ -1153,28 +1143,26 @@ mod tests {
     }
 
     #[test]
-    fn rounding_channels_is_adding_a_half_clamping_and_truncating_packed_or_not() {
+    fn truncated_bytes_are_the_lanes_clamped_to_a_byte_and_truncated() {
         let mut v = -300.0f32;
         while v < 600.0 {
             let lanes = [v, v * 0.5 + 3.0, -v, 0.0];
-            let want = [0, 1, 2].map(|k| (lanes[k] + 0.5).clamp(0.0, 255.0) as i32);
-            assert_eq!(round_channels(lanes), want, "{lanes:?}");
-            // Packed, as the dither looks them up (the fourth lane in the
-            // top byte, not read).
-            let packed = rounded_bytes(wide::f32x4::from(lanes)) & 0xff_ffff;
+            let want = [0, 1, 2].map(|k| lanes[k].clamp(0.0, 255.0) as u32);
+            // The fourth lane is in the top byte, not read.
             assert_eq!(
-                packed,
-                (want[0] | want[1] << 8 | want[2] << 16) as u32,
-                "{lanes:?}, packed"
+                truncated_bytes(wide::f32x4::from(lanes)) & 0xff_ffff,
+                want[0] | want[1] << 8 | want[2] << 16,
+                "{lanes:?}"
             );
-            // Steps of 1/8 hit every tie (x.5) exactly.
+            // Steps of 1/8 hit every integer and half exactly.
             v += 0.125;
         }
     }
 
-    /// The dithering as it was first written, one row at a time, each
-    /// pixel's error added into the rows' arrays as it goes: the rows
-    /// dithered two at a time must give its bytes.
+    /// The dithering one row at a time, as it was first written but for
+    /// the order of a pixel's sums (the error from the left kept apart
+    /// from the row's array and added last): the rows dithered two at a
+    /// time must give its bytes.
     fn dither_one_row_at_a_time(
         m: &Mapper,
         img: &RgbaImage,
@@ -1184,20 +1172,25 @@ mod tests {
     ) -> Vec<u8> {
         let w = w as usize;
         let mut out = vec![TRANSPARENT; w * h as usize];
+        // The error from the row above, and (`carry`) from the pixel to
+        // the left; a pixel wants its colour + 0.5 (which truncating
+        // rounds) + the first + the second, added in that order.
         let mut err = vec![[0.0f32; 4]; w + 2];
         let mut next = vec![[0.0f32; 4]; w + 2];
         for y in 0..h as usize {
+            let mut carry = [0.0f32; 4];
             for x in 0..w {
                 let p = img.get_pixel(x0 + x as u32, y0 + y as u32).0;
                 if p[3] < ALPHA_CUT || !changed.is_none_or(|c| c[y * w + x]) {
+                    carry = [0.0; 4];
                     continue;
                 }
-                let e1 = err[x + 1];
-                let want = [p[0] as f32 + e1[0], p[1] as f32 + e1[1], p[2] as f32 + e1[2], 0.0];
-                let idx = m.lookup([0, 1, 2].map(|k| ((want[k] + 0.5) as i32).clamp(0, 255)));
-                let got = m.palette[idx as usize].map(f32::from);
-                let e: [f32; 4] = std::array::from_fn(|k| (want[k] - if k < 3 { got[k] } else { 0.0 }) * diffusion);
-                (0..4).for_each(|k| err[x + 2][k] += e[k] * 7.0 / 16.0);
+                let a = err[x + 1];
+                let want: [f32; 3] = std::array::from_fn(|k| ((p[k] as f32 + 0.5) + a[k]) + carry[k]);
+                let idx = m.lookup(want.map(|v| (v as i32).clamp(0, 255)));
+                let got = m.palette[idx as usize].map(|c| c as f32 + 0.5);
+                let e: [f32; 4] = std::array::from_fn(|k| if k < 3 { (want[k] - got[k]) * diffusion } else { 0.0 });
+                carry = e.map(|v| v * 7.0 / 16.0);
                 for (j, m) in [(0, 3.0), (1, 5.0), (2, 1.0)] {
                     (0..4).for_each(|k| next[x + j][k] += e[k] * m / 16.0);
                 }
