@@ -15,20 +15,7 @@ for size in 256 512 1024 2048; do
   for secs in 1 10 60; do
     [ "$size" = 2048 ] && [ "$secs" = 60 ] && continue
     tl="$work/t.toml"
-    {
-      echo "face = \"$PWD/tests/photos/astronaut.jpg\""
-      echo "landmarks = \"$PWD/tests/photos/astronaut.pts\""
-      echo "fps = 25"
-      echo "duration = $secs.0"
-      echo "size = $size"
-      echo "loop = false"
-      exprs=(neutral laugh surprise kiss angry smile)
-      for ((k = 0; k < 2 * secs; k++)); do
-        echo "[[keys]]"
-        echo "at = $((k / 2)).$((k % 2 * 5))"
-        echo "expression = \"${exprs[k % 6]}\""
-      done
-    } > "$tl"
+    tools/photo-clip.sh "$size" "$secs" > "$tl"
     row="| ${size}² | $secs s | $((secs * 25)) |"
     for ext in gif png; do
       /usr/bin/time -f "%e %M" -o "$work/time" "$mien" render "$tl" -o "$work/out.$ext" -q 2> /dev/null
