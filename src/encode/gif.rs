@@ -294,10 +294,17 @@ impl Mapper {
         r: &mut Row,
     ) -> (u8, wide::f32x4) {
         use wide::f32x4;
-        let (idx, e) = if p[3] < ALPHA_CUT || !f {
+        if p[3] < ALPHA_CUT || !f {
+            // No error taken or passed: the sums below with a zero error,
+            // the same floats but for the sign of a zero (which no sum
+            // with a pixel's channel sees).
             r.carry = f32x4::ZERO;
-            (TRANSPARENT, f32x4::ZERO)
-        } else {
+            let done = r.left;
+            r.left = r.under;
+            r.under = f32x4::ZERO;
+            return (TRANSPARENT, done);
+        }
+        let (idx, e) = {
             // The colour wanted, + 0.5 a channel: the error from above
             // is added first, as it is known a step before the error from
             // the left, which ends the chain of work from one pixel to the
