@@ -5,7 +5,7 @@
 //! warp) and APNG. Each sample is one whole clip; the frames' copies are
 //! made outside the timing. Run with `cargo bench --bench encode`.
 
-use mien::encode::{ClipInfo, FrameSink};
+use mien::encode::FrameSink;
 
 fn main() {
     divan::main();
@@ -13,29 +13,12 @@ fn main() {
 
 const FRAMES: usize = 75;
 
-fn clip(frames: &[image::RgbaImage]) -> ClipInfo {
-    let (width, height) = frames[0].dimensions();
-    ClipInfo {
-        width,
-        height,
-        frames: frames.len(),
-        fps: mien::clip::Fps::new(25.0).unwrap(),
-        repeat: mien::clip::Repeat::Forever,
-        quality: None,
-    }
-}
-
 fn encode(bencher: divan::Bencher, ext: &str) {
     let frames = mien::bench::clip_frames(FRAMES).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join(format!("clip.{ext}"));
-    let samples: Vec<&image::RgbaImage> = mien::encode::gif::palette_frames(frames.len())
-        .into_iter()
-        .map(|i| &frames[i])
-        .collect();
-    let palette = mien::encode::gif::clip_palette(&samples);
-    let alpha = mien::encode::gif::has_transparency(&frames[0]);
-    let info = clip(&frames);
+    let (palette, alpha) = mien::bench::gif_palette(&frames);
+    let info = mien::bench::clip_info(&frames, None);
     bencher
         .counter(divan::counter::ItemsCount::new(FRAMES))
         .with_inputs(|| frames.clone())
@@ -47,7 +30,7 @@ fn encode(bencher: divan::Bencher, ext: &str) {
             };
             let mut copies = copies.into_iter();
             loop {
-                let window: Vec<_> = copies.by_ref().take(25).collect();
+                let window: Vec<_> = copies.by_ref().take(mien::bench::WINDOW).collect();
                 if window.is_empty() {
                     break;
                 }

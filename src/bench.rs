@@ -285,21 +285,41 @@ pub fn clip_frames(frames: usize) -> Result<Vec<image::RgbaImage>> {
         .collect())
 }
 
+/// Frames the encoders are pushed at a time, as a render pushes them.
+pub const WINDOW: usize = 25;
+
+/// The clip of `frames` as the encoders are timed on it: 25 fps, looping,
+/// lossy at `quality` for the formats that take one.
+pub fn clip_info(frames: &[image::RgbaImage], quality: Option<f32>) -> crate::encode::ClipInfo {
+    let (width, height) = frames.first().map_or((0, 0), |f| f.dimensions());
+    crate::encode::ClipInfo {
+        width,
+        height,
+        frames: frames.len(),
+        fps: crate::clip::Fps::new(25.0).expect("25 fps is valid"),
+        repeat: crate::clip::Repeat::Forever,
+        quality,
+    }
+}
+
+/// A GIF sink's clip palette for `frames`, from the sample frames a render
+/// takes it from ([`crate::encode::gif::palette_frames`]), and whether the
+/// clip has transparent pixels.
+pub fn gif_palette(frames: &[image::RgbaImage]) -> (Vec<[u8; 3]>, bool) {
+    let samples: Vec<&image::RgbaImage> = crate::encode::gif::palette_frames(frames.len())
+        .into_iter()
+        .map(|i| &frames[i])
+        .collect();
+    let alpha = frames.first().is_some_and(crate::encode::gif::has_transparency);
+    (crate::encode::gif::clip_palette(&samples), alpha)
+}
+
 /// Times each encoder on `frames` (pushed in windows of 25, as a render
 /// does), writing into `dir`: GIF (its palette timed on its own too),
 /// APNG, WebP lossless and at quality 75, and WebM at its default quality
 /// (when built with it). GIF and APNG: the best of 3 runs.
 pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>> {
-    use crate::encode::{ClipInfo, FrameSink};
-    let (w, h) = frames[0].dimensions();
-    let clip = |quality: Option<f32>| ClipInfo {
-        width: w,
-        height: h,
-        frames: frames.len(),
-        fps: crate::clip::Fps::new(25.0).expect("25 fps is valid"),
-        repeat: crate::clip::Repeat::Forever,
-        quality,
-    };
+    use crate::encode::FrameSink;
     let mut formats: Vec<(&'static str, &str, Option<f32>)> = vec![
         ("GIF", "gif", None),
         ("APNG", "png", None),
@@ -312,7 +332,7 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
     let mut out = Vec::new();
     for (k, (format, ext, quality)) in formats.into_iter().enumerate() {
         let file = dir.join(format!("bench-{k}.{ext}"));
-        let c = clip(quality);
+        let c = clip_info(frames, quality);
         let mut best: Option<Encoding> = None;
         for _ in 0..runs_of(format) {
             crate::cancel::check()?;
@@ -320,13 +340,8 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
             let mut palette_seconds = None;
             let mut sink: Box<dyn FrameSink> = match ext {
                 "gif" => {
-                    let samples: Vec<&image::RgbaImage> = crate::encode::gif::palette_frames(frames.len())
-                        .into_iter()
-                        .map(|i| &frames[i])
-                        .collect();
-                    let palette = crate::encode::gif::clip_palette(&samples);
+                    let (palette, has_alpha) = gif_palette(frames);
                     palette_seconds = Some(t.elapsed().as_secs_f64());
-                    let has_alpha = crate::encode::gif::has_transparency(&frames[0]);
                     Box::new(crate::encode::gif::GifSink::create(&file, &c, palette, has_alpha)?)
                 }
                 "png" => Box::new(crate::encode::apng::ApngSink::create(&file, &c)?),
@@ -337,7 +352,7 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
             // are not counted (a render draws each frame into a buffer the
             // encoder gave back instead).
             let mut copying = Duration::ZERO;
-            for window in frames.chunks(25) {
+            for window in frames.chunks(WINDOW) {
                 crate::cancel::check()?;
                 let c = Instant::now();
                 let copies = window.to_vec();

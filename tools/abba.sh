@@ -11,13 +11,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 rev="$1" rounds="${2:-8}" size="${3:-512}" secs="${4:-60}" ext="${5:-gif}" limit="${6:-3}"
 work="$(mktemp -d)"
-trap 'git worktree remove --force "$work/tree" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-git worktree add --detach -q "$work/tree" "$rev"
-echo "building $rev and the working tree (release)…" >&2
-(cd "$work/tree" && CARGO_TARGET_DIR="$PWD/../target" cargo build --release --quiet)
-cargo build --release --quiet
+trap 'rm -rf "$work"' EXIT
 # Copies, so that a build during the runs changes neither.
-cp "$work/target/release/mien" "$work/old"
+old="$(tools/build-rev.sh "$rev" "$work")"
+echo "building the working tree (release)…" >&2
+cargo build --release --quiet
 cp target/release/mien "$work/new"
 tools/photo-clip.sh "$size" "$secs" > "$work/clip.toml"
 run() { # NAME BINARY
@@ -25,10 +23,10 @@ run() { # NAME BINARY
   echo "$1 $(cat "$work/time")"
 }
 for ((i = 0; i < rounds; i++)); do
-  run "$rev" "$work/old"
+  run "$rev" "$old"
   run tree "$work/new"
   run tree "$work/new"
-  run "$rev" "$work/old"
+  run "$rev" "$old"
 done | tee "$work/runs"
 awk -v limit="$limit" '
   { n[$1]++; wall[$1] += $2; cpu[$1] += $3 + $4

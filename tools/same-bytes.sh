@@ -8,10 +8,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 rev="${1:-HEAD}"
 work="$(mktemp -d)"
-trap 'git worktree remove --force "$work/tree" >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
-git worktree add --detach -q "$work/tree" "$rev"
-echo "building $rev and the working tree (release)…"
-(cd "$work/tree" && CARGO_TARGET_DIR="$PWD/../target" cargo build --release --quiet)
+trap 'rm -rf "$work"' EXIT
+old="$(tools/build-rev.sh "$rev" "$work")"
+echo "building the working tree (release)…"
 cargo build --release --quiet
 render() { # BIN OUTDIR
   local bin="$1" out="$2"
@@ -28,7 +27,7 @@ render() { # BIN OUTDIR
     "$bin" still --face faces/sample.png --landmarks faces/sample.json --profile "$p" -o "$out/still-$p.png" > /dev/null
   done
 }
-render "$work/target/release/mien" "$work/old"
+render "$old" "$work/old"
 render target/release/mien "$work/new"
 n=$(find "$work/old" -type f | wc -l)
 if diff -rq "$work/old" "$work/new"; then

@@ -304,23 +304,20 @@ impl Mapper {
             r.under = f32x4::ZERO;
             return (TRANSPARENT, done);
         }
-        let (idx, e) = {
-            // The colour wanted, + 0.5 a channel: the error from above
-            // is added first, as it is known a step before the error from
-            // the left, which ends the chain of work from one pixel to the
-            // next (round, look up, subtract: each addition in it costs
-            // the whole band its latency).
-            let want = (halved(p) + above) + r.carry;
-            let slot = self.lookup_packed(truncated_bytes(want));
-            let diff = want - colours[slot as usize];
-            let idx = slot.wrapping_sub(1);
-            r.carry = diff * k.right;
-            (idx, diff * k.diffusion)
-        };
+        // The colour wanted, + 0.5 a channel: the error from above is
+        // added first, as it is known a step before the error from the
+        // left, which ends the chain of work from one pixel to the next
+        // (round, look up, subtract: each addition in it costs the whole
+        // band its latency).
+        let want = (halved(p) + above) + r.carry;
+        let slot = self.lookup_packed(truncated_bytes(want));
+        let diff = want - colours[slot as usize];
+        r.carry = diff * k.right;
+        let e = diff * k.diffusion;
         let done = r.left + e * k.down_left;
         r.left = r.under + e * k.down;
         r.under = e * k.down_right;
-        (idx, done)
+        (slot.wrapping_sub(1), done)
     }
 
     /// The memo's entry for a colour given as red | green << 8 | blue << 16
@@ -1514,7 +1511,7 @@ mod tests {
 
     #[test]
     fn the_pixels_that_differ_are_found_from_the_first_to_the_last() {
-        // Rows of 1 to 20 pixels (0 to 7 left after the groups of eight)
+        // Rows of 1 to 20 pixels (0 to 3 left after the groups of four)
         // with one or two pixels differing in one byte of the four: the
         // span against a pixel at a time.
         for n in 1..=20usize {
