@@ -214,46 +214,90 @@ impl Mapper {
         below: &mut [wide::f32x4],
     ) {
         let w = up.len();
-        let mut state: [Row; N] = std::array::from_fn(|_| Row::default());
-        let flags: [&[bool]; N] = std::array::from_fn(|j| rows[j].0.1);
-        // Step x: row j does pixel x − j, if in the row (`checked`: the
-        // step may reach past either end of a row).
-        let mut rows = rows;
-        let mut step = |x: usize, checked: bool, below: &mut [wide::f32x4]| {
-            let mut above = wide::f32x4::ZERO;
-            for j in 0..N {
-                let Some(at) = x.checked_sub(j) else { break };
-                let ((px, fl), out) = &mut rows[j];
-                let r = &mut state[j];
-                let given = if j == 0 {
-                    up.get(at).copied().unwrap_or_default()
-                } else {
-                    above
-                };
-                if checked && at >= w {
-                    // Past the row's end: what it passes down under its
-                    // last pixel is final.
-                    above = r.left;
-                    if j == N - 1 {
-                        below[w - 1] = above;
-                    }
-                    continue;
-                }
-                let (i, done) = self.pixel(k, colours, px[at], fl[at], given, r);
-                out[at] = i;
-                above = done;
-                if j == N - 1 && at >= 1 {
-                    below[at - 1] = done;
-                }
-            }
-        };
+        let mut state = [Row::default(); N];
+        let px: [&[[u8; 4]]; N] = std::array::from_fn(|j| rows[j].0.0);
+        let fl: [&[bool]; N] = std::array::from_fn(|j| rows[j].0.1);
+        let mut outs: [&mut [u8]; N] = rows.map(|r| r.1);
+        let band = Band { px, fl, up };
         let lead = (N - 1).min(w);
         for x in 0..lead {
-            step(x, true, below);
+            self.edge_step(k, colours, &band, &mut outs, &mut state, x, below);
         }
+        if lead < w {
+            self.middle(k, colours, &band, &mut outs, &mut state, lead, below);
+        }
+        for x in w.max(lead)..w + N {
+            self.edge_step(k, colours, &band, &mut outs, &mut state, x, below);
+        }
+    }
+
+    /// Step x of a band where it may reach past either end of a row: row j
+    /// does pixel x − j if that is in the row.
+    #[allow(clippy::too_many_arguments)]
+    fn edge_step<const N: usize>(
+        &self,
+        k: &Weights,
+        colours: &[wide::f32x4; 256],
+        band: &Band<'_, N>,
+        outs: &mut [&mut [u8]; N],
+        state: &mut [Row; N],
+        x: usize,
+        below: &mut [wide::f32x4],
+    ) {
+        let w = band.up.len();
+        let mut above = wide::f32x4::ZERO;
+        for j in 0..N {
+            let Some(at) = x.checked_sub(j) else { break };
+            let r = &mut state[j];
+            let given = if j == 0 {
+                band.up.get(at).copied().unwrap_or_default()
+            } else {
+                above
+            };
+            if at >= w {
+                // Past the row's end: what it passes down under its last
+                // pixel is final.
+                above = r.left;
+                if j == N - 1 {
+                    below[w - 1] = above;
+                }
+                continue;
+            }
+            let (i, done) = self.pixel(k, colours, band.px[j][at], band.fl[j][at], given, r);
+            outs[j][at] = i;
+            above = done;
+            if j == N - 1 && at >= 1 {
+                below[at - 1] = done;
+            }
+        }
+    }
+
+    /// Steps `lead` (N − 1) to the row's end, where every row's pixel is in
+    /// it. The rows' sums are held in locals here, not in the caller's
+    /// state, so that they stay in registers from one pixel to the next
+    /// (in memory, each pixel's chain of work waited on a store and its
+    /// load).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn middle<const N: usize>(
+        &self,
+        k: &Weights,
+        colours: &[wide::f32x4; 256],
+        band: &Band<'_, N>,
+        outs: &mut [&mut [u8]; N],
+        state: &mut [Row; N],
+        lead: usize,
+        below: &mut [wide::f32x4],
+    ) {
+        let w = band.up.len();
+        assert!(lead >= N - 1 && below.len() == w, "a band's middle and its rows");
+        for ((px, fl), out) in band.px.iter().zip(&band.fl).zip(outs.iter()) {
+            assert!(px.len() == w && fl.len() == w && out.len() == w, "a band's rows");
+        }
+        let mut s = *state;
         // Whether every row's pixel of step x is one the frame keeps
         // (stored transparent, taking and passing no error).
-        let kept = |x: usize| (0..N).all(|j| !flags[j][x - j]);
+        let kept = |x: usize| (0..N).all(|j| !band.fl[j][x - j]);
         let mut x = lead;
         while x < w {
             if x + 2 < w && kept(x) && kept(x + 1) && kept(x + 2) {
@@ -266,17 +310,40 @@ impl Mapper {
                 while end < w && kept(end) {
                     end += 1;
                 }
-                step(x, false, below);
-                step(x + 1, false, below);
+                self.step(k, colours, band, outs, &mut s, x, below);
+                self.step(k, colours, band, outs, &mut s, x + 1, below);
                 below[x + 2 - N..end - N].fill(wide::f32x4::ZERO);
                 x = end;
                 continue;
             }
-            step(x, false, below);
+            self.step(k, colours, band, outs, &mut s, x, below);
             x += 1;
         }
-        for x in w.max(lead)..w + N {
-            step(x, true, below);
+        *state = s;
+    }
+
+    /// Step x of a band's [`Self::middle`]: row j does pixel x − j.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn step<const N: usize>(
+        &self,
+        k: &Weights,
+        colours: &[wide::f32x4; 256],
+        band: &Band<'_, N>,
+        outs: &mut [&mut [u8]; N],
+        s: &mut [Row; N],
+        x: usize,
+        below: &mut [wide::f32x4],
+    ) {
+        let mut above = band.up[x];
+        for j in 0..N {
+            let at = x - j;
+            let (i, done) = self.pixel(k, colours, band.px[j][at], band.fl[j][at], above, &mut s[j]);
+            outs[j][at] = i;
+            above = done;
+        }
+        if x >= N {
+            below[x - N] = above;
         }
     }
 
@@ -334,13 +401,21 @@ impl Mapper {
     fn lookup_packed(&self, c: u32) -> u8 {
         let slot = &self.memo[Self::memo_at(c)];
         match slot.load(Ordering::Relaxed) {
-            UNSET => {
-                let i = nearest(&self.by_green, [0, 8, 16].map(|s| (c >> s & 0xff) as i32));
-                slot.store(i + 1, Ordering::Relaxed);
-                i + 1
-            }
+            UNSET => self.fill(slot, c),
             i => i,
         }
+    }
+
+    /// A memo entry filled: the colour's nearest entry, searched. Out of
+    /// line and cold, so that the dither's loop keeps its sums in
+    /// registers (a call there made the compiler keep them in memory, for
+    /// a search a photo's clip makes for a few percent of its pixels).
+    #[cold]
+    #[inline(never)]
+    fn fill(&self, slot: &AtomicU8, c: u32) -> u8 {
+        let i = nearest(&self.by_green, [0, 8, 16].map(|s| (c >> s & 0xff) as i32));
+        slot.store(i + 1, Ordering::Relaxed);
+        i + 1
     }
 }
 
@@ -377,11 +452,19 @@ struct Weights {
 /// once added it (the pixel to the left's share first); it starts from its
 /// first share rather than from 0 plus it, the same float but for the sign
 /// of a zero, which no rounding of a channel sees.
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 struct Row {
     carry: wide::f32x4,
     left: wide::f32x4,
     under: wide::f32x4,
+}
+
+/// A band's rows as [`Mapper::band`] reads them: each row's pixels and
+/// flags, and the error its first row takes from above.
+struct Band<'a, const N: usize> {
+    px: [&'a [[u8; 4]]; N],
+    fl: [&'a [bool]; N],
+    up: &'a [wide::f32x4],
 }
 
 /// Squared distance between two colours, weighted 3:4:2 for R, G, B as the
