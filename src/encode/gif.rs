@@ -312,7 +312,8 @@ impl Mapper {
                 }
                 self.step(k, colours, band, outs, &mut s, x, below);
                 self.step(k, colours, band, outs, &mut s, x + 1, below);
-                below[x + 2 - N..end - N].fill(wide::f32x4::ZERO);
+                // (As bytes: a memset.)
+                bytemuck::cast_slice_mut::<wide::f32x4, u8>(&mut below[x + 2 - N..end - N]).fill(0);
                 x = end;
                 continue;
             }
