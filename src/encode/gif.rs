@@ -218,26 +218,23 @@ impl Mapper {
         let px: [&[[u8; 4]]; N] = std::array::from_fn(|j| rows[j].0.0);
         let fl: [&[bool]; N] = std::array::from_fn(|j| rows[j].0.1);
         let mut outs: [&mut [u8]; N] = rows.map(|r| r.1);
-        let band = Band { px, fl, up };
+        let band = Band { px, fl, up, k, colours };
         let lead = (N - 1).min(w);
         for x in 0..lead {
-            self.edge_step(k, colours, &band, &mut outs, &mut state, x, below);
+            self.edge_step(&band, &mut outs, &mut state, x, below);
         }
         if lead < w {
-            self.middle(k, colours, &band, &mut outs, &mut state, lead, below);
+            self.middle(&band, &mut outs, &mut state, lead, below);
         }
         for x in w.max(lead)..w + N {
-            self.edge_step(k, colours, &band, &mut outs, &mut state, x, below);
+            self.edge_step(&band, &mut outs, &mut state, x, below);
         }
     }
 
     /// Step x of a band where it may reach past either end of a row: row j
     /// does pixel x − j if that is in the row.
-    #[allow(clippy::too_many_arguments)]
     fn edge_step<const N: usize>(
         &self,
-        k: &Weights,
-        colours: &[wide::f32x4; 256],
         band: &Band<'_, N>,
         outs: &mut [&mut [u8]; N],
         state: &mut [Row; N],
@@ -263,7 +260,7 @@ impl Mapper {
                 }
                 continue;
             }
-            let (i, done) = self.pixel(k, colours, band.px[j][at], band.fl[j][at], given, r);
+            let (i, done) = self.pixel(band.k, band.colours, band.px[j][at], band.fl[j][at], given, r);
             outs[j][at] = i;
             above = done;
             if j == N - 1 && at >= 1 {
@@ -278,11 +275,8 @@ impl Mapper {
     /// (in memory, each pixel's chain of work waited on a store and its
     /// load).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn middle<const N: usize>(
         &self,
-        k: &Weights,
-        colours: &[wide::f32x4; 256],
         band: &Band<'_, N>,
         outs: &mut [&mut [u8]; N],
         state: &mut [Row; N],
@@ -310,14 +304,14 @@ impl Mapper {
                 while end < w && kept(end) {
                     end += 1;
                 }
-                self.step(k, colours, band, outs, &mut s, x, below);
-                self.step(k, colours, band, outs, &mut s, x + 1, below);
+                self.step(band, outs, &mut s, x, below);
+                self.step(band, outs, &mut s, x + 1, below);
                 // (As bytes: a memset.)
                 bytemuck::cast_slice_mut::<wide::f32x4, u8>(&mut below[x + 2 - N..end - N]).fill(0);
                 x = end;
                 continue;
             }
-            self.step(k, colours, band, outs, &mut s, x, below);
+            self.step(band, outs, &mut s, x, below);
             x += 1;
         }
         *state = s;
@@ -325,11 +319,8 @@ impl Mapper {
 
     /// Step x of a band's [`Self::middle`]: row j does pixel x − j.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn step<const N: usize>(
         &self,
-        k: &Weights,
-        colours: &[wide::f32x4; 256],
         band: &Band<'_, N>,
         outs: &mut [&mut [u8]; N],
         s: &mut [Row; N],
@@ -339,7 +330,7 @@ impl Mapper {
         let mut above = band.up[x];
         for j in 0..N {
             let at = x - j;
-            let (i, done) = self.pixel(k, colours, band.px[j][at], band.fl[j][at], above, &mut s[j]);
+            let (i, done) = self.pixel(band.k, band.colours, band.px[j][at], band.fl[j][at], above, &mut s[j]);
             outs[j][at] = i;
             above = done;
         }
@@ -461,11 +452,14 @@ struct Row {
 }
 
 /// A band's rows as [`Mapper::band`] reads them: each row's pixels and
-/// flags, and the error its first row takes from above.
+/// flags, the error its first row takes from above, and the weights and
+/// palette colours every step uses.
 struct Band<'a, const N: usize> {
     px: [&'a [[u8; 4]]; N],
     fl: [&'a [bool]; N],
     up: &'a [wide::f32x4],
+    k: &'a Weights,
+    colours: &'a [wide::f32x4; 256],
 }
 
 /// Squared distance between two colours, weighted 3:4:2 for R, G, B as the
