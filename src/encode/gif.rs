@@ -221,51 +221,13 @@ impl Mapper {
         let band = Band { px, fl, up, k, colours };
         let lead = (N - 1).min(w);
         for x in 0..lead {
-            self.edge_step(&band, &mut outs, &mut state, x, below);
+            self.step::<N, true>(&band, &mut outs, &mut state, x, below);
         }
         if lead < w {
             self.middle(&band, &mut outs, &mut state, lead, below);
         }
         for x in w.max(lead)..w + N {
-            self.edge_step(&band, &mut outs, &mut state, x, below);
-        }
-    }
-
-    /// Step x of a band where it may reach past either end of a row: row j
-    /// does pixel x − j if that is in the row.
-    fn edge_step<const N: usize>(
-        &self,
-        band: &Band<'_, N>,
-        outs: &mut [&mut [u8]; N],
-        state: &mut [Row; N],
-        x: usize,
-        below: &mut [wide::f32x4],
-    ) {
-        let w = band.up.len();
-        let mut above = wide::f32x4::ZERO;
-        for j in 0..N {
-            let Some(at) = x.checked_sub(j) else { break };
-            let r = &mut state[j];
-            let given = if j == 0 {
-                band.up.get(at).copied().unwrap_or_default()
-            } else {
-                above
-            };
-            if at >= w {
-                // Past the row's end: what it passes down under its last
-                // pixel is final.
-                above = r.left;
-                if j == N - 1 {
-                    below[w - 1] = above;
-                }
-                continue;
-            }
-            let (i, done) = self.pixel(band.k, band.colours, band.px[j][at], band.fl[j][at], given, r);
-            outs[j][at] = i;
-            above = done;
-            if j == N - 1 && at >= 1 {
-                below[at - 1] = done;
-            }
+            self.step::<N, true>(&band, &mut outs, &mut state, x, below);
         }
     }
 
@@ -304,38 +266,57 @@ impl Mapper {
                 while end < w && kept(end) {
                     end += 1;
                 }
-                self.step(band, outs, &mut s, x, below);
-                self.step(band, outs, &mut s, x + 1, below);
+                self.step::<N, false>(band, outs, &mut s, x, below);
+                self.step::<N, false>(band, outs, &mut s, x + 1, below);
                 // (As bytes: a memset.)
                 bytemuck::cast_slice_mut::<wide::f32x4, u8>(&mut below[x + 2 - N..end - N]).fill(0);
                 x = end;
                 continue;
             }
-            self.step(band, outs, &mut s, x, below);
+            self.step::<N, false>(band, outs, &mut s, x, below);
             x += 1;
         }
         *state = s;
     }
 
-    /// Step x of a band's [`Self::middle`]: row j does pixel x − j.
+    /// Step x of a band: row j does pixel x − j. With `EDGE` the step may
+    /// reach past either end of a row (the band's first and last steps);
+    /// without, every row's pixel is in it ([`Self::middle`]), and the
+    /// checks compile away.
     #[inline(always)]
-    fn step<const N: usize>(
+    fn step<const N: usize, const EDGE: bool>(
         &self,
         band: &Band<'_, N>,
         outs: &mut [&mut [u8]; N],
-        s: &mut [Row; N],
+        state: &mut [Row; N],
         x: usize,
         below: &mut [wide::f32x4],
     ) {
-        let mut above = band.up[x];
+        let w = band.up.len();
+        let mut above = wide::f32x4::ZERO;
         for j in 0..N {
-            let at = x - j;
-            let (i, done) = self.pixel(band.k, band.colours, band.px[j][at], band.fl[j][at], above, &mut s[j]);
+            let Some(at) = x.checked_sub(j) else { break };
+            let r = &mut state[j];
+            let given = match (j, EDGE) {
+                (0, true) => band.up.get(at).copied().unwrap_or_default(),
+                (0, false) => band.up[at],
+                _ => above,
+            };
+            if EDGE && at >= w {
+                // Past the row's end: what it passes down under its last
+                // pixel is final.
+                above = r.left;
+                if j == N - 1 {
+                    below[w - 1] = above;
+                }
+                continue;
+            }
+            let (i, done) = self.pixel(band.k, band.colours, band.px[j][at], band.fl[j][at], given, r);
             outs[j][at] = i;
             above = done;
-        }
-        if x >= N {
-            below[x - N] = above;
+            if j == N - 1 && at >= 1 {
+                below[at - 1] = done;
+            }
         }
     }
 
