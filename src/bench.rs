@@ -326,7 +326,8 @@ pub fn encoders(frames: &[image::RgbaImage], dir: &Path) -> Result<Vec<Encoding>
         ("WebP lossless", "webp", None),
         ("WebP quality 75", "webp", Some(75.0)),
     ];
-    if cfg!(feature = "webm") {
+    // WebM where libvpx opens here (a missing libvpx leaves it out).
+    if crate::encode::webm::available(crate::error::Place::new("", "")).is_ok() {
         formats.push(("WebM quality 75", "webm", Some(75.0)));
     }
     let mut out = Vec::new();

@@ -84,11 +84,7 @@ impl Preset {
     pub fn check_supported(&self) -> Result<()> {
         match self.format.as_str() {
             "webp" | "apng" | "gif" => Ok(()),
-            "webm" if crate::encode::webm::SUPPORTED => Ok(()),
-            "webm" => Err(crate::encode::webm::unsupported(Place::new(
-                format!("--preset {}", self.name),
-                "",
-            ))),
+            "webm" => crate::encode::webm::available(Place::new(format!("--preset {}", self.name), "")),
             other => Err(Error::Unsupported {
                 place: Place::new(format!("--preset {}", self.name), ""),
                 what: format!("mien does not write {other} stickers"),

@@ -105,7 +105,9 @@ fn gif_decodes_back_to_the_rendered_frames() {
 #[test]
 fn gif_apng_and_webm_bytes_do_not_depend_on_the_thread_count() {
     let dir = tempfile::tempdir().unwrap();
-    let formats: &[&str] = if cfg!(feature = "webm") {
+    let with_webm =
+        !common::skip_without_webm("gif_apng_and_webm_bytes_do_not_depend_on_the_thread_count (its WebM part)");
+    let formats: &[&str] = if with_webm {
         &["gif", "png", "webm"]
     } else {
         &["gif", "png"]
@@ -442,5 +444,146 @@ fn the_summary_accounts_for_every_stage() {
             assert!(line.contains(word), "{line}");
         }
         assert_eq!(line.contains("palette "), palette, "{line}");
+    }
+}
+
+/// A small odd-sized clip with a moving soft disc on a transparent
+/// ground; frames 2 and 3 equal.
+fn disc_clip() -> Vec<RgbaImage> {
+    let frame = |shift: f32| {
+        RgbaImage::from_fn(65, 49, |x, y| {
+            let d = ((x as f32 - 20.0 - shift).powi(2) + (y as f32 - 24.0).powi(2)).sqrt();
+            let a = (255.0 * (18.0 - d).clamp(0.0, 1.0)) as u8;
+            image::Rgba([200, (x * 3) as u8, (y * 5) as u8, a])
+        })
+    };
+    vec![frame(0.0), frame(6.0), frame(12.0), frame(12.0), frame(18.0)]
+}
+
+#[test]
+fn webm_frames_decode_back_close_with_their_alpha_and_times() {
+    if common::skip_without_webm("webm_frames_decode_back_close_with_their_alpha_and_times") {
+        return;
+    }
+    let frames = disc_clip();
+    let info = mien::encode::ClipInfo {
+        width: 65,
+        height: 49,
+        frames: frames.len(),
+        fps: mien::clip::Fps::new(24.0).unwrap(),
+        repeat: mien::clip::Repeat::Forever,
+        quality: Some(90.0),
+    };
+    let bytes = mien::encode::webm::encode_frames(Path::new("t.webm"), &info, &frames).unwrap();
+    // Encoding is deterministic.
+    assert_eq!(
+        bytes,
+        mien::encode::webm::encode_frames(Path::new("t.webm"), &info, &frames).unwrap()
+    );
+    let shown = mien::encode::webm::decode(&bytes).unwrap();
+    // Frame 3 equals frame 2: frame 2 shows for both.
+    let starts: Vec<(u64, u64)> = shown.iter().map(|s| (s.start_ms, s.end_ms)).collect();
+    assert_eq!(starts, [(0, 42), (42, 83), (83, 167), (167, 208)]);
+    for (s, want) in shown.iter().zip([&frames[0], &frames[1], &frames[2], &frames[4]]) {
+        let (mut err, mut n, mut alpha_err) = (0.0f64, 0usize, 0.0f64);
+        for (p, q) in s.image.pixels().zip(want.pixels()) {
+            alpha_err += (p[3] as f64 - q[3] as f64).abs();
+            if q[3] == 255 {
+                err += (0..3).map(|k| (p[k] as f64 - q[k] as f64).powi(2)).sum::<f64>();
+                n += 3;
+            }
+        }
+        let psnr = 10.0 * (255.0f64.powi(2) / (err / n as f64)).log10();
+        assert!(psnr > 34.0, "{psnr:.1} dB");
+        assert!(
+            alpha_err / (65.0 * 49.0) < 2.0,
+            "alpha off by {}",
+            alpha_err / (65.0 * 49.0)
+        );
+    }
+    // Opaque frames: no alpha stream at all.
+    let opaque: Vec<RgbaImage> = frames
+        .iter()
+        .map(|f| RgbaImage::from_fn(65, 49, |x, y| image::Rgba([f.get_pixel(x, y)[0], 9, 9, 255])))
+        .collect();
+    let bytes = mien::encode::webm::encode_frames(Path::new("t.webm"), &info, &opaque).unwrap();
+    let movie = mien::encode::webm::ebml::read(&bytes).unwrap();
+    assert!(!movie.alpha && movie.blocks.iter().all(|b| b.alpha.is_none()));
+    assert!(
+        mien::encode::webm::decode(&bytes)
+            .unwrap()
+            .iter()
+            .all(|s| s.image.pixels().all(|p| p[3] == 255))
+    );
+}
+
+/// The ABI table mien drives libvpx by (src/encode/webm/vpx_abi.rs) against
+/// the system's libvpx headers, where they are installed: the probe that
+/// wrote the table (tools/vpx-abi-probe.c) compiled against them gives the
+/// same offsets, sizes and constants as mien's structs, and the ABI number
+/// the table gives the library that opens.
+#[cfg(feature = "webm")]
+#[test]
+fn vpx_abi_table_matches_the_installed_headers() {
+    use mien::encode::webm::{vpx, vpx_abi};
+    let test = "vpx_abi_table_matches_the_installed_headers";
+    let include = ["/usr/include", "/usr/local/include", "/opt/homebrew/include"]
+        .into_iter()
+        .map(PathBuf::from)
+        .find(|d| d.join("vpx/vpx_encoder.h").exists());
+    let Some(include) = include else {
+        common::skip(
+            "webm",
+            test,
+            "no libvpx headers (vpx/vpx_encoder.h) to check the table against; Debian: apt-get install libvpx-dev",
+        );
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("probe");
+    let cc = std::process::Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .arg("-O1")
+        .arg(format!("-I{}", include.display()))
+        .arg("-o")
+        .arg(&exe)
+        .arg(common::root().join("tools/vpx-abi-probe.c"))
+        .output()
+        .expect("run the C compiler");
+    assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
+    let out = std::process::Command::new(&exe).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let headers: std::collections::BTreeMap<&str, i64> = text
+        .split_whitespace()
+        .map(|kv| {
+            let (k, v) = kv.split_once('=').unwrap();
+            (k, v.parse().unwrap())
+        })
+        .collect();
+    for (key, ours) in vpx_abi::layout() {
+        assert_eq!(headers.get(key), Some(&(ours as i64)), "{key}");
+    }
+    for (key, ours) in vpx_abi::constants() {
+        assert_eq!(headers.get(key), Some(&ours), "{key}");
+    }
+    assert!(headers["sizeof.vpx_codec_ctx_t"] as usize <= vpx_abi::CTX_ROOM);
+    assert!(headers["sizeof.vpx_codec_enc_cfg_t"] as usize <= vpx_abi::ENC_CFG_ROOM);
+    let abi = headers["encoder_abi"] as i32;
+    match vpx::lib() {
+        Ok(lib) => {
+            let r = lib.release;
+            eprintln!("{} is libvpx {:?}, encoder ABI {}", lib.name, r.version, r.encoder_abi);
+            assert_eq!(r.encoder_abi, abi, "the headers are not the library's release");
+            assert_eq!(r.decoder_abi as i64, headers["decoder_abi"]);
+            if cfg!(all(unix, target_pointer_width = "64")) {
+                assert_eq!(r.enc_cfg_size as i64, headers["sizeof.vpx_codec_enc_cfg_t"]);
+            }
+        }
+        Err(e) => {
+            assert!(
+                vpx_abi::RELEASES.iter().any(|r| r.encoder_abi == abi),
+                "headers of encoder ABI {abi}, a release not in the table"
+            );
+            common::skip("webm", test, &format!("(its library part) {}", e.what_and_hint().0));
+        }
     }
 }

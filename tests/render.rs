@@ -168,12 +168,17 @@ fn every_pixel_is_painted_exactly_once() {
 /// The AVX2 warp and the portable one give the same bytes: on the sample
 /// face, a photo, both cartoon styles and a cut-out (alpha edges take the
 /// alpha-weighted loop), in every expression and viseme. Without AVX2 on
-/// this CPU there is nothing to compare: the test says so and passes.
+/// this CPU there is nothing to compare: the test says it skipped and
+/// passes, unless `MIEN_REQUIRE` names `avx2`.
 #[test]
 fn the_vector_warp_gives_the_portable_warps_bytes() {
     use mien::picture::warp::{Kernel, warp_with};
     if !Kernel::Avx2.available() {
-        eprintln!("no AVX2 on this CPU: only the portable warp runs");
+        common::skip(
+            "avx2",
+            "the_vector_warp_gives_the_portable_warps_bytes",
+            "no AVX2 on this CPU: only the portable warp runs",
+        );
         return;
     }
     let root = common::root();

@@ -236,8 +236,14 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
         &out,
         &["10 s", "duration"],
     );
-    // Telegram's 3 s (hello is 3.1 s), and an unknown preset.
+    // Telegram's 3 s (hello is 3.1 s), and an unknown preset. Without
+    // libvpx the preset is refused first, for that.
     let webm = dir.path().join("x.webm");
+    let why: &[&str] = if common::webm_missing().is_none() {
+        &["telegram preset allows 3 s", "duration"]
+    } else {
+        &["--preset telegram", "WebM"]
+    };
     fails(
         &[
             "render",
@@ -248,7 +254,7 @@ fn what_cannot_fit_is_refused_and_nothing_is_written() {
             webm.to_str().unwrap(),
         ],
         &webm,
-        &["telegram preset allows 3 s", "duration"],
+        why,
     );
     fails(
         &[
@@ -570,9 +576,11 @@ fn check_webm(name: &str, bytes: &[u8], fps: f64, side: u32, timeline: &Path) ->
 
 /// A Telegram pack: WebM stickers within the budget, each with its alpha,
 /// listed in the manifest; no tray icon (Telegram asks for none).
-#[cfg(feature = "webm")]
 #[test]
 fn a_telegram_pack_has_webm_stickers_with_alpha_within_the_budget() {
+    if common::skip_without_webm("a_telegram_pack_has_webm_stickers_with_alpha_within_the_budget") {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tg");
     let o = mien(&[
@@ -614,9 +622,11 @@ fn a_telegram_pack_has_webm_stickers_with_alpha_within_the_budget() {
     }
 }
 
-#[cfg(feature = "webm")]
 #[test]
 fn webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it() {
+    if common::skip_without_webm("webm_presets_fit_a_cartoon_and_a_photo_with_alpha_where_the_face_has_it") {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let (cartoon, photo) = cartoon_and_photo(dir.path());
     let mut report = Vec::new();
@@ -738,4 +748,86 @@ fn a_pack_takes_rigid_regions_and_remakes_a_sticker_when_they_change() {
     let (said, whole) = run(true);
     assert!(said.contains("made surprise.gif"), "{said}");
     assert_ne!(whole, straight);
+}
+
+/// Without libvpx (MIEN_LIBVPX names a library that is not there), a
+/// `.webm` render, a Telegram preset render and a Telegram pack each exit 1
+/// with one message naming what to install, and write nothing; other
+/// formats still render.
+#[test]
+fn without_libvpx_webm_is_refused_with_what_to_install_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-libvpx.so");
+    let run = |args: &[&str]| {
+        common::Command::new(common::bin())
+            .args(args)
+            .env("MIEN_LIBVPX", &missing)
+            .output()
+            .unwrap()
+    };
+    let hello = root().join("timelines/hello.toml");
+    let wink = root().join("timelines/wink.toml");
+    let (face, points) = (root().join("faces/sample.png"), root().join("faces/sample.json"));
+    let webm = dir.path().join("hello.webm");
+    std::fs::write(&webm, b"an older file").unwrap();
+    let pack = dir.path().join("tg");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let asks: [Vec<String>; 3] = [
+        vec!["render".into(), s(&hello), "-o".into(), s(&webm)],
+        vec![
+            "render".into(),
+            s(&wink),
+            "--preset".into(),
+            "telegram".into(),
+            "-o".into(),
+            s(&webm),
+        ],
+        vec![
+            "pack".into(),
+            "--face".into(),
+            s(&face),
+            "--landmarks".into(),
+            s(&points),
+            "--preset".into(),
+            "telegram".into(),
+            "--expressions".into(),
+            "laugh".into(),
+            "-o".into(),
+            s(&pack),
+        ],
+    ];
+    for args in &asks {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 2, "one message and its hint: {err}");
+        if cfg!(feature = "webm") {
+            for part in [
+                "needs the libvpx library",
+                "no-such-libvpx.so",
+                "apt install libvpx9",
+                "dnf install libvpx",
+                "pacman -S libvpx",
+                "brew install libvpx",
+            ] {
+                assert!(err.contains(part), "{args:?}: {part:?} missing from {err}");
+            }
+        } else {
+            assert!(err.contains("built without WebM support"), "{err}");
+        }
+        assert_eq!(std::fs::read(&webm).unwrap(), b"an older file", "{args:?}");
+        assert!(!pack.exists(), "{args:?} made the pack folder");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left.len(), 1, "{args:?} left {left:?}");
+    }
+    // Every other format still renders.
+    let gif = dir.path().join("hello.gif");
+    let o = run(&["render", &s(&hello), "-o", &s(&gif), "--size", "64", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }

@@ -5,86 +5,60 @@
 //! the layout at 1280×800 and at 800 px wide. Screenshots go to
 //! `target/studio/`.
 //!
-//! Needs `/usr/bin/chromium` (`.ci/run` installs it: `apt-get install
-//! chromium`); set MIEN_SKIP_BROWSER=1 to skip on a machine without it.
+//! Needs `/usr/bin/chromium` (or the one `CHROMIUM` names; Debian:
+//! `apt-get install chromium`, which `.ci/run` does). Without it the test
+//! says it skipped and passes, unless `MIEN_REQUIRE` names `browser`.
 
+mod cdp;
 mod common;
 
+use cdp::{Browser, Mouse, Tab};
 use common::*;
-use headless_chrome::protocol::cdp::{Emulation, Input, Page};
-use headless_chrome::{Browser, LaunchOptions, Tab};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 fn chromium() -> Option<PathBuf> {
-    if std::env::var_os("MIEN_SKIP_BROWSER").is_some() {
-        return None;
-    }
     let p = PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
-    assert!(
-        p.exists(),
-        "{} not found: install it (apt-get install chromium) or set MIEN_SKIP_BROWSER=1",
+    if p.exists() {
+        return Some(p);
+    }
+    let why = format!(
+        "no browser at {} (Debian: apt-get install chromium; or set CHROMIUM to one)",
         p.display()
     );
-    Some(p)
+    skip("browser", "the_studio_in_a_browser", &why);
+    None
 }
 
 fn browser(path: &Path, width: u32, height: u32) -> Browser {
-    let args: Vec<&std::ffi::OsStr> = [
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--hide-scrollbars",
-    ]
-    .iter()
-    .map(std::ffi::OsStr::new)
-    .collect();
-    let options = LaunchOptions::default_builder()
-        .path(Some(path.to_path_buf()))
-        .sandbox(false)
-        .window_size(Some((width, height)))
-        .args(args)
-        .idle_browser_timeout(Duration::from_secs(120))
-        .build()
-        .unwrap();
-    Browser::new(options).expect("start chromium")
+    Browser::launch(
+        path,
+        width,
+        height,
+        &[
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+        ],
+    )
 }
 
 /// Evaluates `expr` in the page (awaiting a promise) and returns its value
 /// as JSON (`undefined` is null).
 /// A tab whose page (the viewport, not the window) is `width` × `height`.
-fn tab_of(b: &Browser, width: u32, height: u32) -> std::sync::Arc<Tab> {
-    let tab = b.new_tab().unwrap();
-    tab.call_method(Emulation::SetDeviceMetricsOverride {
-        width,
-        height,
-        device_scale_factor: 1.0,
-        mobile: false,
-        scale: None,
-        screen_width: None,
-        screen_height: None,
-        position_x: None,
-        position_y: None,
-        dont_set_visible_size: None,
-        screen_orientation: None,
-        viewport: None,
-        display_feature: None,
-        device_posture: None,
-    })
-    .unwrap();
+fn tab_of(b: &Browser, width: u32, height: u32) -> Tab<'_> {
+    let tab = b.new_tab();
+    tab.set_viewport(width, height);
     tab
 }
 
 fn js(tab: &Tab, expr: &str) -> serde_json::Value {
     let wrapped = format!("(async () => JSON.stringify(await ({expr}) ?? null))()");
-    let v = tab
-        .evaluate(&wrapped, true)
-        .unwrap_or_else(|e| panic!("{expr}: {e}"))
-        .value
-        .unwrap_or(serde_json::Value::Null);
+    let v = tab.evaluate(&wrapped).unwrap_or_else(|e| panic!("{expr}: {e}"));
     serde_json::from_str(v.as_str().unwrap_or("null")).unwrap_or(serde_json::Value::Null)
 }
 
@@ -135,33 +109,8 @@ fn preview(tab: &Tab) -> Vec<u8> {
         .unwrap()
 }
 
-fn mouse(tab: &Tab, kind: Input::DispatchMouseEventTypeOption, x: f64, y: f64) {
-    let pressed = !matches!(kind, Input::DispatchMouseEventTypeOption::MouseReleased);
-    tab.call_method(Input::DispatchMouseEvent {
-        Type: kind,
-        x,
-        y,
-        modifiers: None,
-        timestamp: None,
-        button: Some(Input::MouseButton::Left),
-        buttons: Some(if pressed { 1 } else { 0 }),
-        click_count: Some(1),
-        force: None,
-        tangential_pressure: None,
-        tilt_x: None,
-        tilt_y: None,
-        twist: None,
-        delta_x: None,
-        delta_y: None,
-        pointer_Type: None,
-    })
-    .unwrap();
-}
-
 fn screenshot(tab: &Tab, name: &str) -> PathBuf {
-    let png = tab
-        .capture_screenshot(Page::CaptureScreenshotFormatOption::Png, None, None, true)
-        .unwrap();
+    let png = tab.screenshot();
     let dir = root().join("target/studio");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
@@ -212,7 +161,6 @@ const CANVAS_HASH: &str = r#"(() => {
 #[test]
 fn the_studio_in_a_browser() {
     let Some(chrome) = chromium() else {
-        eprintln!("skipped: MIEN_SKIP_BROWSER is set");
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -243,7 +191,7 @@ fn the_studio_in_a_browser() {
     ]);
     let b = browser(&chrome, 1280, 800);
     let tab = tab_of(&b, 1280, 800);
-    tab.navigate_to(&studio.url).unwrap().wait_until_navigated().unwrap();
+    tab.navigate(&studio.url);
     wait_for(
         &tab,
         "typeof mienStudio === 'object' && mienStudio.renders >= 1",
@@ -281,10 +229,9 @@ fn the_studio_in_a_browser() {
 
     // Click "smile": the preview is `mien still --profile smile`, byte for byte and pixel for pixel.
     let smile = after_render(&tab, || {
-        tab.find_element_by_xpath("//nav[@id='expressions']/button[text()='smile']")
-            .unwrap()
-            .click()
-            .unwrap();
+        tab.click_element(
+            "[...document.querySelectorAll('nav#expressions > button')].find(b => b.textContent === 'smile')",
+        );
     });
     let expected_smile = sample_still(dir.path(), "smile.png", &["--profile", "smile"]);
     let decoded = image::load_from_memory(&expected_smile).unwrap().to_rgba8();
@@ -293,7 +240,7 @@ fn the_studio_in_a_browser() {
         "the preview after clicking smile is not mien still's"
     );
     // Save PNG: `mien still`'s bytes exactly.
-    tab.find_element("#save-png").unwrap().click().unwrap();
+    tab.click("#save-png");
     wait_for(&tab, "mienStudio.savedPng !== null", "Save PNG");
     assert!(
         saved(&tab) == expected_smile,
@@ -319,13 +266,13 @@ fn the_studio_in_a_browser() {
         "[...document.querySelectorAll('#right label')].find(l => l.textContent === 'open jaw').htmlFor",
     );
     let jaw = jaw.as_str().unwrap().to_string();
-    tab.find_element(&format!("#{jaw}")).unwrap().focus().unwrap();
+    tab.focus(&format!("#{jaw}"));
     js(&tab, "mienStudio.latencies = []");
     // Five steps from the keyboard (each DevTools call costs ~0.1 s here),
     // then 35 input events from the page, each awaiting its frame.
     for _ in 0..5 {
         wait_render(&tab, || {
-            tab.press_key("ArrowRight").unwrap();
+            tab.press_key("ArrowRight", false);
         });
     }
     let slide = format!(
@@ -428,7 +375,7 @@ fn the_studio_in_a_browser() {
 
     // Save as profile, render it with `mien still --profiles`.
     js(&tab, "document.getElementById('profile-name').value = 'studio-test'");
-    tab.find_element("#save-profile").unwrap().click().unwrap();
+    tab.click("#save-profile");
     wait_for(
         &tab,
         "document.getElementById('save-status').textContent.startsWith('saved')",
@@ -445,7 +392,7 @@ fn the_studio_in_a_browser() {
     );
 
     // The point editor: drag the chin 12 CSS px down, save, undo.
-    tab.find_element("#point-editor summary").unwrap().click().unwrap();
+    tab.click("#point-editor summary");
     wait_for(
         &tab,
         "!document.getElementById('overlay').hidden && !!document.querySelector('#overlay circle')",
@@ -457,30 +404,20 @@ fn the_studio_in_a_browser() {
     )
     .as_f64()
     .unwrap();
-    let chin = tab
-        .find_element("#overlay circle[data-id='9']")
-        .unwrap()
-        .get_midpoint()
-        .unwrap();
-    let (x, y) = (chin.x, chin.y);
-    mouse(&tab, Input::DispatchMouseEventTypeOption::MouseMoved, x, y);
-    mouse(&tab, Input::DispatchMouseEventTypeOption::MousePressed, x, y);
+    let (x, y) = tab.centre("document.querySelector(\"#overlay circle[data-id='9']\")");
+    tab.mouse(Mouse::Moved, x, y);
+    tab.mouse(Mouse::Pressed, x, y);
     for k in 1..=6 {
-        mouse(
-            &tab,
-            Input::DispatchMouseEventTypeOption::MouseMoved,
-            x,
-            y + 2.0 * k as f64,
-        );
+        tab.mouse(Mouse::Moved, x, y + 2.0 * k as f64);
     }
-    mouse(&tab, Input::DispatchMouseEventTypeOption::MouseReleased, x, y + 12.0);
+    tab.mouse(Mouse::Released, x, y + 12.0);
     wait_for(
         &tab,
         "document.getElementById('points-status').textContent === 'points taken'",
         "the drag taken",
     );
     screenshot(&tab, "studio-points.png");
-    tab.find_element("#save-points").unwrap().click().unwrap();
+    tab.click("#save-points");
     wait_for(
         &tab,
         "document.getElementById('points-status').textContent.startsWith('saved')",
@@ -498,14 +435,14 @@ fn the_studio_in_a_browser() {
         "the chin moved {dragged} px, not {}",
         12.0 * shown_scale
     );
-    tab.find_element("#undo-points").unwrap().click().unwrap();
+    tab.click("#undo-points");
     wait_for(&tab, "document.getElementById('undo-points').disabled", "undo");
     wait_for(
         &tab,
         "document.getElementById('points-status').textContent === 'points taken'",
         "the undo taken",
     );
-    tab.find_element("#save-points").unwrap().click().unwrap();
+    tab.click("#save-points");
     wait_for(
         &tab,
         "document.getElementById('points-status').textContent.startsWith('saved')",
@@ -520,8 +457,7 @@ fn the_studio_in_a_browser() {
     // (the chin raised above the mouth: out of order)
     js(&tab, "document.querySelector('#overlay circle[data-id=\"9\"]').focus()");
     for _ in 0..8 {
-        tab.press_key_with_modifiers("ArrowUp", Some(&[headless_chrome::browser::tab::ModifierKey::Shift]))
-            .unwrap();
+        tab.press_key("ArrowUp", true);
     }
     wait_for(
         &tab,
@@ -551,9 +487,9 @@ fn the_studio_in_a_browser() {
     );
     // Play: frames follow one another; pause: they stop.
     let shown = renders(&tab);
-    tab.find_element("#play").unwrap().click().unwrap();
+    tab.click("#play");
     std::thread::sleep(Duration::from_millis(700));
-    tab.find_element("#play").unwrap().click().unwrap();
+    tab.click("#play");
     let played = renders(&tab) - shown;
     assert!(played >= 4, "play showed {played} frames");
     std::thread::sleep(Duration::from_millis(300));
@@ -575,7 +511,7 @@ fn the_studio_in_a_browser() {
 
     // Export the timeline as GIF, with progress on the page.
     js(&tab, "document.getElementById('export-format').value = 'gif'");
-    tab.find_element("#export-go").unwrap().click().unwrap();
+    tab.click("#export-go");
     wait_for(
         &tab,
         "document.getElementById('export-status').textContent.includes('downloading clip.gif')",
@@ -588,7 +524,7 @@ fn the_studio_in_a_browser() {
     drop(tab);
     let narrow = browser(&chrome, 800, 800);
     let tab = tab_of(&narrow, 800, 800);
-    tab.navigate_to(&studio.url).unwrap().wait_until_navigated().unwrap();
+    tab.navigate(&studio.url);
     wait_for(
         &tab,
         "typeof mienStudio === 'object' && mienStudio.renders >= 1",

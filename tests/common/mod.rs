@@ -590,3 +590,39 @@ pub fn sample_still(dir: &Path, name: &str, extra: &[&str]) -> Vec<u8> {
     assert!(o.status.success(), "{}", stderr(&o));
     std::fs::read(out).unwrap()
 }
+
+/// Whether `MIEN_REQUIRE` (a comma-separated list: `webm`, `browser`,
+/// `avx2`, or `all`) asks that tests needing `what` run. `.ci/run` sets it
+/// to all three, so that CI never skips.
+pub fn required(what: &str) -> bool {
+    std::env::var("MIEN_REQUIRE")
+        .map(|v| v.split(',').map(str::trim).any(|s| s == what || s == "all"))
+        .unwrap_or(false)
+}
+
+/// For a test that cannot run here because `why`: fails if `MIEN_REQUIRE`
+/// asks for `what`; else prints one line saying what was skipped and why,
+/// straight to the terminal (past the test harness's capture, so that it
+/// shows in `cargo test`'s default output), and returns true.
+pub fn skip(what: &str, test: &str, why: &str) -> bool {
+    assert!(!required(what), "{test}: {why}, and MIEN_REQUIRE asks for {what}");
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED {test}: {why} (MIEN_REQUIRE={what} turns this skip into a failure)"
+    );
+    true
+}
+
+/// Why WebM cannot be written here (this build lacks it, or libvpx does
+/// not open), or None when it can.
+pub fn webm_missing() -> Option<String> {
+    mien::encode::webm::available(mien::error::Place::new("", ""))
+        .err()
+        .map(|e| e.to_string().replace('\n', " "))
+}
+
+/// True (after saying so) when a test that needs WebM must skip.
+pub fn skip_without_webm(test: &str) -> bool {
+    webm_missing().is_some_and(|why| skip("webm", test, &why))
+}

@@ -5,14 +5,18 @@
 //! the one before is not coded again (the earlier one shows longer).
 //! WebM has no loop count: players of stickers loop them.
 //!
-//! libvpx is the system's (Debian: libvpx-dev), behind the default `webm`
-//! feature; a build without it refuses `.webm` with what to install.
+//! libvpx is the system's shared library, opened at run time by the first
+//! `.webm` (vpx.rs): building needs nothing of it, and without it every
+//! other format works while `.webm` is refused with what to install. A build
+//! without the default `webm` feature refuses `.webm` too.
 
 pub mod ebml;
 // The crate's only unsafe code: calls into libvpx.
 #[cfg(feature = "webm")]
 #[allow(unsafe_code)]
 pub mod vpx;
+#[cfg(feature = "webm")]
+pub mod vpx_abi;
 pub mod yuv;
 
 use std::path::Path;
@@ -26,19 +30,35 @@ use crate::clip::Fps;
 use crate::encode::webp::start_ms;
 use crate::error::{Error, Place, Result};
 
-/// Whether this build writes WebM.
+/// Whether this build can write WebM (when libvpx is installed: see
+/// [`available`]).
 pub const SUPPORTED: bool = cfg!(feature = "webm");
+
+/// Whether `.webm` can be written here: this build has WebM and the
+/// machine's libvpx opened (once per process). The error says what to
+/// install; `place` is what asked for WebM (the output, a preset).
+pub fn available(place: Place) -> Result<()> {
+    #[cfg(feature = "webm")]
+    {
+        vpx::lib().map(|_| ()).map_err(|e| {
+            let (what, hint) = e.what_and_hint();
+            Error::Unsupported { place, what, hint }
+        })
+    }
+    #[cfg(not(feature = "webm"))]
+    Err(unsupported(place))
+}
 
 /// Quality when none is given (VP9 crf 16: visually lossless on faces).
 pub const DEFAULT_QUALITY: f32 = 75.0;
 
-/// The error for `.webm` in a build without libvpx.
+/// The error for `.webm` in a build without the `webm` feature.
 pub fn unsupported(place: Place) -> Error {
     Error::Unsupported {
         place,
-        what: "this mien was built without WebM support (libvpx)".into(),
-        hint: "install libvpx (Debian: apt-get install libvpx-dev) and rebuild with default features: \
-               cargo install --path .; or render .webp, .png or .gif"
+        what: "this mien was built without WebM support (--no-default-features)".into(),
+        hint: "rebuild with default features (cargo install --path .) and install libvpx; \
+               or render .webp, .png or .gif"
             .into(),
     }
 }
@@ -66,9 +86,7 @@ fn webm_err(file: &Path, what: &'static str, e: String) -> Error {
 /// Checks the clip against VP9's limits (16384 px a side; even is not
 /// needed).
 fn check_clip(target: &Path, clip: &ClipInfo) -> Result<()> {
-    if !SUPPORTED {
-        return Err(unsupported(Place::new(target, "")));
-    }
+    available(Place::new(target, ""))?;
     if clip.width > 16384 || clip.height > 16384 {
         return Err(Error::limit(
             Place::new(target, ""),
@@ -274,7 +292,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Vec<Shown>, String> {
     Ok(out)
 }
 
-/// Without libvpx: the error that says so.
+/// Without the `webm` feature: the error that says so.
 #[cfg(not(feature = "webm"))]
 pub fn decode(_bytes: &[u8]) -> std::result::Result<Vec<Shown>, String> {
     Err(unsupported(Place::new("", "")).to_string())
@@ -291,73 +309,7 @@ mod tests {
             e.contains("out/a.webm") && e.contains("built without WebM support"),
             "{e}"
         );
-        assert!(e.contains("libvpx-dev") && e.contains(".webp"), "{e}");
-    }
-
-    /// A small odd-sized clip with a moving soft disc on a transparent
-    /// ground; frames 2 and 3 equal.
-    #[cfg(feature = "webm")]
-    fn clip() -> Vec<RgbaImage> {
-        let frame = |shift: f32| {
-            RgbaImage::from_fn(65, 49, |x, y| {
-                let d = ((x as f32 - 20.0 - shift).powi(2) + (y as f32 - 24.0).powi(2)).sqrt();
-                let a = (255.0 * (18.0 - d).clamp(0.0, 1.0)) as u8;
-                image::Rgba([200, (x * 3) as u8, (y * 5) as u8, a])
-            })
-        };
-        vec![frame(0.0), frame(6.0), frame(12.0), frame(12.0), frame(18.0)]
-    }
-
-    #[cfg(feature = "webm")]
-    #[test]
-    fn frames_decode_back_close_with_their_alpha_and_times() {
-        let frames = clip();
-        let info = ClipInfo {
-            width: 65,
-            height: 49,
-            frames: frames.len(),
-            fps: Fps::new(24.0).unwrap(),
-            repeat: crate::clip::Repeat::Forever,
-            quality: Some(90.0),
-        };
-        let bytes = encode_frames(Path::new("t.webm"), &info, &frames).unwrap();
-        // Encoding is deterministic.
-        assert_eq!(bytes, encode_frames(Path::new("t.webm"), &info, &frames).unwrap());
-        let shown = decode(&bytes).unwrap();
-        // Frame 3 equals frame 2: frame 2 shows for both.
-        let starts: Vec<(u64, u64)> = shown.iter().map(|s| (s.start_ms, s.end_ms)).collect();
-        assert_eq!(starts, [(0, 42), (42, 83), (83, 167), (167, 208)]);
-        for (s, want) in shown.iter().zip([&frames[0], &frames[1], &frames[2], &frames[4]]) {
-            let (mut err, mut n, mut alpha_err) = (0.0f64, 0usize, 0.0f64);
-            for (p, q) in s.image.pixels().zip(want.pixels()) {
-                alpha_err += (p[3] as f64 - q[3] as f64).abs();
-                if q[3] == 255 {
-                    err += (0..3).map(|k| (p[k] as f64 - q[k] as f64).powi(2)).sum::<f64>();
-                    n += 3;
-                }
-            }
-            let psnr = 10.0 * (255.0f64.powi(2) / (err / n as f64)).log10();
-            assert!(psnr > 34.0, "{psnr:.1} dB");
-            assert!(
-                alpha_err / (65.0 * 49.0) < 2.0,
-                "alpha off by {}",
-                alpha_err / (65.0 * 49.0)
-            );
-        }
-        // Opaque frames: no alpha stream at all.
-        let opaque: Vec<RgbaImage> = frames
-            .iter()
-            .map(|f| RgbaImage::from_fn(65, 49, |x, y| image::Rgba([f.get_pixel(x, y)[0], 9, 9, 255])))
-            .collect();
-        let bytes = encode_frames(Path::new("t.webm"), &info, &opaque).unwrap();
-        let movie = ebml::read(&bytes).unwrap();
-        assert!(!movie.alpha && movie.blocks.iter().all(|b| b.alpha.is_none()));
-        assert!(
-            decode(&bytes)
-                .unwrap()
-                .iter()
-                .all(|s| s.image.pixels().all(|p| p[3] == 255))
-        );
+        assert!(e.contains("install libvpx") && e.contains(".webp"), "{e}");
     }
 
     #[test]
