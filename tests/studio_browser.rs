@@ -75,11 +75,16 @@ fn renders(tab: &Tab) -> u64 {
     js(tab, "mienStudio.renders").as_u64().unwrap()
 }
 
-/// Runs `act`, then waits for the next frame painted.
+/// Runs `act`, then waits for a new frame painted with no other asked for
+/// (a frame still in flight from before `act` is not the one it asked for).
 fn wait_render(tab: &Tab, act: impl FnOnce()) {
     let before = renders(tab);
     act();
-    wait_for(tab, &format!("mienStudio.renders > {before}"), "a new frame");
+    wait_for(
+        tab,
+        &format!("mienStudio.renders > {before} && mienStudio.idle()"),
+        "a new frame",
+    );
 }
 
 /// [`wait_render`], and the PNG bytes on screen.

@@ -5,7 +5,9 @@
 # is absent (each hidden by an overlay whiteout; nothing is uninstalled).
 # With --no-libvpx, libvpx's shared library is hidden too (then the WebM
 # tests must say SKIPPED and the rest pass). Prints each command's wall time
-# and the SKIPPED lines. Needs root (unshare -m) and overlayfs.
+# and the SKIPPED lines. Needs root (unshare -m) and overlayfs. --keep DIR
+# keeps the clone and its build in DIR; run again with the same DIR, it
+# reuses them (the times are then not a clean build's).
 #   tools/fresh-machine.sh [--no-libvpx] [--keep DIR]
 set -euo pipefail
 hide_lib=0
@@ -22,13 +24,13 @@ repo=$(cd "$(dirname "$0")/.." && pwd)
 work=${keep:-$(mktemp -d /tmp/mien-fresh.XXXXXX)}
 mkdir -p "$work"
 [ -n "$keep" ] || trap 'rm -rf "$work"' EXIT
-git clone -q "$repo" "$work/clone"
+[ -d "$work/clone" ] || git clone -q "$repo" "$work/clone"
 export HIDE_LIB=$hide_lib WORK=$work
 unshare -m --propagation private bash -euo pipefail -c '
   # An overlay over DIR whose upper layer holds a whiteout for each NAME.
   hide() {
     local dir=$1; shift
-    local up=$WORK/ov$(echo "$dir" | tr / _)
+    local up=$(mktemp -d "$WORK/overlay.XXXXXX")
     mkdir -p "$up/upper" "$up/work"
     for name in "$@"; do mknod "$up/upper/$name" c 0 0; done
     mount -t overlay overlay -o "lowerdir=$dir,upperdir=$up/upper,workdir=$up/work" "$dir"
@@ -36,11 +38,12 @@ unshare -m --propagation private bash -euo pipefail -c '
   multiarch=$(gcc -print-multiarch)
   hide /usr/include vpx
   hide /usr/bin chromium
-  hide "/usr/lib/$multiarch/pkgconfig" vpx.pc
   if [ "$HIDE_LIB" = 1 ]; then
     libs=$(cd "/usr/lib/$multiarch" && ls libvpx.so* 2>/dev/null || true)
     [ -z "$libs" ] || hide "/usr/lib/$multiarch" $libs
   fi
+  # After the library folder: an overlay over it would cover this one.
+  hide "/usr/lib/$multiarch/pkgconfig" vpx.pc
   echo "in the namespace:"
   if pkg-config --exists vpx 2>/dev/null; then echo "  pkg-config finds vpx"; exit 1; else echo "  pkg-config finds no vpx"; fi
   [ ! -e /usr/include/vpx ] && echo "  /usr/include/vpx absent"

@@ -619,7 +619,12 @@ pub fn skip(what: &str, test: &str, why: &str) -> bool {
 pub fn webm_missing() -> Option<String> {
     mien::encode::webm::available(mien::error::Place::new("", ""))
         .err()
-        .map(|e| e.to_string().replace('\n', " "))
+        .map(|e| {
+            // The message without its (empty) place and its hint.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or_default();
+            first.trim_start_matches(": unsupported: ").to_string()
+        })
 }
 
 /// True (after saying so) when a test that needs WebM must skip.

@@ -32,6 +32,7 @@ const studio = window.mienStudio = {
   pose: null,
   savedPng: null,    // the PNG "Save PNG" last downloaded
   previewBase64() { return base64Of(studio.lastBlob); },
+  idle() { return !inflight && !pending; }, // no frame asked for and not yet painted
   savedBase64() { return base64Of(studio.savedPng); },
 };
 async function base64Of(blob) {
