@@ -545,11 +545,25 @@ fn check_webm(name: &str, bytes: &[u8], fps: f64, side: u32, timeline: &Path) ->
     assert_eq!(scale, 1_000_000, "{name}: ms timestamps");
     let length = mkv.info().duration().unwrap();
     assert!((length - 3000.0).abs() < 1e-6, "{name}: {length} ms");
-    let mut starts = Vec::new();
+    let (mut starts, mut ends) = (Vec::new(), Vec::new());
     let mut frame = Frame::default();
     while mkv.next_frame(&mut frame).unwrap() {
         starts.push(frame.timestamp);
+        // Every block says how long it shows (BlockDuration).
+        let d = frame
+            .duration
+            .unwrap_or_else(|| panic!("{name}: a block at {} ms without a duration", frame.timestamp));
+        ends.push(frame.timestamp + d);
     }
+    // Each frame lasts until the next, and the last to the clip's end: a
+    // player shows all of the 3 s, and one that fills a constant frame
+    // rate from the durations gives duration × fps frames.
+    assert_eq!(&ends[..ends.len() - 1], &starts[1..], "{name}: durations");
+    assert_eq!(
+        *ends.last().unwrap() as f64,
+        length,
+        "{name}: the last frame lasts to the end"
+    );
     let grid: Vec<u64> = (0..(3.0 * fps).round() as usize)
         .map(|i| (i as f64 * 1000.0 / fps).round() as u64)
         .collect();

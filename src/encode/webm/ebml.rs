@@ -13,10 +13,16 @@
 //! Segment
 //!   Info      TimestampScale 1 ms, Duration, MuxingApp, WritingApp
 //!   Tracks    one TrackEntry: V_VP9, PixelWidth/Height, AlphaMode 1 if alpha
-//!   Cluster…  Timestamp, then per frame a SimpleBlock (opaque) or a
-//!             BlockGroup { Block, BlockAdditions { BlockMore {
-//!             BlockAddID 1, BlockAdditional = the alpha frame } } }
+//!   Cluster…  Timestamp, then per frame a BlockGroup { Block,
+//!             ReferenceBlock (unless a keyframe), BlockDuration,
+//!             BlockAdditions { BlockMore { BlockAddID 1,
+//!             BlockAdditional = the alpha frame } } (if alpha) }
 //! ```
+//!
+//! Every block carries its duration (a held frame is one block that lasts
+//! longer), so that players show the last frame until the clip's end
+//! instead of stopping at its start. A block without one (a SimpleBlock,
+//! as other muxers write) reads as lasting until the next block.
 
 /// Element IDs (with their length-marker bits, as written).
 pub mod id {
@@ -54,6 +60,7 @@ pub mod id {
     pub const SIMPLE_BLOCK: u32 = 0xA3;
     pub const BLOCK_GROUP: u32 = 0xA0;
     pub const BLOCK: u32 = 0xA1;
+    pub const BLOCK_DURATION: u32 = 0x9B;
     pub const REFERENCE_BLOCK: u32 = 0xFB;
     pub const BLOCK_ADDITIONS: u32 = 0x75A1;
     pub const BLOCK_MORE: u32 = 0xA6;
@@ -67,6 +74,8 @@ pub mod id {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Block {
     pub start_ms: u64,
+    /// How long it shows (BlockDuration), if the file says.
+    pub duration_ms: Option<u64>,
     pub keyframe: bool,
     pub data: Vec<u8>,
     pub alpha: Option<Vec<u8>>,
@@ -207,22 +216,27 @@ pub fn write(movie: &Movie, writing_app: &str) -> Vec<u8> {
                 while k < movie.blocks.len() && movie.blocks[k].start_ms - base <= CLUSTER_SPAN_MS {
                     let b = &movie.blocks[k];
                     let relative = (b.start_ms - base) as i16;
-                    match &b.alpha {
-                        None => {
+                    match (&b.alpha, b.duration_ms) {
+                        (None, None) => {
                             let flags = if b.keyframe { 0x80 } else { 0 };
                             element(c, id::SIMPLE_BLOCK, &block_body(relative, flags, &b.data));
                         }
-                        Some(alpha) => master(c, id::BLOCK_GROUP, |g| {
+                        (alpha, duration) => master(c, id::BLOCK_GROUP, |g| {
                             element(g, id::BLOCK, &block_body(relative, 0, &b.data));
                             if let (false, Some(p)) = (b.keyframe, previous) {
                                 sint(g, id::REFERENCE_BLOCK, p as i64 - b.start_ms as i64);
                             }
-                            master(g, id::BLOCK_ADDITIONS, |a| {
-                                master(a, id::BLOCK_MORE, |m| {
-                                    uint(m, id::BLOCK_ADD_ID, 1);
-                                    element(m, id::BLOCK_ADDITIONAL, alpha);
+                            if let Some(d) = duration {
+                                uint(g, id::BLOCK_DURATION, d);
+                            }
+                            if let Some(alpha) = alpha {
+                                master(g, id::BLOCK_ADDITIONS, |a| {
+                                    master(a, id::BLOCK_MORE, |m| {
+                                        uint(m, id::BLOCK_ADD_ID, 1);
+                                        element(m, id::BLOCK_ADDITIONAL, alpha);
+                                    });
                                 });
-                            });
+                            }
                         }),
                     }
                     previous = Some(b.start_ms);
@@ -403,6 +417,7 @@ pub fn read(data: &[u8]) -> Result<Movie, ReadError> {
                                 if Some(track) == video_track {
                                     movie.blocks.push(Block {
                                         start_ms: at(relative),
+                                        duration_ms: None,
                                         keyframe: flags & 0x80 != 0,
                                         data: frame.to_vec(),
                                         alpha: None,
@@ -412,10 +427,12 @@ pub fn read(data: &[u8]) -> Result<Movie, ReadError> {
                             id::BLOCK_GROUP => {
                                 let mut g = children(b);
                                 let (mut block, mut alpha, mut referenced) = (None, None, false);
+                                let mut duration = None;
                                 while let Some((e, b)) = g.next()? {
                                     match e {
                                         id::BLOCK => block = Some(read_block(b)?),
                                         id::REFERENCE_BLOCK => referenced = true,
+                                        id::BLOCK_DURATION => duration = Some(read_uint(b) * scale_ns / 1_000_000),
                                         id::BLOCK_ADDITIONS => {
                                             let mut a = children(b);
                                             while let Some((e, b)) = a.next()? {
@@ -444,6 +461,7 @@ pub fn read(data: &[u8]) -> Result<Movie, ReadError> {
                                 {
                                     movie.blocks.push(Block {
                                         start_ms: at(relative),
+                                        duration_ms: duration,
                                         keyframe: !referenced,
                                         data: frame.to_vec(),
                                         alpha,
@@ -491,7 +509,9 @@ mod tests {
             .map(|i| Block {
                 // Past one cluster's span, so two clusters are written.
                 start_ms: i * 500,
-                keyframe: i == 0,
+                // Written with durations and without (a SimpleBlock).
+                duration_ms: (i % 3 != 0).then_some(500 + i),
+                keyframe: i % 20 == 0,
                 data: vec![i as u8; 3 + i as usize],
                 alpha: Some(vec![0xA0 ^ i as u8; 2]),
             })

@@ -185,7 +185,10 @@ fn encode<F: std::borrow::Borrow<RgbaImage>>(
         };
         packets.sort_by_key(|p| p.pts);
         let mut blocks = Vec::with_capacity(packets.len());
-        for p in packets {
+        // Each block lasts until the next (a held frame is one longer
+        // block), the last until the clip's end.
+        let ends: Vec<i64> = packets.iter().skip(1).map(|p| p.pts).chain([end]).collect();
+        for (p, until) in packets.into_iter().zip(ends) {
             let extra = match &alpha {
                 None => None,
                 Some(a) => Some(
@@ -196,6 +199,7 @@ fn encode<F: std::borrow::Borrow<RgbaImage>>(
             };
             blocks.push(ebml::Block {
                 start_ms: p.pts as u64,
+                duration_ms: Some((until - p.pts) as u64),
                 keyframe: p.keyframe,
                 data: p.data,
                 alpha: extra,
@@ -279,10 +283,13 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Vec<Shown>, String> {
             _ => None,
         };
         let image = yuv::to_rgba(c.width, c.height, &c.y, &c.u, &c.v, a.as_ref().map(|a| a.y.as_slice()));
-        let end_ms = movie
-            .blocks
-            .get(i + 1)
-            .map_or(movie.duration_ms.round() as u64, |n| n.start_ms);
+        let end_ms = match b.duration_ms {
+            Some(d) => b.start_ms + d,
+            None => movie
+                .blocks
+                .get(i + 1)
+                .map_or(movie.duration_ms.round() as u64, |n| n.start_ms),
+        };
         out.push(Shown {
             image,
             start_ms: b.start_ms,
