@@ -753,6 +753,7 @@ pub fn emoji_for(expression: &str) -> &'static str {
         "sadness" => "😢",
         "happiness" => "😄",
         "surprise" => "😮",
+        "wink" => "😉",
         "blink" => "😌",
         "kiss" => "😘",
         "laugh" => "😂",

@@ -43,7 +43,8 @@ fn still_sheet_inspect_and_profiles_write_what_they_say() {
     assert!(o.status.success(), "{}", stderr(&o));
     // 14 expressions + 4 visemes on a 6-wide grid of 64 px tiles.
     assert_eq!(image::open(&sheet).unwrap().width(), 6 * 64);
-    assert_eq!(image::open(&sheet).unwrap().height(), 3 * (64 + 28));
+    // 15 expressions and 4 visemes, six a row.
+    assert_eq!(image::open(&sheet).unwrap().height(), 4 * (64 + 28));
 
     let overlay = dir.path().join("points.png");
     let o = mien(&[

@@ -315,3 +315,58 @@ fn the_painted_interior_has_the_face_s_grain() {
         }
     }
 }
+
+/// Each eye's lid gap in a pose: the largest distance from a point of
+/// the upper lid to the lower lid's line, as the pose places them.
+fn lid_gaps(s: &Subject, pose: &Pose) -> [f32; 2] {
+    let v = pose.vertices();
+    let eyes = s.mesh().eyes();
+    let gap = |k: usize| {
+        let (upper, lower) = &eyes[k];
+        upper
+            .iter()
+            .map(|&u| {
+                lower
+                    .windows(2)
+                    .map(|w| common::segment_distance(v[u as usize], v[w[0] as usize], v[w[1] as usize]))
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .fold(0.0, f32::max)
+    };
+    [gap(0), gap(1)]
+}
+
+/// `blink` shuts both eyes and `wink` one: on the two photos, the sample
+/// face and both cartoon styles, blink leaves both lid gaps under 20 % of
+/// the face's own and wink one under 20 % and the other over 80 %. (The
+/// landmark finder run on the rendered picture is no judge here: on the
+/// astronaut it reads both shut eyes of a blink as two-thirds open.)
+#[test]
+fn blink_shuts_both_eyes_and_wink_one() {
+    use mien::cartoons::Style;
+    let faces = [
+        ("astronaut", photo("astronaut")),
+        ("grace_hopper", photo("grace_hopper")),
+        ("sample", common::sample_subject()),
+        ("line art", common::cartoon_subject(Style::LineArt)),
+        ("flat", common::cartoon_subject(Style::Flat)),
+    ];
+    let mut report = Vec::new();
+    for (name, s) in &faces {
+        let rig = &common::profiles().rig;
+        let neutral = lid_gaps(s, &s.pose(rig, &FapVector::neutral()));
+        let ratio = |expr: &str| {
+            let pose = s.pose(rig, &expression(expr));
+            let g = lid_gaps(s, &pose);
+            [g[0] / neutral[0], g[1] / neutral[1]]
+        };
+        let (blink, wink) = (ratio("blink"), ratio("wink"));
+        report.push(format!(
+            "{name}: lid gaps {neutral:.1?} px; blink {blink:.2?}, wink {wink:.2?} of them"
+        ));
+        assert!(blink.iter().all(|&r| r < 0.2), "{name}: blink leaves {blink:.2?}");
+        let (shut, open) = (wink[0].min(wink[1]), wink[0].max(wink[1]));
+        assert!(shut < 0.2 && open > 0.8, "{name}: wink leaves {wink:.2?}");
+    }
+    eprintln!("{}", report.join("\n"));
+}

@@ -324,7 +324,7 @@ fn shut_eyes_close_without_smearing_the_eye() {
     let s = common::sample_subject();
     let profiles = common::profiles();
     let blink = profiles
-        .expression("blink", mien::error::Place::new("t", ""))
+        .expression("wink", mien::error::Place::new("t", ""))
         .unwrap()
         .faps;
     let (out, _) = s.render(&profiles.rig, &blink);

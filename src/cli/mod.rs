@@ -126,7 +126,7 @@ pub enum Command {
     /// Render a sticker pack for a messenger: one sticker per expression
     /// and per timeline, fitted to the preset, plus what the pack needs.
     #[command(after_help = "Examples:\n  \
-      mien pack --face me.jpg --preset whatsapp -o out/pack/                      # all 14 expressions\n  \
+      mien pack --face me.jpg --preset whatsapp -o out/pack/                      # all 15 expressions\n  \
       mien pack --face me.jpg --preset whatsapp --expressions smile,laugh,kiss -o out/pack/\n  \
       mien pack --face me.jpg --preset whatsapp --timelines my-stickers/ -o out/pack/\n  \
       mien pack --face me.jpg --preset telegram -o out/tg/                        # .webm stickers\n  \
@@ -308,7 +308,7 @@ pub struct PackArgs {
     #[arg(long)]
     pub preset: String,
     /// Expressions to make stickers of, comma-separated, or all (the
-    /// default when no --timelines is given: all fourteen).
+    /// default when no --timelines is given: all fifteen).
     #[arg(long, value_name = "all|LIST")]
     pub expressions: Option<String>,
     /// A folder of timelines: one sticker each.

@@ -18,7 +18,7 @@ use crate::motion::fap::{Fap, FapVector, Group, is_mouth};
 use crate::motion::rig::RigParams;
 
 /// The expressions in the seed's order (docs/expressions.md); `sheet` and `profiles` list them so.
-pub const EXPRESSIONS: [&str; 14] = [
+pub const EXPRESSIONS: [&str; 15] = [
     "neutral",
     "angry",
     "annoyed",
@@ -26,6 +26,7 @@ pub const EXPRESSIONS: [&str; 14] = [
     "sadness",
     "happiness",
     "surprise",
+    "wink",
     "blink",
     "kiss",
     "laugh",
@@ -58,6 +59,7 @@ const BUILTIN: &[(&str, &str)] = builtin!(
     "expressions/sadness.toml",
     "expressions/happiness.toml",
     "expressions/surprise.toml",
+    "expressions/wink.toml",
     "expressions/blink.toml",
     "expressions/kiss.toml",
     "expressions/laugh.toml",
