@@ -559,7 +559,7 @@ fn vpx_abi_table_matches_the_installed_headers() {
             (k, v.parse().unwrap())
         })
         .collect();
-    for (key, ours) in vpx_abi::layout() {
+    for (key, ours, _) in vpx_abi::layout() {
         assert_eq!(headers.get(key), Some(&(ours as i64)), "{key}");
     }
     for (key, ours) in vpx_abi::constants() {

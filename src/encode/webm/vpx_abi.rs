@@ -207,61 +207,67 @@ pub type GetFrameFn = unsafe extern "C" fn(*mut Ctx, *mut *const c_void) -> *mut
 pub type ErrorDetailFn = unsafe extern "C" fn(*const Ctx) -> *const std::os::raw::c_char;
 pub type ErrToStringFn = unsafe extern "C" fn(c_int) -> *const std::os::raw::c_char;
 
-/// The probe's keys for the offsets and sizes mien's structs must match,
-/// with the compiler's value for each.
-pub fn layout() -> Vec<(&'static str, usize)> {
+/// The probe's keys for the offsets and sizes mien's structs must match:
+/// the compiler's value for each, and the one `tools/vpx-abi.sh` printed
+/// for every release on x86-64 Linux (LP64; the same in all of them).
+pub fn layout() -> Vec<(&'static str, usize, usize)> {
     use std::mem::{offset_of, size_of};
+    let frame = offset_of!(CxPkt, frame);
     vec![
-        ("vpx_codec_enc_cfg_t.g_threads", offset_of!(EncCfg, g_threads)),
-        ("vpx_codec_enc_cfg_t.g_w", offset_of!(EncCfg, g_w)),
-        ("vpx_codec_enc_cfg_t.g_h", offset_of!(EncCfg, g_h)),
-        ("vpx_codec_enc_cfg_t.g_timebase", offset_of!(EncCfg, g_timebase)),
-        ("vpx_codec_enc_cfg_t.g_pass", offset_of!(EncCfg, g_pass)),
+        ("vpx_codec_enc_cfg_t.g_threads", offset_of!(EncCfg, g_threads), 4),
+        ("vpx_codec_enc_cfg_t.g_w", offset_of!(EncCfg, g_w), 12),
+        ("vpx_codec_enc_cfg_t.g_h", offset_of!(EncCfg, g_h), 16),
+        ("vpx_codec_enc_cfg_t.g_timebase", offset_of!(EncCfg, g_timebase), 28),
+        ("vpx_codec_enc_cfg_t.g_pass", offset_of!(EncCfg, g_pass), 40),
         (
             "vpx_codec_enc_cfg_t.g_lag_in_frames",
             offset_of!(EncCfg, g_lag_in_frames),
+            44,
         ),
         (
             "vpx_codec_enc_cfg_t.rc_dropframe_thresh",
             offset_of!(EncCfg, rc_dropframe_thresh),
+            48,
         ),
-        ("vpx_codec_enc_cfg_t.rc_end_usage", offset_of!(EncCfg, rc_end_usage)),
+        ("vpx_codec_enc_cfg_t.rc_end_usage", offset_of!(EncCfg, rc_end_usage), 72),
         (
             "vpx_codec_enc_cfg_t.rc_min_quantizer",
             offset_of!(EncCfg, rc_min_quantizer),
+            116,
         ),
         (
             "vpx_codec_enc_cfg_t.rc_max_quantizer",
             offset_of!(EncCfg, rc_max_quantizer),
+            120,
         ),
-        ("vpx_codec_enc_cfg_t.kf_mode", offset_of!(EncCfg, kf_mode)),
-        ("vpx_codec_enc_cfg_t.kf_min_dist", offset_of!(EncCfg, kf_min_dist)),
-        ("vpx_codec_enc_cfg_t.kf_max_dist", offset_of!(EncCfg, kf_max_dist)),
-        ("sizeof.vpx_codec_dec_cfg_t", size_of::<DecCfg>()),
-        ("vpx_codec_dec_cfg_t.threads", offset_of!(DecCfg, threads)),
-        ("vpx_codec_dec_cfg_t.w", offset_of!(DecCfg, w)),
-        ("vpx_codec_dec_cfg_t.h", offset_of!(DecCfg, h)),
-        ("vpx_image_t.fmt", offset_of!(Image, fmt)),
-        ("vpx_image_t.d_w", offset_of!(Image, d_w)),
-        ("vpx_image_t.d_h", offset_of!(Image, d_h)),
-        ("vpx_image_t.planes", offset_of!(Image, planes)),
-        ("vpx_image_t.stride", offset_of!(Image, stride)),
-        ("vpx_codec_cx_pkt_t.kind", offset_of!(CxPkt, kind)),
+        ("vpx_codec_enc_cfg_t.kf_mode", offset_of!(EncCfg, kf_mode), 160),
+        ("vpx_codec_enc_cfg_t.kf_min_dist", offset_of!(EncCfg, kf_min_dist), 164),
+        ("vpx_codec_enc_cfg_t.kf_max_dist", offset_of!(EncCfg, kf_max_dist), 168),
+        ("sizeof.vpx_codec_dec_cfg_t", size_of::<DecCfg>(), 12),
+        ("vpx_codec_dec_cfg_t.threads", offset_of!(DecCfg, threads), 0),
+        ("vpx_codec_dec_cfg_t.w", offset_of!(DecCfg, w), 4),
+        ("vpx_codec_dec_cfg_t.h", offset_of!(DecCfg, h), 8),
+        ("vpx_image_t.fmt", offset_of!(Image, fmt), 0),
+        ("vpx_image_t.d_w", offset_of!(Image, d_w), 24),
+        ("vpx_image_t.d_h", offset_of!(Image, d_h), 28),
+        ("vpx_image_t.planes", offset_of!(Image, planes), 48),
+        ("vpx_image_t.stride", offset_of!(Image, stride), 80),
+        ("vpx_codec_cx_pkt_t.kind", offset_of!(CxPkt, kind), 0),
         (
             "vpx_codec_cx_pkt_t.data.frame.buf",
-            offset_of!(CxPkt, frame) + offset_of!(FramePkt, buf),
+            frame + offset_of!(FramePkt, buf),
+            8,
         ),
-        (
-            "vpx_codec_cx_pkt_t.data.frame.sz",
-            offset_of!(CxPkt, frame) + offset_of!(FramePkt, sz),
-        ),
+        ("vpx_codec_cx_pkt_t.data.frame.sz", frame + offset_of!(FramePkt, sz), 16),
         (
             "vpx_codec_cx_pkt_t.data.frame.pts",
-            offset_of!(CxPkt, frame) + offset_of!(FramePkt, pts),
+            frame + offset_of!(FramePkt, pts),
+            24,
         ),
         (
             "vpx_codec_cx_pkt_t.data.frame.flags",
-            offset_of!(CxPkt, frame) + offset_of!(FramePkt, flags),
+            frame + offset_of!(FramePkt, flags),
+            40,
         ),
     ]
 }
@@ -284,38 +290,6 @@ pub fn constants() -> Vec<(&'static str, i64)> {
         ("VP9E_SET_COLOR_SPACE", VP9E_SET_COLOR_SPACE as i64),
     ]
 }
-
-/// The offsets and sizes `tools/vpx-abi.sh` printed for every release on
-/// x86-64 Linux (LP64), the same in all of them.
-pub const RECORDED_LP64: &[(&str, usize)] = &[
-    ("vpx_codec_enc_cfg_t.g_threads", 4),
-    ("vpx_codec_enc_cfg_t.g_w", 12),
-    ("vpx_codec_enc_cfg_t.g_h", 16),
-    ("vpx_codec_enc_cfg_t.g_timebase", 28),
-    ("vpx_codec_enc_cfg_t.g_pass", 40),
-    ("vpx_codec_enc_cfg_t.g_lag_in_frames", 44),
-    ("vpx_codec_enc_cfg_t.rc_dropframe_thresh", 48),
-    ("vpx_codec_enc_cfg_t.rc_end_usage", 72),
-    ("vpx_codec_enc_cfg_t.rc_min_quantizer", 116),
-    ("vpx_codec_enc_cfg_t.rc_max_quantizer", 120),
-    ("vpx_codec_enc_cfg_t.kf_mode", 160),
-    ("vpx_codec_enc_cfg_t.kf_min_dist", 164),
-    ("vpx_codec_enc_cfg_t.kf_max_dist", 168),
-    ("sizeof.vpx_codec_dec_cfg_t", 12),
-    ("vpx_codec_dec_cfg_t.threads", 0),
-    ("vpx_codec_dec_cfg_t.w", 4),
-    ("vpx_codec_dec_cfg_t.h", 8),
-    ("vpx_image_t.fmt", 0),
-    ("vpx_image_t.d_w", 24),
-    ("vpx_image_t.d_h", 28),
-    ("vpx_image_t.planes", 48),
-    ("vpx_image_t.stride", 80),
-    ("vpx_codec_cx_pkt_t.kind", 0),
-    ("vpx_codec_cx_pkt_t.data.frame.buf", 8),
-    ("vpx_codec_cx_pkt_t.data.frame.sz", 16),
-    ("vpx_codec_cx_pkt_t.data.frame.pts", 24),
-    ("vpx_codec_cx_pkt_t.data.frame.flags", 40),
-];
 
 /// The size of `vpx_codec_ctx_t` recorded for every release on LP64.
 pub const RECORDED_CTX_SIZE: usize = 56;
@@ -342,10 +316,8 @@ mod tests {
     #[cfg(all(target_pointer_width = "64", unix))]
     #[test]
     fn the_recorded_layout_is_the_compilers() {
-        let ours: std::collections::BTreeMap<_, _> = layout().into_iter().collect();
-        assert_eq!(ours.len(), RECORDED_LP64.len());
-        for (key, want) in RECORDED_LP64 {
-            assert_eq!(ours.get(key), Some(want), "{key}");
+        for (key, ours, recorded) in layout() {
+            assert_eq!(ours, recorded, "{key}");
         }
     }
 }
