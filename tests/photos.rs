@@ -370,3 +370,123 @@ fn blink_shuts_both_eyes_and_wink_one() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// The gap between the inner lips in a pose: the largest distance from a
+/// vertex of the upper inner lip line to the lower one, as the pose places
+/// them.
+fn lip_gap(s: &Subject, pose: &Pose) -> f32 {
+    let v = pose.vertices();
+    let (upper, lower) = s.mesh().inner_lips();
+    upper
+        .iter()
+        .map(|&u| {
+            lower
+                .windows(2)
+                .map(|w| common::segment_distance(v[u as usize], v[w[0] as usize], v[w[1] as usize]))
+                .fold(f32::INFINITY, f32::min)
+        })
+        .fold(0.0, f32::max)
+}
+
+/// The test faces for the mouth, with what each shows at rest: the two
+/// photos (the astronaut shows her teeth, Grace Hopper's lips are closed),
+/// the sample, both cartoon styles, and the flat cartoon drawn with its
+/// lips parted 8 px.
+fn mouth_faces() -> Vec<(&'static str, Subject)> {
+    use mien::cartoons::{self, Style};
+    let mut parted = cartoons::landmarks(Style::Flat);
+    let up = Vec2::new(0.0, -1.0);
+    for (id, d) in [(56, 4.0), (57, 4.0), (58, 4.0), (64, -4.0), (65, -4.0), (66, -4.0)] {
+        parted.set(id, parted.get(id) + up * d);
+    }
+    let parted = Subject::new(
+        cartoons::draw_points(Style::Flat, &parted),
+        parted,
+        std::path::Path::new("parted.png"),
+        std::path::Path::new("parted.json"),
+    )
+    .unwrap();
+    vec![
+        ("astronaut (teeth at rest)", photo("astronaut")),
+        ("grace_hopper", photo("grace_hopper")),
+        ("sample", common::sample_subject()),
+        ("line art", common::cartoon_subject(Style::LineArt)),
+        ("flat", common::cartoon_subject(Style::Flat)),
+        ("flat, lips parted", parted),
+    ]
+}
+
+/// The widest gap a closed mouth may keep: a pixel at 512², or the drawn
+/// line where the lips touch (`LIP_CONTACT` of the mouth's width: the
+/// sample's and the cartoons' 2 px stroke), which a closed mouth keeps
+/// within a tenth as the lip line curves.
+fn closed_gap(s: &Subject, neutral: f32) -> f32 {
+    let scale = s.image().width().max(s.image().height()) as f32 / 512.0;
+    let contact = mien::face::LIP_CONTACT * s.face().fapu().mw;
+    if neutral <= contact {
+        (1.1 * neutral).max(scale)
+    } else {
+        scale
+    }
+}
+
+/// `mm` presses the lips together on every face, including one that shows
+/// its teeth and one whose lips are parted at rest, and `smile` keeps them
+/// closed; neither is held back by the fold guard.
+#[test]
+fn mm_and_smile_close_the_lips_on_every_face() {
+    let rig = &common::profiles().rig;
+    let mut report = Vec::new();
+    for (name, s) in &mouth_faces() {
+        let neutral = lip_gap(s, &s.pose(rig, &FapVector::neutral()));
+        let allowed = closed_gap(s, neutral);
+        for (pose_name, faps) in [("mm", viseme("mm")), ("smile", expression("smile"))] {
+            let pose = s.pose(rig, &faps);
+            let gap = lip_gap(s, &pose);
+            report.push(format!(
+                "{name} {pose_name}: lip gap {neutral:.2} → {gap:.2} px (at most {allowed:.2})"
+            ));
+            assert!(
+                gap <= allowed,
+                "{name}: {pose_name} leaves the lips {gap:.2} px apart (drawn {neutral:.2})"
+            );
+            assert_eq!(
+                pose.limited().scale,
+                1.0,
+                "{name}: {pose_name} held back by the fold guard"
+            );
+            assert!(
+                mien::picture::mouth::opening(s.face(), pose.points()) <= 0.0,
+                "{name}: {pose_name} opens the mouth"
+            );
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+}
+
+/// `ah` opens the mouth more than `eh`, and `eh` more than `mm`, on every
+/// face, none of them held back at amount 1.
+#[test]
+fn ah_opens_more_than_eh_and_eh_more_than_mm() {
+    let rig = &common::profiles().rig;
+    let mut report = Vec::new();
+    for (name, s) in &mouth_faces() {
+        let gaps: Vec<f32> = ["mm", "eh", "ah"]
+            .iter()
+            .map(|v| {
+                let pose = s.pose(rig, &viseme(v));
+                assert_eq!(pose.limited().scale, 1.0, "{name}: {v} held back by the fold guard");
+                lip_gap(s, &pose)
+            })
+            .collect();
+        report.push(format!(
+            "{name}: mm {:.1}, eh {:.1}, ah {:.1} px",
+            gaps[0], gaps[1], gaps[2]
+        ));
+        assert!(
+            gaps[2] > gaps[1] && gaps[1] > gaps[0],
+            "{name}: mm, eh, ah open {gaps:.1?} px"
+        );
+    }
+    eprintln!("{}", report.join("\n"));
+}

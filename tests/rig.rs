@@ -180,12 +180,14 @@ fn rounded(face: &Face, mut d: [Vec2; N_POINTS], up: Vec2) -> [Vec2; N_POINTS] {
     let across = (b - a).normalize();
     let t = |id: u8| (p(id) - a).dot(across) / (b - a).dot(across);
     let down = -up;
-    for (mid, sides) in [(61u8, [60u8, 62]), (65, [66, 64])] {
+    // The lower lip is rounded by as much as its middle dropped more than
+    // the upper lip's middle above it.
+    for (mid, above, sides) in [(61u8, 53u8, [60u8, 62]), (65, 57, [66, 64])] {
         let below = |id: u8, d: &[Vec2; N_POINTS]| {
             let k = t(id);
             (d[id as usize - 1] - (d[58] + (d[62] - d[58]) * k)).dot(down)
         };
-        let e = below(mid, &d);
+        let e = below(mid, &d) - below(above, &d).max(0.0);
         if e <= 0.0 {
             continue;
         }

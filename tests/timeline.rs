@@ -215,11 +215,12 @@ fn consecutive_visemes_blend_without_jumps() {
         worst
     };
     // Stated bound: at 25 fps, with SPEC's ramps (attack 0.06 s, release
-    // 0.08 s), no mouth FAP jumps between frames by more than 75 % of what
-    // hard cuts give (1.6 for the inner lip from closed to "ah").
+    // 0.08 s), no mouth FAP jumps between frames by more than 80 % of what
+    // hard cuts give (2.4 for the inner lip from mm's 2, lips pressed, to
+    // "eh"'s −0.4; until mm pressed the lips it was 1.6 and the bound 75 %).
     let (ours, cuts) = (worst_jump(&faps), worst_jump(&hard));
     assert!(cuts >= 1.5, "the clip has hard changes to smooth ({cuts})");
-    assert!(ours <= 0.75 * cuts, "largest jump {ours} vs {cuts} with hard cuts");
+    assert!(ours <= 0.8 * cuts, "largest jump {ours} vs {cuts} with hard cuts");
     // And the mouth really opens in the middle of an open cue and closes in mm.
     let oh = &tl.visemes()[1];
     assert!(seq.at((oh.at + oh.end) / 2.0).get(Fap::OpenJaw) > 0.55);

@@ -273,7 +273,22 @@ pub struct Face {
     pub(crate) height: u32,
 }
 
+/// Separation (px) the mesh gives lip points that coincide: half a pixel,
+/// or a twentieth of the lip unit on a small face ([`Face::lip_seam`]).
+pub const SEAM: f32 = 0.5;
+
+/// A drawn gap between the inner lips up to this share of the mouth's
+/// width (MW) is the line where they touch, not an opening: the sample's
+/// and the cartoons' 2 px stroke at a 92 px mouth (2.2 %), a photo's closed
+/// lips (1.5 %). A photo showing its teeth has 13 %.
+pub const LIP_CONTACT: f32 = 0.025;
+
 impl Face {
+    /// How far apart the mesh keeps the two inner lip lines where they
+    /// touch ([`SEAM`], at most a twentieth of LIPS).
+    pub fn lip_seam(&self) -> f32 {
+        SEAM.min(0.05 * self.fapu.lips)
+    }
     /// The validated points.
     pub fn landmarks(&self) -> &Landmarks {
         &self.landmarks

@@ -192,6 +192,7 @@ pub fn pose(face: &Face, params: &RigParams, v: &FapVector) -> [Vec2; N_POINTS] 
     sneer(&r, &mut own);
     inner_lips(&r, &mut own);
     unnamed_lip_points(&r, &mut own);
+    close_lips(&r, &mut own);
     open_jaw(&r, &mut jaw);
     let mut out = *l.positions();
     for (i, p) in out.iter_mut().enumerate() {
@@ -280,9 +281,11 @@ fn chin_below_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
 
 /// The lower lip lines (outer 59–63 through 61, inner 59–63 through 65)
 /// never drop into a V under their mid point: where the mid point has
-/// dropped below the corners' line by more than it was drawn, each side
-/// point drops at least along an ellipse from corner to corner through
-/// it (docs/faps.md, "A round lower lip").
+/// dropped below the corners' line by more than it was drawn, and by more
+/// than the upper lip's mid point above it (53, 57) has (corners that rise
+/// in a smile carry both lips alike), each side point drops at least along
+/// an ellipse from corner to corner through it (docs/faps.md, "A round
+/// lower lip").
 fn round_lower_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
     let Rig { l, up, .. } = *r;
     let down = -up;
@@ -291,7 +294,7 @@ fn round_lower_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
     let across = (nb - na).normalize_or_zero();
     let span = (nb - na).dot(across).max(1e-3);
     let t_of = |id: u8| ((l.get(id) - na).dot(across) / span).clamp(0.0, 1.0);
-    for (mid, sides) in [(61u8, [60u8, 62]), (65, [66, 64])] {
+    for (mid, above, sides) in [(61u8, 53u8, [60u8, 62]), (65, 57, [66, 64])] {
         // How far `id` lies below the corners' line, posed minus neutral.
         let drop = |id: u8, out: &[Vec2; N_POINTS]| {
             let t = t_of(id);
@@ -300,7 +303,7 @@ fn round_lower_lip(r: &Rig, out: &mut [Vec2; N_POINTS]) {
             let neutral = (l.get(id) - (na + (nb - na) * t)).dot(down);
             posed - neutral
         };
-        let d = drop(mid, out);
+        let d = drop(mid, out) - drop(above, out).max(0.0);
         if d <= 0.0 {
             continue;
         }
@@ -461,22 +464,59 @@ fn sneer(r: &Rig, own: &mut Moves) {
 
 fn inner_lips(r: &Rig, own: &mut Moves) {
     let Rig { params, v, u, up, .. } = *r;
-    // Inner lips: the upper moves down, the lower up, by (v − 1) × k_lip × LIPS.
+    // Inner lips below 1: the upper moves up, the lower down, by
+    // (1 − v) × k_lip × LIPS (values above 1: close_lips).
     // The outer mid point beside a side point (52 by 58, 54 by 56, 60 by 66,
     // 62 by 64) follows by `inner_follow`, so the lip keeps its thickness.
-    let inner: [(Fap, u8, Option<u8>, f32); 6] = [
-        (Fap::LowerTMidlip, 57, None, -1.0),
-        (Fap::LowerTLipLm, 56, Some(54), -1.0),
-        (Fap::LowerTLipRm, 58, Some(52), -1.0),
-        (Fap::RaiseBMidlip, 65, None, 1.0),
-        (Fap::RaiseBLipLm, 64, Some(62), 1.0),
-        (Fap::RaiseBLipRm, 66, Some(60), 1.0),
-    ];
-    for (fap, id, partner, sign) in inner {
-        let m = up * (sign * v.delta(fap) * params.k_lip * u.lips);
+    for (fap, id, _, partner, sign) in INNER {
+        let m = up * (sign * v.delta(fap).min(0.0) * params.k_lip * u.lips);
         own.add(id, m);
         if let Some(o) = partner {
             own.add(o, m * params.inner_follow);
+        }
+    }
+}
+
+/// The inner lip FAPs: the FAP, its point, the point facing it on the other
+/// lip, the outer mid point beside it, and its sign (−1: the upper lip).
+const INNER: [(Fap, u8, u8, Option<u8>, f32); 6] = [
+    (Fap::LowerTMidlip, 57, 65, None, -1.0),
+    (Fap::LowerTLipLm, 56, 64, Some(54), -1.0),
+    (Fap::LowerTLipRm, 58, 66, Some(52), -1.0),
+    (Fap::RaiseBMidlip, 65, 57, None, 1.0),
+    (Fap::RaiseBLipLm, 64, 56, Some(62), 1.0),
+    (Fap::RaiseBLipRm, 66, 58, Some(60), 1.0),
+];
+
+/// Inner lip values above 1 close the gap the picture draws between the
+/// lips, down to the mesh's seam: each lip moves min(v − 1, 1) of its
+/// half, so 2 has them meet on any face. A gap no wider than the line
+/// where lips touch (LIP_CONTACT × MW) is closed already and does not move
+/// (docs/faps.md). The whole lip moves, keeping its thickness: the outer
+/// mid point beside each side point in full, and the outer middle (53, 61)
+/// with the inner middle.
+fn close_lips(r: &Rig, own: &mut Moves) {
+    let Rig { face, v, u, l, up, .. } = *r;
+    let (seam, contact) = (face.lip_seam(), crate::face::LIP_CONTACT * u.mw);
+    for (fap, id, facing, partner, sign) in INNER {
+        let d = v.delta(fap);
+        if d <= 0.0 {
+            continue;
+        }
+        // The upper point's height over the lower's.
+        let drawn_gap = (l.get(id) - l.get(facing)).dot(up) * -sign;
+        if drawn_gap <= contact {
+            continue;
+        }
+        let m = up * (sign * d.min(1.0) * 0.5 * (drawn_gap - seam));
+        own.add(id, m);
+        let outer = match id {
+            57 => Some(53),
+            65 => Some(61),
+            _ => partner,
+        };
+        if let Some(o) = outer {
+            own.add(o, m);
         }
     }
 }

@@ -21,13 +21,7 @@ use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation
 
 use crate::face::{Face, N_POINTS};
 
-/// Separation (px) given in the mesh to lip points that coincide: half a
-/// pixel, or a twentieth of the lip unit on a small face.
-pub const SEAM: f32 = 0.5;
-
-fn seam(face: &Face) -> f32 {
-    SEAM.min(0.05 * face.fapu.lips)
-}
+pub use crate::face::SEAM;
 
 /// Intermediate curve points per span between two feature points.
 const LIP_SUBDIV: usize = 5;
@@ -232,8 +226,8 @@ impl Mesh {
     /// curve through the few feature points alone runs straight from each
     /// corner to the point beside it.
     fn round_lower_lip(&self, posed: &mut [Vec2]) {
-        self.round_line(&self.lower_inner, 65, posed);
-        self.round_line(&self.outer_lower, 61, posed);
+        self.round_line(&self.lower_inner, 65, 57, posed);
+        self.round_line(&self.outer_lower, 61, 53, posed);
     }
 
     /// A closing lid's curve vertices close as its feature points do: each
@@ -293,8 +287,10 @@ impl Mesh {
         }
     }
 
-    /// Rounds `chain` (corner to corner) through the feature point `mid`.
-    fn round_line(&self, chain: &[u32], mid: usize, posed: &mut [Vec2]) {
+    /// Rounds `chain` (corner to corner) through the feature point `mid`,
+    /// by as much as `mid` has dropped more than the upper lip's point
+    /// `above` it (as the rig's round lower lip).
+    fn round_line(&self, chain: &[u32], mid: usize, above: usize, posed: &mut [Vec2]) {
         let (a, b) = (chain[0] as usize, chain[chain.len() - 1] as usize);
         let (na, nb) = (self.vertices[a], self.vertices[b]);
         let down = -self.up;
@@ -308,7 +304,7 @@ impl Mesh {
             now - was
         };
         let mid = mid - 1;
-        let d = drop(mid, posed);
+        let d = drop(mid, posed) - drop(above - 1, posed).max(0.0);
         if d <= 0.0 {
             return;
         }
@@ -362,7 +358,7 @@ fn nudged_seams(face: &Face) -> [Vec2; N_POINTS] {
     let l = &face.landmarks;
     let neutral = *l.positions();
     let mut placed = neutral;
-    let seam = seam(face);
+    let seam = face.lip_seam();
     for (a, b) in SEAM_PAIRS {
         let (pa, pb) = (l.get(a), l.get(b));
         let gap = (pa - pb).dot(face.axes.up);

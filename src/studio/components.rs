@@ -125,15 +125,15 @@ pub fn all() -> Vec<Component> {
         "jaw",
         "inner upper lip",
         of(UpperInnerLip, None),
-        (-0.5, 1.5),
-        &[("lifted", 0.0), ("as drawn", 1.0)],
+        (-0.5, 2.0),
+        &[("lifted", 0.0), ("as drawn", 1.0), ("closed", 2.0)],
     ));
     v.push(component(
         "jaw",
         "inner lower lip",
         of(LowerInnerLip, None),
-        (-1.5, 1.5),
-        &[("dropped", -0.6), ("as drawn", 1.0)],
+        (-1.5, 2.0),
+        &[("dropped", -0.6), ("as drawn", 1.0), ("closed", 2.0)],
     ));
     v
 }
@@ -148,6 +148,6 @@ pub fn unit(f: Fap) -> &'static str {
         Group::Smile => "× k_smile × MH (from 1)",
         Group::Sneer => "× k_sneer × SNS (from 0.5)",
         Group::Jaw => "× MNS",
-        Group::UpperInnerLip | Group::LowerInnerLip => "× k_lip × LIPS (from 1)",
+        Group::UpperInnerLip | Group::LowerInnerLip => "× k_lip × LIPS below 1; 2 closes the drawn gap",
     }
 }
