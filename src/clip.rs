@@ -36,7 +36,7 @@ impl Fps {
 
 impl std::fmt::Display for Fps {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.0.fmt(f)
+        f.write_str(&crate::error::num(self.0))
     }
 }
 

@@ -124,6 +124,29 @@ pub fn shorten(text: &str, max: usize) -> String {
     }
 }
 
+/// A number for a message, short: as written up to six significant digits,
+/// in scientific form (`1e308`, `2.5e-7`) when it is huge or tiny, so a
+/// `1e308` in a file is not printed as 309 digits.
+pub fn num(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-4..1e9).contains(&a) {
+        let s = format!("{x:.5e}");
+        let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exp}");
+    }
+    let digits = if a == 0.0 { 0 } else { (5 - a.log10().floor() as i32).clamp(0, 9) as usize };
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// A user-written name or value for a message: Debug-quoted and cut to
 /// [`MAX_QUOTE`] characters, so a 20 MB name does not become 20 MB of stderr.
 pub fn quote(text: &str) -> String {
@@ -209,7 +232,7 @@ pub fn finite_f32(x: f64, place: Place, hint: &str) -> Result<f32> {
     } else {
         Err(Error::bad(
             place,
-            format!("{x} is not a finite number within ±3.4e38"),
+            format!("{} is not a finite number within ±3.4e38", num(x)),
             hint,
         ))
     }
@@ -266,5 +289,29 @@ mod tests {
         assert_eq!(closest("xylophone", known), None);
         // A one-letter name is never "close" to another letter.
         assert_eq!(closest("Q", ["A", "B"]), None);
+    }
+}
+
+#[cfg(test)]
+mod num_tests {
+    use super::num;
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        for (x, want) in [
+            (25.0, "25"),
+            (0.5, "0.5"),
+            (1.6, "1.6"),
+            (1.0 / 3.0, "0.333333"),
+            (123456.789, "123457"),
+            (1e308, "1e308"),
+            (2.5e301, "2.5e301"),
+            (-1e39, "-1e39"),
+            (2.5e-7, "2.5e-7"),
+            (0.0, "0"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(num(x), want, "{x}");
+        }
     }
 }

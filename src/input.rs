@@ -196,17 +196,70 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Re
             }
             None => String::new(),
         };
-        Error::bad(Place::new(file, at), e.message().trim_end().to_string(), "")
+        Error::bad(Place::new(file, at), plain_message(e.message().trim_end()), "")
     })
+}
+
+/// serde_json's message without its " at line L column C" (the place says
+/// it already), in plain words ([`plain_message`]).
+pub fn json_message(e: &serde_json::Error) -> String {
+    let what = e.to_string();
+    plain_message(what.split(" at line ").next().unwrap_or(&what))
+}
+
+/// A parser's message in words a person uses: serde names the Rust types a
+/// value was read into (`expected u32`, `struct RawBlink`, `untagged enum
+/// RawLoop`); those become what the file may write there.
+pub fn plain_message(message: &str) -> String {
+    const TYPES: [(&str, &str); 12] = [
+        ("expected u8", "expected a whole number from 0 to 255"),
+        ("expected u16", "expected a whole number from 0 to 65535"),
+        ("expected u32", "expected a whole number from 0 to 4294967295"),
+        ("expected u64", "expected a whole number, 0 or more"),
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected i32", "expected a whole number"),
+        ("expected i64", "expected a whole number"),
+        ("expected f32", "expected a number"),
+        ("expected f64", "expected a number"),
+        ("expected a sequence", "expected a list ([…])"),
+        ("expected a map", "expected a table ({ key = value })"),
+        ("expected a boolean", "expected true or false"),
+    ];
+    const FOUND: [(&str, &str); 6] = [
+        ("invalid value: integer ", "the number "),
+        ("invalid type: integer ", "found the number "),
+        ("invalid type: floating point ", "found the number "),
+        ("invalid type: string ", "found the text "),
+        ("invalid type: boolean ", "found "),
+        (
+            "floating-point number overflowed",
+            "the number is too large (at most about 1.8e308)",
+        ),
+    ];
+    let mut s = message.to_string();
+    for (from, to) in TYPES.iter().chain(FOUND.iter()) {
+        s = s.replace(from, to);
+    }
+    if s.starts_with("the number ") && s.contains(", expected a whole number") {
+        s = s.replacen(", expected", " is out of range: expected", 1);
+    }
+    // `expected struct RawBlink` / `… untagged enum RawLoop`: the type's name
+    // is mien's, not the file's.
+    if let Some(i) = s.find("expected struct ") {
+        s.truncate(i);
+        s.push_str("expected a table ({ key = value })");
+    }
+    if s.contains("did not match any variant of untagged enum") {
+        s = "this value is not one of the forms this key takes (docs/timeline.md lists them)".into();
+    }
+    s
 }
 
 /// Parses JSON into `T`; an error names the file, line and column.
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
     let text = strip_bom(text);
     serde_json::from_str(text).map_err(|e| {
-        let what = e.to_string();
-        // serde_json appends " at line L column C"; the place says it already.
-        let what = what.split(" at line ").next().unwrap_or(&what).to_string();
+        let what = json_message(&e);
         Error::bad(
             Place::new(file, format!("line {}, column {}", e.line(), e.column())),
             what,

@@ -90,12 +90,16 @@ impl Limits {
         }
         Ok(())
     }
-    pub fn check_frames(&self, file: &Path, frames: f64) -> Result<()> {
+    /// A time written at `at` that the clip must reach, at `fps` frames a
+    /// second: refused, naming `at`, when the clip would pass the frame limit.
+    pub fn check_time(&self, file: &Path, at: &str, seconds: f64, fps: f64) -> Result<()> {
+        let frames = (seconds * fps).round();
         if frames.is_nan() || frames > self.frames as f64 {
+            let num = crate::error::num;
             return Err(over(
                 file,
-                "key `duration`",
-                format!("{frames:.0} frames"),
+                at,
+                format!("{} s at {} fps ({} frames)", num(seconds), num(fps), num(frames)),
                 format!("{} frames", self.frames),
                 "--max-frames",
             ));

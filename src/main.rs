@@ -235,13 +235,14 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Bench(a) => {
+            let frames = a.frames as usize;
             say!(
                 "warp + mouth interior of a {0}×{0} frame of the sample face, {1} frames per figure (best of 3 runs):",
                 mien::sample::SIZE,
-                a.frames
+                frames
             );
             let mut warp_mean = f64::NAN;
-            mien::bench::warp(a.frames, |run| {
+            mien::bench::warp(frames, |run| {
                 let mut line = format!("  {} thread{}:", run.threads, if run.threads == 1 { " " } else { "s" });
                 for (name, s) in &run.seconds {
                     line += &format!(" {name} {:.3} ms", s * 1000.0);
@@ -252,14 +253,14 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 say!("{line}; mean {:.3} ms = {:.0} frames/s", mean * 1000.0, 1.0 / mean);
             })?;
-            let floor = mien::bench::copy_floor(a.frames);
+            let floor = mien::bench::copy_floor(frames);
             say!(
                 "  floor: copying a whole {0}×{0} frame takes {1:.4} ms ({2:.0}× under 1 thread's mean)",
                 mien::sample::SIZE,
                 floor * 1000.0,
                 warp_mean / floor
             );
-            let (kernels, moved) = mien::bench::kernels(a.frames)?;
+            let (kernels, moved) = mien::bench::kernels(frames)?;
             let mut line = "  warp alone, 1 thread, mean of the same expressions:".to_string();
             for k in &kernels {
                 line += &format!(
@@ -277,7 +278,7 @@ fn run(cli: Cli) -> Result<()> {
                 mien::sample::SIZE * mien::sample::SIZE
             );
             for held in mien::bench::HELD {
-                let r = mien::bench::redraw(held, a.frames)?;
+                let r = mien::bench::redraw(held, frames)?;
                 say!(
                     "  {held} held while the mouth says {}, 1 thread: drawn whole {:.3} ms a frame, drawn where it changed {:.3} ms ({:.2}× as fast; the boxes hold {:.0} % of the frame)",
                     mien::bench::TALKING.join(" "),

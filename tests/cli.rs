@@ -541,3 +541,13 @@ fn unwritable_outputs_are_errors() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("/proc/mien-test.gif"), "{}", stderr(&o));
 }
+
+/// `mien bench --frames 0` is refused at once (it used to time zero-frame
+/// runs forever), as a usage error naming the option and its range.
+#[test]
+fn bench_refuses_zero_frames() {
+    let o = mien(&["bench", "--frames", "0"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--frames") && err.contains("1..="), "{err}");
+}

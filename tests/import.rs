@@ -122,6 +122,7 @@ fn pts_header_and_body_errors_name_the_line() {
         (good.replace("version: 1\n", "version: x\n"), "line 1"),
         ("hello\n".into(), "line 1"),
         (good.replace("n_points: 68\n", ""), "n_points"),
+        (good.replacen("{\n", "{\n1e308 5\n", 1), "line 4: coordinate too large"),
     ];
     for (text, want) in cases {
         let err = parse_pts(&text, Path::new("bad.pts")).unwrap_err().to_string();

@@ -394,9 +394,9 @@ pub struct LandmarksArgs {
 
 #[derive(Args)]
 pub struct BenchArgs {
-    /// Frames to time per run.
-    #[arg(long, default_value_t = 200)]
-    pub frames: usize,
+    /// Frames to time per run (1 or more).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub frames: u32,
 }
 
 impl FaceArgs {

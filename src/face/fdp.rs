@@ -137,7 +137,7 @@ pub fn load_rigid(path: &Path, size: (u32, u32), limits: &crate::limits::Limits)
     let raw: RigidFile = serde_json::from_str(crate::input::strip_bom(&text)).map_err(|e| {
         Error::bad(
             Place::new(path, format!("line {}, column {}", e.line(), e.column())),
-            format!("not a rigid regions file: {e}"),
+            format!("not a rigid regions file: {}", crate::input::json_message(&e)),
             "write {\"rigid\": [{\"outline\": [[x, y], …], \"holes\": [[[x, y], …]]}]} (docs/points.md, \"Rigid regions\")",
         )
     })?;
@@ -166,7 +166,7 @@ pub fn parse_fdp_json(text: &str, file: &Path) -> Result<(Landmarks, Option<(u32
     let raw: FdpFile = serde_json::from_str(text).map_err(|e| {
         Error::bad(
             Place::new(file, format!("line {}, column {}", e.line(), e.column())),
-            format!("not a valid mien FDP file: {e}"),
+            format!("not a valid mien FDP file: {}", crate::input::json_message(&e)),
             "see the FDP JSON format in docs/points.md",
         )
     })?;

@@ -72,6 +72,15 @@ pub fn parse_pts(text: &str, file: &Path) -> Result<Vec<Vec2>> {
         let mut it = line.split_whitespace().map(str::parse::<f32>);
         match (it.next(), it.next(), it.next()) {
             (Some(Ok(x)), Some(Ok(y)), None) if x.is_finite() && y.is_finite() => pts.push(Vec2::new(x, y)),
+            // Two numbers, one too large for a coordinate (f32 reads 1e308 as
+            // infinity): say so, not that the line is not `x y`.
+            (Some(Ok(_)), Some(Ok(_)), None) => {
+                return Err(Error::bad(
+                    at(no),
+                    format!("coordinate too large: {}", crate::error::quote(line)),
+                    "each point is in pixels of the picture",
+                ));
+            }
             _ => {
                 return Err(Error::bad(
                     at(no),

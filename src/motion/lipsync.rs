@@ -430,7 +430,29 @@ pub fn load(
     dat_fps: f64,
     limits: &crate::limits::Limits,
 ) -> Result<Vec<VisemeCue>> {
+    load_within(file, profiles, offset, dat_fps, limits, None)
+}
+
+/// [`load`] for a clip at `fps` (when given): a cue the clip could not
+/// reach within the frame limit is refused at its line.
+pub fn load_within(
+    file: &Path,
+    profiles: &Profiles,
+    offset: Seconds,
+    dat_fps: f64,
+    limits: &crate::limits::Limits,
+    fps: Option<f64>,
+) -> Result<Vec<VisemeCue>> {
     let text = crate::input::read_text(file, "the lip-sync file", limits)?;
     let (kind, cues) = read(file, &text, dat_fps)?;
+    if let Some(fps) = fps {
+        // Starts first: a cue far off is blamed, not the one held up to it.
+        for c in &cues {
+            limits.check_time(file, &c.place, c.at + offset, fps)?;
+        }
+        for c in &cues {
+            limits.check_time(file, &c.place, c.end + offset, fps)?;
+        }
+    }
     resolve(file, kind, &cues, profiles, offset)
 }

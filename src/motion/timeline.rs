@@ -283,6 +283,47 @@ pub fn parse(text: &str, file: &Path, profiles: &Profiles, overrides: &Overrides
     resolve(raw, file, profiles, overrides)
 }
 
+/// The clip the file asks for stays within the frame limit at `fps`: too
+/// long a clip is refused under the key that sets its length (`duration`,
+/// or the event that ends last, or `fps` when even a second is too many
+/// frames), with the clip's length and frame count.
+fn check_times(
+    raw: &RawTimeline,
+    file: &Path,
+    keys: &[Key],
+    visemes: &[VisemeCue],
+    (fps, fps_place): (Fps, &str),
+    ov: &Overrides,
+) -> Result<()> {
+    let mut last = (String::new(), 0.0f64);
+    let mut later = |place: String, t: f64| {
+        if t > last.1 {
+            last = (place, t);
+        }
+    };
+    for (i, k) in keys.iter().enumerate() {
+        later(format!("keys[{i}].at"), k.at);
+    }
+    for (i, (v, r)) in visemes.iter().zip(&raw.visemes).enumerate() {
+        let end = if r.duration.is_some() && v.end > v.at {
+            "duration"
+        } else {
+            "at"
+        };
+        later(format!("visemes[{i}].{end}"), v.end);
+    }
+    let (place, length) = match raw.duration.filter(|d| d.is_finite()) {
+        Some(d) => ("key `duration`".to_string(), d),
+        None => (last.0, last.1 + TAIL),
+    };
+    let place = if fps.get() > ov.limits.frames as f64 {
+        fps_place.to_string()
+    } else {
+        place
+    };
+    ov.limits.check_time(file, &place, length, fps.get())
+}
+
 fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
     if x.is_finite() && x >= 0.0 {
         Ok(x)
@@ -290,7 +331,10 @@ fn finite_time(x: f64, file: &Path, at: &str) -> Result<Seconds> {
         Err(Error::bad_at(
             file,
             at,
-            format!("time {x} is not a finite, non-negative number of seconds"),
+            format!(
+                "time {} is not a finite, non-negative number of seconds",
+                crate::error::num(x)
+            ),
             "",
         ))
     }
@@ -315,7 +359,8 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
         .check_events(file, "keys and visemes", raw.keys.len() + raw.visemes.len())?;
     let keys = resolve_keys(&raw.keys, file, profiles)?;
     let mut visemes = resolve_visemes(&raw.visemes, file, profiles)?;
-    let tracks = load_tracks(raw.lipsync.as_ref(), file, dir, profiles, ov, &mut visemes)?;
+    check_times(&raw, file, &keys, &visemes, (fps, fps_place), ov)?;
+    let tracks = load_tracks(raw.lipsync.as_ref(), file, dir, profiles, ov, fps, &mut visemes)?;
     if keys.is_empty() && visemes.is_empty() && tracks.flap.is_none() {
         return Err(Error::bad_at(
             file,
@@ -340,7 +385,13 @@ fn resolve(raw: RawTimeline, file: &Path, profiles: &Profiles, ov: &Overrides) -
             "make the clip longer",
         ));
     }
-    ov.limits.check_frames(file, fps.frames_in(duration))?;
+    // What a lip-sync track or a WAV makes longer than the file's events.
+    let length_place = if raw.duration.is_some() {
+        "key `duration`"
+    } else {
+        "the clip's length"
+    };
+    ov.limits.check_time(file, length_place, duration, fps.get())?;
     Ok(Timeline {
         file: file.to_path_buf(),
         face: dir.join(&raw.face),
@@ -377,7 +428,7 @@ fn resolve_fps(raw: &RawTimeline, file: &Path, ov: &Overrides) -> Result<(Fps, &
         Error::bad_at(
             file,
             fps_place,
-            format!("fps {fps} must be a positive number"),
+            format!("fps {} must be a positive number", crate::error::num(fps)),
             "e.g. fps = 25",
         )
     })?;
@@ -584,7 +635,7 @@ fn resolve_visemes(raw: &[RawViseme], file: &Path, profiles: &Profiles) -> Resul
                 return Err(Error::bad_at(
                     file,
                     format!("{place}.duration"),
-                    format!("duration {d} must be a positive number of seconds"),
+                    format!("duration {} must be a positive number of seconds", crate::error::num(d)),
                     "",
                 ));
             }
@@ -617,6 +668,7 @@ fn load_tracks(
     dir: &Path,
     profiles: &Profiles,
     ov: &Overrides,
+    fps: Fps,
     visemes: &mut Vec<VisemeCue>,
 ) -> Result<Tracks> {
     let offset = lip.map_or(0.0, |l| l.offset);
@@ -642,7 +694,7 @@ fn load_tracks(
         .clone()
         .or_else(|| lip.and_then(|l| l.file.as_ref()).map(|f| dir.join(f)));
     if let Some(path) = &lip_file {
-        let cues = crate::motion::lipsync::load(path, profiles, offset, dat_fps, &ov.limits)?;
+        let cues = crate::motion::lipsync::load_within(path, profiles, offset, dat_fps, &ov.limits, Some(fps.get()))?;
         ov.limits.check_events(path, "", visemes.len() + cues.len())?;
         visemes.extend(cues);
         visemes.sort_by(|a, b| a.at.total_cmp(&b.at));
@@ -687,7 +739,7 @@ fn resolve_duration(
             return Err(Error::bad_at(
                 file,
                 "key `duration`",
-                format!("duration {d} must be a positive number of seconds"),
+                format!("duration {} must be a positive number of seconds", crate::error::num(d)),
                 "or leave it out: the last event's end + 0.5 s",
             ));
         }

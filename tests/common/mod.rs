@@ -177,6 +177,29 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A message for people: no Rust type names (`expected u32`, `struct
+/// RawBlink`, `untagged enum`) and no number written out past 12 digits.
+pub fn assert_plain(err: &str) {
+    // Paths are the user's (a catalogue file may be called `…-f32.toml`).
+    let text: Vec<&str> = err.split_whitespace().filter(|w| !w.contains('/')).collect();
+    let err = &text.join(" ");
+    let words: Vec<&str> = err
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .filter(|w| !w.is_empty())
+        .collect();
+    for rust in [
+        "u8", "u16", "u32", "u64", "usize", "i32", "i64", "f32", "f64", "struct", "enum", "variant",
+    ] {
+        assert!(!words.contains(&rust), "the message names a Rust type ({rust}): {err}");
+    }
+    let longest = err
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(longest <= 12, "the message writes a {longest}-digit number: {err}");
+}
+
 /// Runs a failing command and checks the rules every error must follow.
 pub fn fails(args: &[&str], out: &Path, must_mention: &[&str]) {
     let before = std::fs::read(out).ok();
@@ -188,6 +211,7 @@ pub fn fails(args: &[&str], out: &Path, must_mention: &[&str]) {
     for m in must_mention {
         assert!(err.contains(m), "{args:?}: message should mention {m:?}: {err}");
     }
+    assert_plain(&err);
     assert_eq!(std::fs::read(out).ok(), before, "{args:?} touched the output");
     let parent = out.parent().unwrap();
     if parent.exists() {
