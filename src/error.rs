@@ -138,7 +138,11 @@ pub fn num(x: f64) -> String {
         let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
         return format!("{mantissa}e{exp}");
     }
-    let digits = if a == 0.0 { 0 } else { (5 - a.log10().floor() as i32).clamp(0, 9) as usize };
+    let digits = if a == 0.0 {
+        0
+    } else {
+        (5 - a.log10().floor() as i32).clamp(0, 9) as usize
+    };
     let s = format!("{x:.digits$}");
     if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()

@@ -460,3 +460,132 @@ fn ctrl_c_stops_it_cleanly() {
         "still listening"
     );
 }
+
+/// A request that another page sends (its `Origin` is not the studio's)
+/// is refused with 403 and changes nothing, even with the right token;
+/// the studio's own origin is served.
+#[test]
+fn a_foreign_origin_is_refused_and_changes_nothing() {
+    let s = sample_studio(&[]);
+    let (_, before, _) = s.get("/api/info");
+    let info: serde_json::Value = serde_json::from_slice(&before).unwrap();
+    let mut points: Vec<[f64; 2]> = serde_json::from_value(info["points"]["points"].clone()).unwrap();
+    points[8][1] += 6.0;
+    let body = serde_json::json!({ "points": points }).to_string();
+    for origin in [
+        "http://evil.example",
+        "null",
+        "http://127.0.0.1:1",
+        "https://127.0.0.1:{port}",
+    ] {
+        let (code, _, _) = s.raw(
+            &format!(
+                "POST /api/points?token={{token}} HTTP/1.1\r\nHost: 127.0.0.1:{{port}}\r\nOrigin: {origin}\r\n\
+                 Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+                body.len()
+            ),
+            body.as_bytes(),
+        );
+        assert_eq!(code, 403, "Origin {origin}");
+    }
+    assert_eq!(s.get("/api/info").1, before, "a refused request changed the studio");
+    let (code, _, _) = s.raw(
+        "GET /api/info?token={token} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nOrigin: http://127.0.0.1:{port}\r\nConnection: close\r\n\r\n",
+        b"",
+    );
+    assert_eq!(code, 200, "the studio's own origin");
+}
+
+/// A connection that says nothing is closed within the header timeout
+/// (10 s), and one kept alive after a request is closed as well.
+#[test]
+fn a_silent_connection_is_closed() {
+    use std::io::{Read, Write};
+    let s = sample_studio(&[]);
+    let t = Instant::now();
+    let mut silent = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    let mut kept = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    kept.write_all(
+        format!(
+            "GET /api/info?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n",
+            s.token, s.port
+        )
+        .as_bytes(),
+    )
+    .unwrap();
+    for (name, c) in [("silent", &mut silent), ("kept alive", &mut kept)] {
+        c.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+        let mut all = Vec::new();
+        let r = c.read_to_end(&mut all);
+        assert!(r.is_ok(), "{name}: {r:?} after {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(14),
+            "{name} closed after {:?}",
+            t.elapsed()
+        );
+    }
+    assert!(
+        t.elapsed() >= Duration::from_secs(9),
+        "closed too soon: {:?}",
+        t.elapsed()
+    );
+}
+
+/// The studio's resident memory, from /proc.
+fn rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap()
+}
+
+/// 5 000 half-open connections (connected, half a request line, then
+/// silence) do not delay a new request past 100 ms, and once they are gone
+/// the studio's memory is back within 20 % of where it was.
+#[test]
+fn a_flood_of_half_open_connections_locks_out_no_one() {
+    use std::io::Write;
+    let s = sample_studio(&[]);
+    let flood = |n: usize| {
+        let mut open = Vec::new();
+        for _ in 0..n {
+            let mut c = std::net::TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+            let _ = c.write_all(b"GET /api/info?tok");
+            open.push(c);
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        open
+    };
+    // Warm: the first render, the page loaded, and the server's own tables
+    // (tokio's, the allocator's) grown once by a small flood and its close.
+    assert_eq!(s.post("/api/still", r#"{"profile":"smile"}"#).0, 200);
+    assert_eq!(s.get("/").0, 200);
+    drop(flood(300));
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(s.get("/api/info").0, 200);
+    let start = rss_kib(s.child.id());
+    let flood = flood(5000);
+    let mut worst = Duration::ZERO;
+    for _ in 0..5 {
+        let t = Instant::now();
+        assert_eq!(s.get("/api/info").0, 200);
+        worst = worst.max(t.elapsed());
+    }
+    let during = rss_kib(s.child.id());
+    drop(flood);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(s.get("/api/info").0, 200);
+    let after = rss_kib(s.child.id());
+    eprintln!("new request during the flood: {worst:?} at worst; memory {start} → {during} → {after} KiB");
+    assert!(
+        worst <= Duration::from_millis(100),
+        "a new request took {worst:?} during the flood"
+    );
+    assert!(
+        (after as f64) <= start as f64 * 1.2,
+        "memory {start} KiB before the flood, {after} KiB after it"
+    );
+}

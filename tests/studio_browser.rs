@@ -400,7 +400,7 @@ fn the_studio_in_a_browser() {
     tab.click("#point-editor summary");
     wait_for(
         &tab,
-        "!document.getElementById('overlay').hidden && !!document.querySelector('#overlay circle')",
+        "getComputedStyle(document.getElementById('overlay')).display !== 'none' && !!document.querySelector('#overlay circle')",
         "the points",
     );
     let shown_scale = js(
@@ -472,8 +472,34 @@ fn the_studio_in_a_browser() {
     let msg = js(&tab, "document.getElementById('points-status').textContent");
     assert!(msg.as_str().unwrap().contains("the point editor"), "{msg}");
 
+    // The overlay hides when "show points" is unchecked and when the panel
+    // closes (an <svg> has no `hidden` property: it once stayed on).
+    let overlay_shown = "getComputedStyle(document.getElementById('overlay')).display !== 'none'";
+    assert_eq!(
+        js(&tab, overlay_shown),
+        serde_json::json!(true),
+        "the overlay shows with the panel open"
+    );
+    js(&tab, "document.getElementById('show-points').click()");
+    assert_eq!(
+        js(&tab, overlay_shown),
+        serde_json::json!(false),
+        "unchecked, the overlay hides"
+    );
+    js(&tab, "document.getElementById('show-points').click()");
+    assert_eq!(
+        js(&tab, overlay_shown),
+        serde_json::json!(true),
+        "checked again, it shows"
+    );
+
     // Timeline: scrub to frame 12; it is the render's frame 12.
     js(&tab, "document.querySelector('#point-editor summary').click()");
+    wait_for(
+        &tab,
+        &format!("!({overlay_shown})"),
+        "the overlay hidden with the panel closed",
+    );
     let frame = after_render(&tab, || {
         js(
             &tab,

@@ -71,8 +71,9 @@ fn same(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// The guard: a foreign `Host` (DNS rebinding) gets 421, a missing or wrong
-/// token 403; every answer is kept out of caches and frames.
+/// The guard: a foreign `Host` (DNS rebinding) gets 421, a foreign `Origin`
+/// (another page's request) and a missing or wrong token 403; every answer
+/// is kept out of caches and frames.
 async fn check(Shared(guard): Shared<Arc<Guard>>, req: Request, next: Next) -> Response {
     let host = req.headers().get(header::HOST).and_then(|h| h.to_str().ok());
     if !host.is_some_and(|h| guard.hosts.iter().any(|a| a == h)) {
@@ -81,6 +82,22 @@ async fn check(Shared(guard): Shared<Arc<Guard>>, req: Request, next: Next) -> R
             "this server answers only to 127.0.0.1 and localhost on its own port\n",
         )
             .into_response();
+    }
+    // A page elsewhere may send requests here (a form, fetch with no-cors):
+    // the browser names it in `Origin`, which must be the studio's own.
+    if let Some(origin) = req.headers().get(header::ORIGIN) {
+        let own = origin
+            .to_str()
+            .ok()
+            .and_then(|o| o.strip_prefix("http://"))
+            .is_some_and(|o| guard.hosts.iter().any(|h| h == o));
+        if !own {
+            return (
+                StatusCode::FORBIDDEN,
+                "requests from other pages are refused: use the page `mien studio` printed\n",
+            )
+                .into_response();
+        }
     }
     let token = req
         .uri()

@@ -13,9 +13,9 @@
 
 mod components;
 mod http;
+mod serve;
 mod state;
 
-use std::future::IntoFuture;
 use std::sync::Arc;
 
 pub use state::Options;
@@ -77,11 +77,10 @@ impl Studio {
                     tokio::time::sleep(std::time::Duration::from_millis(50)).await;
                 }
             };
-            let server = tokio::spawn(
-                axum::serve(listener, app)
-                    .with_graceful_shutdown(stopped())
-                    .into_future(),
-            );
+            let server = tokio::spawn(async move {
+                serve::serve(listener, app, stopped()).await;
+                Ok::<(), std::io::Error>(())
+            });
             stopped().await;
             // Requests under way finish; a connection that never does
             // (a client stalled mid-request) does not hold the exit.

@@ -342,9 +342,15 @@ function redraw() {
   const focus = $('overlay').querySelector(`circle[data-id="${selected + 1}"]`);
   if (refocus && focus) focus.focus();
 }
+// The overlay is an <svg>, which has no `hidden` property: the attribute
+// (hidden by studio.css) is what shows or hides it.
+function showOverlay(on) {
+  $('overlay').toggleAttribute('hidden', !on);
+  if (on) drawOverlay();
+}
 function buildPoints() {
   points = info.points;
-  $('show-points').addEventListener('change', () => { $('overlay').hidden = !$('show-points').checked; drawOverlay(); });
+  $('show-points').addEventListener('change', () => showOverlay($('point-editor').open && $('show-points').checked));
 
   $('undo-points').addEventListener('click', () => {
     const prev = undo.pop();
@@ -356,8 +362,7 @@ function buildPoints() {
   // The overlay shows while the Points panel is open (and "show" is on).
   $('point-editor').addEventListener('toggle', () => {
     if ($('point-editor').open && !$('show-points').checked) $('show-points').checked = true;
-    $('overlay').hidden = !($('point-editor').open && $('show-points').checked);
-    if (!$('overlay').hidden) drawOverlay();
+    showOverlay($('point-editor').open && $('show-points').checked);
   });
 }
 
