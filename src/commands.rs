@@ -356,6 +356,26 @@ pub fn fitted_note(tl: &Timeline) -> String {
     }
 }
 
+/// Why a preset render's frame rate is not the clip's (empty if it is).
+pub fn rate_note(preset: &crate::sticker::Preset, clip_fps: f64, fps: f64) -> String {
+    if fps == clip_fps {
+        return String::new();
+    }
+    let first = preset.frame_rates(clip_fps)[0];
+    if fps < first {
+        return format!(" (lowered from {first} fps to fit the budget)");
+    }
+    let cap = clip_fps.min(preset.fps_max);
+    if fps == cap {
+        return format!(" (the preset's most is {cap} fps)");
+    }
+    let unit = match preset.delay_unit() {
+        Some(u) if u >= 0.01 => "hundredths of a second",
+        _ => "milliseconds",
+    };
+    format!(" ({cap} fps is no whole number of {unit} a frame; {fps} fps gives every frame the same)")
+}
+
 /// The line that ends a preset render.
 pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Option<&crate::sticker::Fitted>) -> String {
     let Some(f) = fitted else {
@@ -367,12 +387,13 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
         );
     };
     format!(
-        "wrote {} for {}{}: {}, {} fps, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
+        "wrote {} for {}{}: {}, {} fps{}, {}×{}, {} frames, {} of {} bytes ({} encodings tried)\n  upload: {}",
         tl.output().display(),
         preset.name,
         fitted_note(tl),
         f.setting,
         f.fps,
+        rate_note(preset, tl.fps().get(), f.fps),
         f.side,
         f.side,
         f.frames,
@@ -560,7 +581,10 @@ pub fn pack(
                 |fps: Option<f64>| crate::motion::timeline::parse(&item.text, &item.timeline, profiles, &ov(fps));
             let tl = load(None)?;
             let fitted = render_preset(&preset, &tl, profiles, &|f| load(Some(f)), false)?.expect("rendered");
-            let line = crate::sticker::pack_line(&file, &fitted, preset.bytes_max);
+            let mut line = crate::sticker::pack_line(&file, &fitted, preset.bytes_max);
+            for w in &fitted.warnings {
+                line.push_str(&format!("\n  warning: {w}"));
+            }
             Ok((
                 PackEntry {
                     bytes: fitted.bytes.len() as u64,

@@ -423,6 +423,9 @@ fn render(a: RenderArgs, limits: mien::limits::Limits) -> Result<()> {
         if !a.quiet {
             say!("{}", commands::preset_line(&preset, &tl, fitted.as_ref()));
         }
+        for w in fitted.iter().flat_map(|f| &f.warnings) {
+            eprintln!("mien: warning: {w}");
+        }
         return Ok(());
     }
     let overrides = mien::motion::timeline::Overrides {

@@ -96,15 +96,50 @@ const SEAM_PIXELS: f32 = 1.0;
 
 /// The warning for a looping clip whose end does not flow into its start.
 pub fn seam_warning(tl: &Timeline, subject: &Subject, profiles: &Profiles, faps: &[FapVector]) -> Option<String> {
-    if tl.repeat == Repeat::Once || faps.len() < 2 {
+    if tl.repeat == Repeat::Once {
+        return None;
+    }
+    jump_warning(
+        tl,
+        subject,
+        profiles,
+        faps,
+        "end on the expression the clip starts with, or set `loop = false`",
+    )
+}
+
+/// The warning for a clip a platform will loop whatever the timeline says
+/// (every sticker preset), whose end does not flow into its start.
+pub fn sticker_seam_warning(
+    tl: &Timeline,
+    subject: &Subject,
+    profiles: &Profiles,
+    faps: &[FapVector],
+) -> Option<String> {
+    jump_warning(
+        tl,
+        subject,
+        profiles,
+        faps,
+        "stickers always loop: end on the expression the clip starts with",
+    )
+}
+
+fn jump_warning(
+    tl: &Timeline,
+    subject: &Subject,
+    profiles: &Profiles,
+    faps: &[FapVector],
+    what_to_do: &str,
+) -> Option<String> {
+    if faps.len() < 2 {
         return None;
     }
     let (seam, step) = seam(subject, profiles, faps);
     (seam > SEAM_PIXELS && seam > 2.0 * step).then(|| {
         format!(
             "{}: the loop jumps: from the last frame back to the first a point moves {seam:.1} px \
-             (the largest step inside the clip is {step:.1} px); end on the expression the clip starts \
-             with, or set `loop = false`",
+             (the largest step inside the clip is {step:.1} px); {what_to_do}",
             tl.file().display()
         )
     })

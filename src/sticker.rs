@@ -112,19 +112,47 @@ impl Preset {
         }
     }
 
-    /// The frame rates to try, best first: the clip's (capped), then lower
-    /// ones down to 10 fps; none shows a frame for less than `min_frame_ms`.
+    /// The unit the format writes frame delays in, where it is a fixed one:
+    /// GIF's hundredths, WebP's and WebM's milliseconds. APNG writes each
+    /// delay as a fraction, exact at any rate.
+    pub fn delay_unit(&self) -> Option<f64> {
+        match self.format.as_str() {
+            "gif" => Some(0.01),
+            "webp" | "webm" => Some(0.001),
+            _ => None,
+        }
+    }
+
+    /// Whether every frame at `fps` lasts a whole number of the format's
+    /// delay units (so all delays are the same: 24 fps in milliseconds
+    /// alternates 41 and 42, which validators read as another rate).
+    pub fn exact_rate(&self, fps: f64) -> bool {
+        self.delay_unit().is_none_or(|u| {
+            let units = 1.0 / (fps * u);
+            (units - units.round()).abs() < 1e-9
+        })
+    }
+
+    /// The frame rates to try, best first: the clip's (capped), or the
+    /// highest below it that the format's delay unit divides, then lower
+    /// such rates down to 10 fps; none shows a frame for less than
+    /// `min_frame_ms`.
     pub fn frame_rates(&self, clip_fps: f64) -> Vec<f64> {
+        const LADDER: [f64; 10] = [60.0, 50.0, 40.0, 30.0, 25.0, 24.0, 20.0, 15.0, 12.0, 10.0];
         let mut cap = clip_fps.min(self.fps_max);
         if let Some(ms) = self.min_frame_ms {
             cap = cap.min(1000.0 / ms as f64);
         }
-        let mut out = vec![cap];
-        for f in [24.0, 20.0, 15.0, 12.0, 10.0] {
-            if f < cap {
-                out.push(f);
-            }
-        }
+        let first = if self.exact_rate(cap) {
+            cap
+        } else {
+            LADDER
+                .into_iter()
+                .find(|&f| f <= cap && self.exact_rate(f))
+                .unwrap_or(cap)
+        };
+        let mut out = vec![first];
+        out.extend(LADDER.into_iter().filter(|&f| f < first && self.exact_rate(f)));
         out
     }
 }
@@ -162,6 +190,8 @@ pub struct Fitted {
     pub frames: usize,
     /// Each encode tried: (fps, setting, bytes).
     pub tried: Vec<(f64, Setting, usize)>,
+    /// What the user should know (a loop that jumps).
+    pub warnings: Vec<String>,
 }
 
 /// Lossy qualities below this are tried only at the lowest frame rate.
@@ -673,6 +703,12 @@ pub fn fit(
 ) -> Result<Fitted> {
     let rates = preset.frame_rates(tl.fps().get());
     let mut tried = Vec::new();
+    // One face for every rate: the size is the preset's throughout.
+    let subject = crate::render::load_subject(tl)?;
+    let warnings: Vec<String> =
+        crate::render::sticker_seam_warning(tl, &subject, profiles, &crate::render::frame_faps(tl))
+            .into_iter()
+            .collect();
     for (k, &fps) in rates.iter().enumerate() {
         let at = if fps == tl.fps().get() {
             None
@@ -680,7 +716,7 @@ pub fn fit(
             Some(reload(fps)?)
         };
         let t = at.as_ref().unwrap_or(tl);
-        let frames = render_frames(t, profiles)?;
+        let frames = frames_of(&subject, t, profiles)?;
         let (w, h) = frames[0].dimensions();
         let clip = ClipInfo {
             width: w,
@@ -714,6 +750,7 @@ pub fn fit(
                 side: w,
                 frames: frames.len(),
                 tried,
+                warnings,
             });
         }
     }
@@ -736,7 +773,11 @@ pub fn fit(
 
 /// Every frame of `tl`, rendered in parallel (the fit needs them all).
 pub fn render_frames(tl: &Timeline, profiles: &Profiles) -> Result<Vec<RgbaImage>> {
-    let subject = crate::render::load_subject(tl)?;
+    frames_of(&crate::render::load_subject(tl)?, tl, profiles)
+}
+
+/// Every frame of `tl` drawn from `subject` (loaded for `tl`'s size).
+fn frames_of(subject: &crate::Subject, tl: &Timeline, profiles: &Profiles) -> Result<Vec<RgbaImage>> {
     let faps = crate::render::frame_faps(tl);
     crate::cancel::check()?;
     Ok(faps.par_iter().map(|v| subject.render(&profiles.rig, v).0).collect())
@@ -780,23 +821,40 @@ pub fn face_lines(face: &Path, landmarks: &Path, rigid: Option<&Path>) -> String
     head
 }
 
-/// The timeline of one expression's sticker: neutral, into the expression,
-/// held, back to neutral, so the loop's end meets its start.
+/// How far a sticker's loop eases its expression back at its softest
+/// (the "breath" between two peaks).
+pub const BREATH: f32 = 0.8;
+
+/// The timeline of one expression's sticker: it opens on the expression
+/// (the still a chat shows), breathes (eases back to [`BREATH`] of it and
+/// returns), and ends on it again, so the loop's end meets its start.
+/// `neutral` blinks instead.
 pub fn expression_timeline(face: &Path, landmarks: &Path, rigid: Option<&Path>, expression: &str) -> String {
     let head = face_lines(face, landmarks, rigid);
-    loop_timeline(&head, &format!("expression = {expression:?}"))
+    if expression == "neutral" {
+        return format!(
+            "{head}fps = 25\nduration = 2.0\nloop = true\n\
+             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n\
+             [[keys]]\nat = 0.9\nexpression = \"neutral\"\n\
+             [[keys]]\nat = 1.02\nexpression = \"blink\"\nease = \"quad-in\"\n\
+             [[keys]]\nat = 1.22\nexpression = \"neutral\"\nease = \"quad-out\"\n"
+        );
+    }
+    let peak = format!("expression = {expression:?}");
+    loop_timeline(&head, &peak, &format!("{peak}\namount = {BREATH}"))
 }
 
 /// A sticker's 2 s loop as timeline text: `head` (its face and points),
-/// then neutral, into the pose that `held` writes (a key's lines after
-/// `at`), held for a second, and back to neutral.
-pub fn loop_timeline(head: &str, held: &str) -> String {
+/// then the pose that `peak` writes (a key's lines after `at`), held, eased
+/// to `breath` and back, and held to the end: the first frame and the last
+/// show the peak.
+pub fn loop_timeline(head: &str, peak: &str, breath: &str) -> String {
     format!(
         "{head}fps = 25\nduration = 2.0\nloop = true\n\
-         [[keys]]\nat = 0.0\nexpression = \"neutral\"\n\
-         [[keys]]\nat = 0.45\n{held}\nease = \"cubic-in-out\"\n\
-         [[keys]]\nat = 1.45\n{held}\n\
-         [[keys]]\nat = 1.9\nexpression = \"neutral\"\nease = \"cubic-in-out\"\n"
+         [[keys]]\nat = 0.0\n{peak}\n\
+         [[keys]]\nat = 0.5\n{peak}\n\
+         [[keys]]\nat = 1.1\n{breath}\nease = \"sine-in-out\"\n\
+         [[keys]]\nat = 1.7\n{peak}\nease = \"sine-in-out\"\n"
     )
 }
 

@@ -45,9 +45,59 @@ fn every_preset_is_well_formed() {
     }
     let wa = mien::sticker::preset("whatsapp").unwrap();
     assert_eq!((wa.side(), wa.bytes_max, wa.seconds_max), (512, 500_000, Some(10.0)));
-    // At least 8 ms a frame and at most 30 fps: the rates tried are capped.
-    assert_eq!(wa.frame_rates(60.0)[0], 30.0);
+    // At least 8 ms a frame and at most 30 fps: the rates tried are capped,
+    // and whole milliseconds a frame (30 fps would alternate 33 and 34).
+    assert_eq!(wa.frame_rates(60.0)[0], 25.0);
+    assert_eq!(wa.frame_rates(25.0)[0], 25.0, "the clip's own rate where it is exact");
     assert!(wa.frame_rates(25.0).windows(2).all(|w| w[0] > w[1]));
+    // Every rate any preset tries gives every frame the same delay in its
+    // format's unit: hundredths for GIF, milliseconds for WebP and WebM.
+    for p in mien::sticker::presets().unwrap() {
+        for clip in [60.0, 30.0, 25.0, 24.0, 15.0, 12.0] {
+            let rates = p.frame_rates(clip);
+            assert!(rates[0] <= clip.min(p.fps_max), "{}: {rates:?}", p.name);
+            for r in rates {
+                let units = match p.format.as_str() {
+                    "gif" => 100.0 / r,
+                    "webp" | "webm" => 1000.0 / r,
+                    _ => 1.0,
+                };
+                assert!(
+                    (units - units.round()).abs() < 1e-9,
+                    "{} at {clip} fps tries {r} fps",
+                    p.name
+                );
+            }
+        }
+    }
+}
+
+/// Every frame shown for a whole number of frame periods at `fps`, each
+/// period a whole number of milliseconds: a constant frame rate, held
+/// frames as longer delays.
+fn assert_whole_periods(name: &str, shown: &[(i64, i64)], fps: f64) {
+    let period = 1000.0 / fps;
+    assert!(
+        (period - period.round()).abs() < 1e-9,
+        "{name}: {fps} fps is not whole milliseconds a frame"
+    );
+    for &(s, e) in shown {
+        let k = (e - s) as f64 / period;
+        assert!(
+            k >= 1.0 - 1e-9 && (k - k.round()).abs() < 1e-9,
+            "{name}: a frame shows {} ms at {fps} fps",
+            e - s
+        );
+    }
+}
+
+/// The frame rate a preset render's summary line gives.
+fn said_fps(said: &str) -> f64 {
+    said.split(" fps")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no frame rate in {said}"))
 }
 
 /// Renders `timeline` with `--preset whatsapp` into `out` and checks the
@@ -78,6 +128,8 @@ fn check_whatsapp(timeline: &Path, out: &Path) -> String {
         "{:?}",
         frames.iter().map(|f| f.1 - f.0).collect::<Vec<_>>()
     );
+    let times: Vec<(i64, i64)> = frames.iter().map(|f| (f.0, f.1)).collect();
+    assert_whole_periods("whatsapp", &times, said_fps(&said));
     said
 }
 
@@ -149,7 +201,11 @@ fn whatsapp_fits_a_cartoon_and_a_photo() {
         .and_then(|q| q.parse().ok())
         .unwrap_or_else(|| panic!("a photo at 512² is over 500 kB lossless: {said}"));
     // The best quality that fits: the file is what a plain render at that
-    // quality writes, and one better is over the budget.
+    // quality (and the rate the fit chose: 25 fps for the clip's 30, which
+    // is no whole number of milliseconds) writes, and one better is over
+    // the budget.
+    let fps = said_fps(&said);
+    assert_eq!(fps, 25.0, "{said}");
     let at = |q: u8| {
         let out = dir.path().join(format!("q{q}.webp"));
         let o = mien(&[
@@ -157,6 +213,8 @@ fn whatsapp_fits_a_cartoon_and_a_photo() {
             photo.to_str().unwrap(),
             "--size",
             "512",
+            "--fps",
+            &fps.to_string(),
             "--quality",
             &q.to_string(),
             "-o",
@@ -338,7 +396,8 @@ fn a_pack_has_its_stickers_tray_and_listing_and_a_rerun_redoes_only_what_changed
         assert!(bytes <= 500_000);
         let (frames, _, size) = common::decode_webp(&file);
         assert_eq!(size, (512, 512));
-        // The loop starts and ends neutral: its first and last frames match.
+        // The loop starts and ends on its expression: its first and last
+        // frames match.
         assert_eq!(
             frames.first().unwrap().2,
             frames.last().unwrap().2,
@@ -440,12 +499,7 @@ fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
         said.contains(&format!("{} of {} bytes", bytes.len(), preset.bytes_max)),
         "{said}"
     );
-    let fps: f64 = said
-        .split(" fps")
-        .next()
-        .and_then(|s| s.rsplit(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no frame rate in {said}"));
+    let fps = said_fps(&said);
     assert!(fps <= preset.fps_max);
     let shown: Vec<common::Shown> = match preset.format.as_str() {
         "apng" => {
@@ -474,6 +528,10 @@ fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
         "webm" => check_webm(name, &bytes, fps, preset.side(), timeline),
         f => panic!("{f}"),
     };
+    if preset.format != "apng" {
+        let times: Vec<(i64, i64)> = shown.iter().map(|f| (f.0, f.1)).collect();
+        assert_whole_periods(name, &times, fps);
+    }
     // The whole clip's length, to the GIF's centisecond.
     let end = shown.last().unwrap().1;
     assert!((end - 3000).abs() <= 10, "{name}: plays {end} ms");
@@ -844,4 +902,116 @@ fn without_libvpx_webm_is_refused_with_what_to_install_and_nothing_is_written() 
     let o = run(&["render", &s(&hello), "-o", &s(&gif), "--size", "64", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
+}
+
+/// A sticker preset loops whatever the timeline says: a clip with
+/// `loop = false` that ends far from its first frame is warned about (the
+/// sticker is still written), and one that ends where it starts is not.
+#[test]
+fn a_preset_warns_of_a_loop_that_jumps_even_with_loop_false() {
+    let dir = tempfile::tempdir().unwrap();
+    let (face, lm) = (root().join("faces/sample.png"), root().join("faces/sample.json"));
+    let write = |name: &str, last: &str| {
+        let t = dir.path().join(format!("{name}.toml"));
+        std::fs::write(
+            &t,
+            format!(
+                "face = {:?}\nlandmarks = {:?}\nfps = 25\nloop = false\nduration = 1.0\n\
+                 [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 0.4\nexpression = \"laugh\"\n\
+                 [[keys]]\nat = 0.9\nexpression = \"{last}\"\n",
+                face.to_str().unwrap(),
+                lm.to_str().unwrap()
+            ),
+        )
+        .unwrap();
+        t
+    };
+    for (name, last, warned) in [("jumps", "laugh", true), ("returns", "neutral", false)] {
+        let t = write(name, last);
+        let out = dir.path().join(format!("{name}.webp"));
+        let o = mien(&[
+            "render",
+            t.to_str().unwrap(),
+            "--preset",
+            "whatsapp",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert!(o.status.success(), "{err}");
+        assert!(out.exists());
+        assert_eq!(
+            err.contains("the loop jumps") && err.contains("stickers always loop"),
+            warned,
+            "{name}: {err}"
+        );
+    }
+}
+
+/// Pixels of two frames that differ by more than 8 levels in a channel
+/// (lossy coding's noise stays under it).
+fn changed(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+    a.pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| (0..4).any(|k| p.0[k].abs_diff(q.0[k]) > 8))
+        .count()
+}
+
+/// A pack's stickers open on their expression (the still a chat shows):
+/// no frame of the smile or surprise sticker is further from the neutral
+/// face than its first; the loop still moves (a breath: some frame differs
+/// from the first) and ends where it starts; and `neutral` moves too (a
+/// blink).
+#[test]
+fn pack_stickers_open_on_their_expression_and_neutral_blinks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pack");
+    let (face, points) = (common::sample("sample.png"), common::sample("sample.json"));
+    let o = mien(&[
+        "pack",
+        "--face",
+        &face,
+        "--landmarks",
+        &points,
+        "--preset",
+        "whatsapp",
+        "--expressions",
+        "neutral,smile,surprise",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frames = |name: &str| common::decode_webp(&out.join(format!("{name}.webp"))).0;
+    let neutral = frames("neutral");
+    let still = &neutral[0].2;
+    let blink = neutral.iter().map(|f| changed(&f.2, still)).max().unwrap();
+    assert!(
+        blink > 200,
+        "the neutral sticker does not move ({blink} pixels at most)"
+    );
+    for name in ["smile", "surprise"] {
+        let f = frames(name);
+        let from_neutral: Vec<usize> = f.iter().map(|x| changed(&x.2, still)).collect();
+        let first = from_neutral[0];
+        assert!(first > 500, "{name} opens on the neutral face ({first} pixels differ)");
+        assert!(
+            from_neutral.iter().all(|&d| d <= first + first / 20),
+            "{name}: a later frame is further from neutral than the first: {from_neutral:?}"
+        );
+        let breath = f.iter().map(|x| changed(&x.2, &f[0].2)).max().unwrap();
+        assert!(
+            breath > 100,
+            "{name}: the sticker does not move ({breath} pixels at most)"
+        );
+        // The loop's end is its start, within the lossy coding (frames are
+        // drawn over the one before, small differences kept).
+        let seam = common::psnr(&f.last().unwrap().2, &f[0].2);
+        assert!(
+            seam > 38.0,
+            "{name}: the loop jumps ({seam:.1} dB from its last frame to its first)"
+        );
+        eprintln!(
+            "{name}: {first} pixels from neutral at first, breath {breath}, seam {seam:.1} dB; neutral's blink {blink}"
+        );
+    }
 }

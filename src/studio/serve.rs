@@ -30,7 +30,7 @@ pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
 /// Longest a request may take to be answered (its body read and handled).
 pub const REQUEST_TIMEOUT: Duration = Duration::from_secs(60);
 /// Most connections open at once.
-pub const MAX_CONNECTIONS: usize = 256;
+pub const MAX_CONNECTIONS: usize = 128;
 
 /// One open connection: whether a request is under way, and how to close it.
 struct Open {

@@ -477,7 +477,11 @@ impl State {
                         };
                         let fitted = commands::render_preset(p, &tl, &state.profiles, &reload, false)?;
                         job.done_frames.store(job.total_frames, Ordering::Relaxed);
-                        commands::preset_line(p, &tl, fitted.as_ref())
+                        let mut line = commands::preset_line(p, &tl, fitted.as_ref());
+                        for w in fitted.iter().flat_map(|f| &f.warnings) {
+                            line.push_str(&format!("\nwarning: {w}"));
+                        }
+                        line
                     }
                     None => {
                         let summary = render::render(&tl, &state.profiles, job.as_ref())?;
@@ -508,15 +512,23 @@ impl State {
         let id = self.next_export.fetch_add(1, Ordering::Relaxed);
         let points = self.scratch.path().join(format!("points-{id}.json"));
         crate::encode::write::write_atomic(&points, self.points_json(&subject).as_bytes())?;
-        let set: Vec<String> = faps.non_neutral().map(|(f, v)| format!("{} = {v}", f.name())).collect();
-        let set = format!("{{ {} }}", set.join(", "));
+        let set_of = |k: f32| {
+            let v = faps.scaled(k);
+            let set: Vec<String> = v.non_neutral().map(|(f, v)| format!("{} = {v}", f.name())).collect();
+            format!("{{ {} }}", set.join(", "))
+        };
         let head = format!(
             "face = {face:?}\nlandmarks = {points:?}\nmirrored = {mirrored}\n",
             face = std::path::absolute(&self.face_file).unwrap_or_else(|_| self.face_file.clone()),
             mirrored = self.mirrored,
         );
-        // The pack's loop, into this pose (neutral with its FAPs set).
-        let text = crate::sticker::loop_timeline(&head, &format!("expression = \"neutral\"\nset = {set}"));
+        // The pack's loop on this pose (neutral with its FAPs set), its
+        // breath the same FAPs eased toward neutral.
+        let text = crate::sticker::loop_timeline(
+            &head,
+            &format!("expression = \"neutral\"\nset = {}", set_of(1.0)),
+            &format!("expression = \"neutral\"\nset = {}", set_of(crate::sticker::BREATH)),
+        );
         let file = self.scratch.path().join(format!("expression-{id}.toml"));
         crate::encode::write::write_atomic(&file, text.as_bytes())?;
         Ok(file)
