@@ -357,17 +357,22 @@ pub fn fitted_note(tl: &Timeline) -> String {
 }
 
 /// Why a preset render's frame rate is not the clip's (empty if it is).
-pub fn rate_note(preset: &crate::sticker::Preset, clip_fps: f64, fps: f64) -> String {
+pub fn rate_note(preset: &crate::sticker::Preset, clip_fps: f64, duration: f64, fps: f64) -> String {
     if fps == clip_fps {
         return String::new();
     }
-    let first = preset.frame_rates(clip_fps)[0];
+    let first = preset.frame_rates(clip_fps, duration)[0];
     if fps < first {
         return format!(" (lowered from {first} fps to fit the budget)");
     }
     let cap = clip_fps.min(preset.fps_max);
     if fps == cap {
         return format!(" (the preset's most is {cap} fps)");
+    }
+    if let Some(n) = preset.frames_max
+        && fps >= f64::from(n) / duration - 1e-9
+    {
+        return format!(" (the preset takes at most {n} frames)");
     }
     let unit = match preset.delay_unit() {
         Some(u) if u >= 0.01 => "hundredths of a second",
@@ -393,7 +398,7 @@ pub fn preset_line(preset: &crate::sticker::Preset, tl: &Timeline, fitted: Optio
         fitted_note(tl),
         f.setting,
         f.fps,
-        rate_note(preset, tl.fps().get(), f.fps),
+        rate_note(preset, tl.fps().get(), tl.duration(), f.fps),
         f.side,
         f.side,
         f.frames,
@@ -487,10 +492,27 @@ pub fn pack(
     };
     let preset_text = format!("{preset:?}");
     let mut items = Vec::new();
-    let names: Vec<String> = if job.expressions.is_empty() && job.timelines.is_none() {
-        profiles.expressions.iter().map(|e| e.name.clone()).collect()
-    } else {
-        job.expressions.clone()
+    let every = job.expressions.is_empty() && job.timelines.is_none();
+    let names: Vec<String> = match &preset.set_sizes {
+        // A platform that takes sets of fixed sizes gets the largest that
+        // the built-in expressions fill, in the order people send them.
+        Some(sizes) if every => {
+            let n = sizes
+                .iter()
+                .copied()
+                .filter(|&n| n <= profiles.expressions.len())
+                .max()
+                .unwrap_or(0);
+            let known: Vec<&str> = profiles.expressions.iter().map(|p| p.name.as_str()).collect();
+            let mut order: Vec<&str> = crate::sticker::SET_ORDER
+                .into_iter()
+                .filter(|e| known.contains(e))
+                .collect();
+            order.extend(known.iter().filter(|e| !crate::sticker::SET_ORDER.contains(e)));
+            order.into_iter().take(n).map(String::from).collect()
+        }
+        _ if every => profiles.expressions.iter().map(|e| e.name.clone()).collect(),
+        _ => job.expressions.clone(),
     };
     for name in names {
         profiles.expression(&name, Place::new("--expressions", name.clone()))?;
@@ -521,6 +543,21 @@ pub fn pack(
             });
         }
     }
+    if let Some(sizes) = &preset.set_sizes
+        && !sizes.contains(&items.len())
+    {
+        let sizes: Vec<String> = sizes.iter().map(|n| n.to_string()).collect();
+        return Err(Error::bad(
+            Place::new("--expressions", ""),
+            format!(
+                "the {} preset takes sets of {} stickers; these expressions and timelines make {}",
+                preset.name,
+                sizes.join(", "),
+                items.len()
+            ),
+            "name that many expressions (--expressions smile,laugh,…) and timelines in all, or leave both out for a set of the built-in expressions",
+        ));
+    }
     // Every name checked before anything is made.
     std::fs::create_dir_all(&job.out).map_err(|e| Error::io(&job.out, "cannot create the pack's folder", e))?;
     let manifest_path = job.out.join("manifest.json");
@@ -532,9 +569,14 @@ pub fn pack(
         serde_json::from_str(&text).ok()
     });
     let up_to_date = |entry: &PackEntry| {
-        let kept = old
-            .as_ref()
-            .and_then(|m| m.stickers.iter().chain(m.tray.iter()).find(|e| e.file == entry.file));
+        let kept = old.as_ref().and_then(|m| {
+            m.stickers
+                .iter()
+                .chain(m.tray.iter())
+                .chain(m.main.iter())
+                .chain(m.tab.iter())
+                .find(|e| e.file == entry.file)
+        });
         kept.filter(|k| {
             k.key == entry.key && std::fs::metadata(job.out.join(&k.file)).is_ok_and(|m| m.len() == k.bytes)
         })
@@ -605,28 +647,37 @@ pub fn pack(
         report(line);
         stickers.push(entry);
     }
+    let icons = Icons {
+        face: &face,
+        landmarks: &landmarks,
+        rigid: rigid.as_deref(),
+        out: &job.out,
+        profiles,
+        limits,
+        face_bytes: &face_bytes,
+        landmark_bytes: &landmark_bytes,
+    };
     let tray = match (preset.tray_side, preset.tray_bytes_max) {
-        (Some(side), Some(max)) => Some(pack_tray(
-            &face,
-            &landmarks,
-            rigid.as_deref(),
-            side,
-            max,
-            &job.out,
-            profiles,
-            limits,
-            &face_bytes,
-            &landmark_bytes,
-            &up_to_date,
-            report,
-        )?),
+        (Some(side), Some(max)) => {
+            Some(icons.make("tray.png", "tray icon", [side, side], Some(max), &up_to_date, report)?)
+        }
         _ => None,
+    };
+    let main = match preset.main_image {
+        Some(size) => Some(icons.make("main.png", "main image", size, None, &up_to_date, report)?),
+        None => None,
+    };
+    let tab = match preset.tab_image {
+        Some(size) => Some(icons.make("tab.png", "tab image", size, None, &up_to_date, report)?),
+        None => None,
     };
     let manifest = Manifest {
         format: "mien-pack".into(),
         preset: preset.name.clone(),
         upload: preset.upload.clone(),
         tray,
+        main,
+        tab,
         stickers,
     };
     let json = serde_json::to_string_pretty(&manifest).expect("a manifest serialises") + "\n";
@@ -634,68 +685,94 @@ pub fn pack(
     Ok(manifest)
 }
 
-/// The pack's tray icon: the smiling face, `side` pixels square, a PNG
-/// within `max` bytes.
-#[allow(clippy::too_many_arguments)]
-fn pack_tray(
-    face: &Path,
-    landmarks: &Path,
-    rigid: Option<&Path>,
-    side: u32,
-    max: u64,
-    out: &Path,
-    profiles: &Profiles,
-    limits: &Limits,
-    face_bytes: &[u8],
-    landmark_bytes: &[u8],
-    up_to_date: &dyn Fn(&crate::sticker::PackEntry) -> Option<crate::sticker::PackEntry>,
-    report: &mut dyn FnMut(String),
-) -> Result<crate::sticker::PackEntry> {
-    let text = format!(
-        "{}fps = 25\nduration = 0.04\nsize = {side}\n[[keys]]\nat = 0.0\nexpression = \"smile\"\n",
-        crate::sticker::face_lines(face, landmarks, rigid)
-    );
-    let entry = crate::sticker::PackEntry {
-        file: "tray.png".into(),
-        source: "smile".into(),
-        emoji: String::new(),
-        bytes: 0,
-        quality: None,
-        colours: None,
-        fps: 0.0,
-        key: crate::sticker::digest(&[face_bytes, landmark_bytes, text.as_bytes(), &max.to_le_bytes()]),
-    };
-    if let Some(kept) = up_to_date(&entry) {
-        report("up to date: tray.png".into());
-        return Ok(kept);
+/// What a pack's still images (tray icon, main and tab images) are made from.
+struct Icons<'a> {
+    face: &'a Path,
+    landmarks: &'a Path,
+    rigid: Option<&'a Path>,
+    out: &'a Path,
+    profiles: &'a Profiles,
+    limits: &'a Limits,
+    face_bytes: &'a [u8],
+    landmark_bytes: &'a [u8],
+}
+
+impl Icons<'_> {
+    /// `file`: the smiling face as a PNG of `size` (width, height; the face
+    /// square on the shorter side, centred on a transparent canvas),
+    /// within `max` bytes where the platform sets a budget.
+    fn make(
+        &self,
+        file: &str,
+        what: &str,
+        size: [u32; 2],
+        max: Option<u64>,
+        up_to_date: &dyn Fn(&crate::sticker::PackEntry) -> Option<crate::sticker::PackEntry>,
+        report: &mut dyn FnMut(String),
+    ) -> Result<crate::sticker::PackEntry> {
+        let [width, height] = size;
+        let side = width.min(height);
+        let text = format!(
+            "{}fps = 25\nduration = 0.04\nsize = {side}\n[[keys]]\nat = 0.0\nexpression = \"smile\"\n",
+            crate::sticker::face_lines(self.face, self.landmarks, self.rigid)
+        );
+        let budget = max.unwrap_or(u64::MAX);
+        let entry = crate::sticker::PackEntry {
+            file: file.into(),
+            source: "smile".into(),
+            emoji: String::new(),
+            bytes: 0,
+            quality: None,
+            colours: None,
+            fps: 0.0,
+            key: crate::sticker::digest(&[
+                self.face_bytes,
+                self.landmark_bytes,
+                text.as_bytes(),
+                &budget.to_le_bytes(),
+                format!("{width}x{height}").as_bytes(),
+            ]),
+        };
+        if let Some(kept) = up_to_date(&entry) {
+            report(format!("up to date: {file}"));
+            return Ok(kept);
+        }
+        let target = self.out.join(file);
+        let ov = crate::motion::timeline::Overrides {
+            output: Some(self.out.join("icon.gif").to_string_lossy().into_owned()),
+            limits: *self.limits,
+            ..Default::default()
+        };
+        let tl = crate::motion::timeline::parse(&text, &self.out.join("icon.toml"), self.profiles, &ov)?;
+        let face = crate::sticker::render_frames(&tl, self.profiles)?.remove(0);
+        let mut canvas = image::RgbaImage::new(width, height);
+        image::imageops::overlay(
+            &mut canvas,
+            &face,
+            i64::from((width - side) / 2),
+            i64::from((height - side) / 2),
+        );
+        let mut png = Vec::new();
+        canvas
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| Error::Image {
+                file: target.clone(),
+                action: "cannot encode",
+                source: e,
+            })?;
+        if png.len() as u64 > budget {
+            return Err(Error::bad(
+                Place::new(&target, ""),
+                format!("the {what} is {} bytes, over its {budget}", png.len()),
+                "use a simpler picture",
+            ));
+        }
+        crate::encode::write::write_atomic(&target, &png)?;
+        let of = max.map(|m| format!(", {} of {m} bytes", png.len())).unwrap_or_default();
+        report(format!("made {file}: {width}×{height}{of}"));
+        Ok(crate::sticker::PackEntry {
+            bytes: png.len() as u64,
+            ..entry
+        })
     }
-    let target = out.join("tray.png");
-    let ov = crate::motion::timeline::Overrides {
-        output: Some(out.join("tray.gif").to_string_lossy().into_owned()),
-        limits: *limits,
-        ..Default::default()
-    };
-    let tl = crate::motion::timeline::parse(&text, &out.join("tray.toml"), profiles, &ov)?;
-    let frame = crate::sticker::render_frames(&tl, profiles)?.remove(0);
-    let mut png = Vec::new();
-    frame
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(|e| Error::Image {
-            file: target.clone(),
-            action: "cannot encode",
-            source: e,
-        })?;
-    if png.len() as u64 > max {
-        return Err(Error::bad(
-            Place::new(&target, ""),
-            format!("the tray icon is {} bytes, over its {max}", png.len()),
-            "use a simpler picture",
-        ));
-    }
-    crate::encode::write::write_atomic(&target, &png)?;
-    report(format!("made tray.png: {side}×{side}, {} of {max} bytes", png.len()));
-    Ok(crate::sticker::PackEntry {
-        bytes: png.len() as u64,
-        ..entry
-    })
 }

@@ -36,6 +36,26 @@ pub struct Preset {
     /// The pack's tray icon: its side and byte budget (WhatsApp: 96, 50 kB).
     pub tray_side: Option<u32>,
     pub tray_bytes_max: Option<u64>,
+    /// Fewest and most frames a sticker may have (LINE: 5–20).
+    #[serde(default)]
+    pub frames_min: Option<u32>,
+    #[serde(default)]
+    pub frames_max: Option<u32>,
+    /// Most times a sticker may play (absent: it loops forever; LINE: 1–4),
+    /// and the longest all its plays may last together (LINE: 4 s).
+    #[serde(default)]
+    pub plays_max: Option<u16>,
+    #[serde(default)]
+    pub playback_max: Option<f64>,
+    /// The numbers of stickers a set may have (LINE: 8, 16 or 24).
+    #[serde(default)]
+    pub set_sizes: Option<Vec<usize>>,
+    /// The pack's main and tab images, width × height (LINE: 240 × 240 and
+    /// 96 × 74), PNGs of the smiling face.
+    #[serde(default)]
+    pub main_image: Option<[u32; 2]>,
+    #[serde(default)]
+    pub tab_image: Option<[u32; 2]>,
     /// Where and how to upload (for the summary and the docs).
     pub upload: String,
 }
@@ -133,26 +153,52 @@ impl Preset {
         })
     }
 
-    /// The frame rates to try, best first: the clip's (capped), or the
-    /// highest below it that the format's delay unit divides, then lower
-    /// such rates down to 10 fps; none shows a frame for less than
-    /// `min_frame_ms`.
-    pub fn frame_rates(&self, clip_fps: f64) -> Vec<f64> {
-        const LADDER: [f64; 10] = [60.0, 50.0, 40.0, 30.0, 25.0, 24.0, 20.0, 15.0, 12.0, 10.0];
+    /// How many times a sticker of `duration` seconds plays, where the
+    /// platform counts (None: it loops forever): as often as fits in
+    /// `playback_max`, from 1 to `plays_max`.
+    pub fn plays(&self, duration: f64) -> Option<u16> {
+        let most = self.plays_max?;
+        let fit = self
+            .playback_max
+            .map_or(f64::from(most), |p| (p / duration + 1e-9).floor());
+        Some((fit.min(f64::from(most)) as u16).max(1))
+    }
+
+    /// The frame rates to try for a clip of `duration` seconds, best
+    /// first: the clip's (capped), or the highest below it that the
+    /// format's delay unit divides, then lower such rates down to 10 fps;
+    /// none shows a frame for less than `min_frame_ms`, none gives more
+    /// frames than `frames_max` or fewer than `frames_min`.
+    pub fn frame_rates(&self, clip_fps: f64, duration: f64) -> Vec<f64> {
+        const LADDER: [f64; 13] = [
+            60.0, 50.0, 40.0, 30.0, 25.0, 24.0, 20.0, 15.0, 12.0, 10.0, 8.0, 6.0, 5.0,
+        ];
         let mut cap = clip_fps.min(self.fps_max);
         if let Some(ms) = self.min_frame_ms {
             cap = cap.min(1000.0 / ms as f64);
         }
-        let first = if self.exact_rate(cap) {
+        // Held to a frame count, the rate is a round one under it (a 2 s
+        // loop in 20 frames: 10 fps; 3 s: 6 fps).
+        let counted = self.frames_max.is_some_and(|n| f64::from(n) / duration < cap);
+        if let Some(n) = self.frames_max {
+            cap = cap.min(f64::from(n) / duration);
+        }
+        let enough = |f: f64| self.frames_min.is_none_or(|n| (f * duration).round() >= f64::from(n));
+        let first = if self.exact_rate(cap) && !counted {
             cap
         } else {
             LADDER
                 .into_iter()
-                .find(|&f| f <= cap && self.exact_rate(f))
+                .find(|&f| f <= cap + 1e-9 && self.exact_rate(f))
                 .unwrap_or(cap)
         };
+        let floor = first.min(10.0);
         let mut out = vec![first];
-        out.extend(LADDER.into_iter().filter(|&f| f < first && self.exact_rate(f)));
+        out.extend(
+            LADDER
+                .into_iter()
+                .filter(|&f| f < first && f >= floor && self.exact_rate(f) && enough(f)),
+        );
         out
     }
 }
@@ -701,7 +747,7 @@ pub fn fit(
     profiles: &Profiles,
     reload: &dyn Fn(f64) -> Result<Timeline>,
 ) -> Result<Fitted> {
-    let rates = preset.frame_rates(tl.fps().get());
+    let rates = preset.frame_rates(tl.fps().get(), tl.duration());
     let mut tried = Vec::new();
     // One face for every rate: the size is the preset's throughout.
     let subject = crate::render::load_subject(tl)?;
@@ -723,7 +769,11 @@ pub fn fit(
             height: h,
             frames: frames.len(),
             fps: t.fps(),
-            repeat: t.repeat(),
+            repeat: match preset.plays(t.duration()) {
+                None => t.repeat(),
+                Some(1) => crate::clip::Repeat::Once,
+                Some(n) => crate::clip::Repeat::Times(n - 1),
+            },
             quality: None,
         };
         // The lowest rate may go below the floors: a blurrier sticker
@@ -821,6 +871,26 @@ pub fn face_lines(face: &Path, landmarks: &Path, rigid: Option<&Path>) -> String
     head
 }
 
+/// The order in which a pack fills a set of fixed size (LINE's 8, 16 or
+/// 24) from the built-in expressions: the ones people send most first.
+pub const SET_ORDER: [&str; 15] = [
+    "smile",
+    "laugh",
+    "wink",
+    "kiss",
+    "surprise",
+    "sadness",
+    "angry",
+    "happiness",
+    "blink",
+    "sleepy",
+    "annoyed",
+    "fear",
+    "disgust",
+    "sinister-smile",
+    "neutral",
+];
+
 /// How far a sticker's loop eases its expression back at its softest
 /// (the "breath" between two peaks).
 pub const BREATH: f32 = 0.8;
@@ -883,6 +953,11 @@ pub struct Manifest {
     pub preset: String,
     pub upload: String,
     pub tray: Option<PackEntry>,
+    /// LINE's main and tab images.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub main: Option<PackEntry>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tab: Option<PackEntry>,
     pub stickers: Vec<PackEntry>,
 }
 

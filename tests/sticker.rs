@@ -47,14 +47,31 @@ fn every_preset_is_well_formed() {
     assert_eq!((wa.side(), wa.bytes_max, wa.seconds_max), (512, 500_000, Some(10.0)));
     // At least 8 ms a frame and at most 30 fps: the rates tried are capped,
     // and whole milliseconds a frame (30 fps would alternate 33 and 34).
-    assert_eq!(wa.frame_rates(60.0)[0], 25.0);
-    assert_eq!(wa.frame_rates(25.0)[0], 25.0, "the clip's own rate where it is exact");
-    assert!(wa.frame_rates(25.0).windows(2).all(|w| w[0] > w[1]));
+    assert_eq!(wa.frame_rates(60.0, 2.0)[0], 25.0);
+    assert_eq!(
+        wa.frame_rates(25.0, 2.0)[0],
+        25.0,
+        "the clip's own rate where it is exact"
+    );
+    assert!(wa.frame_rates(25.0, 2.0).windows(2).all(|w| w[0] > w[1]));
+    // LINE: at most 20 frames, at least 5 (a 2 s loop at 10 fps).
+    let line = mien::sticker::preset("line").unwrap();
+    assert_eq!(line.frame_rates(25.0, 2.0)[0], 10.0);
+    assert!(
+        line.frame_rates(25.0, 2.0)
+            .iter()
+            .all(|&r| (5.0..=20.0).contains(&(r * 2.0).round()))
+    );
+    assert_eq!(
+        (line.plays(2.0), line.plays(3.0), line.plays(0.5)),
+        (Some(2), Some(1), Some(4))
+    );
+    assert_eq!(wa.plays(2.0), None, "WhatsApp stickers loop forever");
     // Every rate any preset tries gives every frame the same delay in its
     // format's unit: hundredths for GIF, milliseconds for WebP and WebM.
     for p in mien::sticker::presets().unwrap() {
         for clip in [60.0, 30.0, 25.0, 24.0, 15.0, 12.0] {
-            let rates = p.frame_rates(clip);
+            let rates = p.frame_rates(clip, 2.0);
             assert!(rates[0] <= clip.min(p.fps_max), "{}: {rates:?}", p.name);
             for r in rates {
                 let units = match p.format.as_str() {
@@ -506,7 +523,8 @@ fn check_preset(name: &str, timeline: &Path, dir: &Path) -> (String, f64) {
             assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
             let (frames, plays, size) = common::decode_apng(&bytes);
             assert_eq!(size, (preset.side(), preset.side()), "{name}");
-            assert_eq!(plays, 0, "{name}: loops forever");
+            let want = preset.plays(3.0).map_or(0, u32::from);
+            assert_eq!(plays, want, "{name}: plays");
             frames
         }
         "gif" => {
@@ -1014,4 +1032,62 @@ fn pack_stickers_open_on_their_expression_and_neutral_blinks() {
             "{name}: {first} pixels from neutral at first, breath {breath}, seam {seam:.1} dB; neutral's blink {blink}"
         );
     }
+}
+
+/// LINE's animation sticker rules (LINE Creators Market guidelines, as
+/// profiles/presets.toml cites them), checked on a decoded pack: APNG
+/// within 320 × 270 with a side of 270, 5–20 frames, 1–4 plays within 4 s
+/// in all, 300 KB each; a set of 8 (the default), with main.png 240 × 240
+/// and tab.png 96 × 74; a set of another size is refused before anything
+/// is made.
+#[test]
+fn a_line_pack_keeps_every_line_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("line");
+    let (face, points) = (common::sample("sample.png"), common::sample("sample.json"));
+    let base = [
+        "pack",
+        "--face",
+        face.as_str(),
+        "--landmarks",
+        points.as_str(),
+        "--preset",
+        "line",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["-o", out.to_str().unwrap()]);
+    let o = mien(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let stickers = manifest["stickers"].as_array().unwrap();
+    assert_eq!(stickers.len(), 8, "LINE sets are 8, 16 or 24");
+    for s in stickers {
+        let name = s["file"].as_str().unwrap();
+        let bytes = std::fs::read(out.join(name)).unwrap();
+        assert!(bytes.len() <= 300_000, "{name}: {} bytes", bytes.len());
+        let (frames, plays, (w, h)) = common::decode_apng(&bytes);
+        assert!(w <= 320 && h <= 270 && w.max(h) >= 270, "{name}: {w}×{h}");
+        assert!((5..=20).contains(&frames.len()), "{name}: {} frames", frames.len());
+        assert!((1..=4).contains(&plays), "{name}: plays {plays} times");
+        let one = frames.last().unwrap().1;
+        assert!(one * i64::from(plays) <= 4000, "{name}: {plays} plays of {one} ms");
+        assert!(
+            frames.iter().any(|f| f.2 != frames[0].2),
+            "{name}: every frame is the same (LINE refuses it)"
+        );
+    }
+    let size = |f: &str| image::open(out.join(f)).unwrap().to_rgba8().dimensions();
+    assert_eq!(size("main.png"), (240, 240));
+    assert_eq!(size("tab.png"), (96, 74));
+    assert_eq!(manifest["main"]["file"], "main.png");
+    // Three expressions are no LINE set: refused, nothing written.
+    let other = dir.path().join("three");
+    let mut args = base.to_vec();
+    args.extend(["--expressions", "smile,laugh,kiss", "-o", other.to_str().unwrap()]);
+    let o = mien(&args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("8, 16, 24") && err.contains("make 3"), "{err}");
+    assert!(!other.exists(), "a refused pack created its folder");
 }
