@@ -490,3 +490,57 @@ fn ah_opens_more_than_eh_and_eh_more_than_mm() {
     }
     eprintln!("{}", report.join("\n"));
 }
+
+/// Lips closed over the teeth a photo shows meet in a shadow, not in a
+/// dotted line of squeezed teeth: in `mm` and `smile` on the astronaut, no
+/// pixel on the line where the lips meet is brighter than the middle of
+/// her lower lip (the teeth she shows are far brighter), and the line is
+/// darker than the lips beside it.
+#[test]
+fn closed_lips_meet_in_a_shadow_not_a_line_of_teeth() {
+    let s = photo("astronaut");
+    let l = s.face().landmarks();
+    let lower_lip: Vec<Vec2> = [59, 60, 61, 62, 63, 64, 65, 66].map(|id| l.get(id)).to_vec();
+    let lip = pixels_where(s.image(), |p| common::inside(p, &lower_lip));
+    let mut lumas: Vec<f32> = lip.iter().map(|&(x, y)| luma(s.image().get_pixel(x, y).0)).collect();
+    lumas.sort_by(f32::total_cmp);
+    let lip_luma = lumas[lumas.len() / 2];
+    for pose_name in ["mm", "smile"] {
+        let faps = if pose_name == "mm" {
+            viseme("mm")
+        } else {
+            expression("smile")
+        };
+        let (pose, img) = render(&s, &faps);
+        let v = pose.vertices();
+        let (upper, lower) = s.mesh().inner_lips();
+        let seam: Vec<Vec2> = upper
+            .iter()
+            .zip(lower)
+            .map(|(&a, &b)| (v[a as usize] + v[b as usize]) * 0.5)
+            .collect();
+        // The line's middle half (its ends run into the dark corners).
+        let n = seam.len();
+        let middle = &seam[n / 4..n - n / 4];
+        let near = |p: Vec2, r: f32| middle.windows(2).any(|w| common::segment_distance(p, w[0], w[1]) <= r);
+        let on = pixels_where(&img, |p| near(p, 0.7));
+        assert!(!on.is_empty());
+        let brightest = on.iter().map(|&(x, y)| luma(img.get_pixel(x, y).0)).fold(0.0, f32::max);
+        let mean =
+            |px: &[(u32, u32)]| px.iter().map(|&(x, y)| luma(img.get_pixel(x, y).0)).sum::<f32>() / px.len() as f32;
+        let beside = pixels_where(&img, |p| !near(p, 2.5) && near(p, 4.0));
+        eprintln!(
+            "{pose_name}: seam brightest {brightest:.0}, seam mean {:.0}, beside {:.0}, lower lip median {lip_luma:.0}",
+            mean(&on),
+            mean(&beside)
+        );
+        assert!(
+            brightest < lip_luma,
+            "{pose_name}: a seam pixel at luma {brightest:.0}, the lip at {lip_luma:.0}"
+        );
+        assert!(
+            mean(&on) < mean(&beside) - 10.0,
+            "{pose_name}: the lips meet in no shadow"
+        );
+    }
+}

@@ -454,6 +454,7 @@ pub fn paint(
     let open = opening(face, points);
     let fade = (open / FADE_IN_PX).clamp(0.0, 1.0);
     if fade <= 0.0 {
+        paint_contact(face, mesh, points, vertices, frame, clip);
         return;
     }
     let p = |id: u8| points[id as usize - 1];
@@ -607,12 +608,106 @@ impl Interior<'_> {
 }
 
 /// Every pixel [`paint`] may change for posed `points` (and `vertices`):
-/// nothing while the mouth is shut.
+/// nothing while the mouth is as drawn or shut as drawn; the line where
+/// the lips meet while they close a drawn gap.
 pub fn reach(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Vec2], w: u32, h: u32) -> Bounds {
     if opening(face, points) / FADE_IN_PX <= 0.0 {
-        return Bounds::EMPTY;
+        if closure(face, points) <= 0.0 {
+            return Bounds::EMPTY;
+        }
+        return Bounds::of_points(&mesh.cavity(vertices), CONTACT_HALF_WIDTH + 1.0, w, h);
     }
     Bounds::of_points(&mesh.cavity(vertices), 1.0, w, h)
+}
+
+/// How far the lips have closed a gap the picture draws between them: 0
+/// as drawn, 1 met (the largest share of the three inner pairs whose drawn
+/// gap is wider than the line where lips touch, `LIP_CONTACT`).
+pub fn closure(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
+    let up = face.axes.up;
+    let l = &face.landmarks;
+    let contact = crate::face::LIP_CONTACT * face.fapu.mw;
+    [(57, 65), (56, 64), (58, 66)]
+        .iter()
+        .filter_map(|&(a, b)| {
+            let drawn = (l.get(a) - l.get(b)).dot(up);
+            (drawn > contact).then(|| {
+                let now = (points[a as usize - 1] - points[b as usize - 1]).dot(up);
+                ((drawn - now) / drawn).clamp(0.0, 1.0)
+            })
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Half the width (px) of the shadow where closed lips meet.
+const CONTACT_HALF_WIDTH: f32 = 1.3;
+/// How dark that shadow is at its middle, fully closed: the share of the
+/// way from the pixel to its own colour deepened ([`CONTACT_SHADE`]).
+const CONTACT_DEPTH: f32 = 0.8;
+/// The shadow's colour: each channel of the pixel under it scaled, red
+/// least (a lip's shadow is warm, and keeps the skin's own texture).
+const CONTACT_SHADE: [f32; 3] = [0.55, 0.42, 0.40];
+
+/// Where lips close over a gap the picture draws (teeth, or parted lips),
+/// the warp squeezes what showed in it into the seam between them, and a
+/// photo's teeth show there as a dotted white line. Closed lips meet in a
+/// soft shadow instead: along the line midway between the inner lip lines,
+/// each pixel within [`CONTACT_HALF_WIDTH`] is darkened toward its own
+/// colour in shadow, by up to [`CONTACT_DEPTH`] as the lips close (nothing
+/// as drawn).
+fn paint_contact(
+    face: &Face,
+    mesh: &Mesh,
+    points: &[Vec2; N_POINTS],
+    vertices: &[Vec2],
+    frame: &mut RgbaImage,
+    clip: Bounds,
+) {
+    let shut = closure(face, points);
+    if shut <= 0.0 || mesh.upper_inner.len() != mesh.lower_inner.len() {
+        return;
+    }
+    let seam: Vec<Vec2> = mesh
+        .upper_inner
+        .iter()
+        .zip(&mesh.lower_inner)
+        .map(|(&a, &b)| (vertices[a as usize] + vertices[b as usize]) * 0.5)
+        .collect();
+    let (w, h) = frame.dimensions();
+    let area = Bounds::of_points(&seam, CONTACT_HALF_WIDTH + 1.0, w, h).meet(clip);
+    if area.is_empty() {
+        return;
+    }
+    let strength = shut * CONTACT_DEPTH;
+    for y in area.y0..area.y1 {
+        for x in area.x0..area.x1 {
+            let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let d = seam
+                .windows(2)
+                .map(|s| segment_distance(c, s[0], s[1]))
+                .fold(f32::INFINITY, f32::min);
+            let t = (1.0 - d / CONTACT_HALF_WIDTH).max(0.0);
+            if t > 0.0 {
+                let px = frame.get_pixel_mut(x, y);
+                let mut colour = px.0;
+                let target = [
+                    (colour[0] as f32 * CONTACT_SHADE[0]) as u8,
+                    (colour[1] as f32 * CONTACT_SHADE[1]) as u8,
+                    (colour[2] as f32 * CONTACT_SHADE[2]) as u8,
+                    colour[3],
+                ];
+                mix(&mut colour, target, strength * t * t * (3.0 - 2.0 * t));
+                px.0 = colour;
+            }
+        }
+    }
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
 }
 
 /// What [`paint`] reads of a pose: the points its opening, axes, jaw and
