@@ -214,13 +214,13 @@ pub fn kernels(frames: usize) -> Result<(Vec<KernelRun>, f64)> {
 pub fn finder(runs: usize) -> Result<(f64, f64)> {
     let img = sample::draw();
     let t = Instant::now();
-    crate::face::finder::find_faces(&img)?;
+    crate::face::finder::find_largest_face(&img)?;
     let first = t.elapsed().as_secs_f64();
     let mut best = f64::INFINITY;
     for _ in 0..runs.max(1) {
         crate::cancel::check()?;
         let t = Instant::now();
-        crate::face::finder::find_faces(&img)?;
+        crate::face::finder::find_largest_face(&img)?;
         best = best.min(t.elapsed().as_secs_f64());
     }
     Ok((best, first))

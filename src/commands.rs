@@ -252,11 +252,21 @@ impl PointsFormat {
     }
 }
 
-/// `mien landmarks`: the faces in the picture (largest first) and the
-/// picture's size. No face is an error naming the picture.
-pub fn find_landmarks(face: &Path, limits: &Limits) -> Result<(Vec<crate::face::finder::Found>, (u32, u32))> {
+/// `mien landmarks`: the faces in the picture (largest first; `all`: every
+/// face, else the largest alone, found as `--landmarks auto` finds it, so
+/// the file renders what `auto` renders) and the picture's size. No face
+/// is an error naming the picture.
+pub fn find_landmarks(
+    face: &Path,
+    limits: &Limits,
+    all: bool,
+) -> Result<(Vec<crate::face::finder::Found>, (u32, u32))> {
     let image = crate::load_image_within(face, limits)?;
-    let found = crate::face::finder::find_faces(&image)?;
+    let found = if all {
+        crate::face::finder::find_faces(&image)?
+    } else {
+        crate::face::finder::find_largest_face(&image)?.into_iter().collect()
+    };
     if found.is_empty() {
         return Err(crate::face::finder::no_face(face));
     }

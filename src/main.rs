@@ -130,7 +130,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Landmarks(a) => {
             let format = commands::PointsFormat::of(&a.output)?;
-            let (found, size) = commands::find_landmarks(&a.face, &limits)?;
+            let (found, size) = commands::find_landmarks(&a.face, &limits, a.all)?;
             let count = if a.all { found.len() } else { 1 };
             // Every output is checked (and its temporary made) before any is written.
             let outs = (0..count)
@@ -156,8 +156,8 @@ fn run(cli: Cli) -> Result<()> {
                     eprintln!("mien: warning: these points fail mien's checks; fix them by hand before use: {problem}");
                 }
             }
-            if !a.all && found.len() > 1 {
-                say!("({} more face(s) found; --all writes them too)", found.len() - 1);
+            if !a.all {
+                say!("(the largest face; --all looks for every face in the picture)");
             }
             Ok(())
         }

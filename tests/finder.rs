@@ -154,10 +154,25 @@ fn nme(found: &[Vec2], reference: &[Vec2]) -> f32 {
     found.iter().zip(reference).map(|(a, b)| a.distance(*b)).sum::<f32>() / (found.len() as f32 * span)
 }
 
+/// The largest face's iBUG points, found both ways: in as few views as it
+/// takes (as `--landmarks auto` does) and in every view (as `mien
+/// landmarks --all` does); the two agree within 1 % of the eye-corner
+/// distance.
 fn largest_ibug(img: &RgbaImage) -> Vec<Vec2> {
     let faces = finder::find_faces(img).unwrap();
     assert!(!faces.is_empty(), "no face found");
-    mapping::to_ibug(&faces[0].mesh).to_vec()
+    let quick = finder::find_largest_face(img).unwrap().expect("the largest face");
+    let (all, quick) = (
+        mapping::to_ibug(&faces[0].mesh).to_vec(),
+        mapping::to_ibug(&quick.mesh).to_vec(),
+    );
+    let apart = nme(&quick, &all);
+    assert!(
+        apart <= 0.01,
+        "the quick search lands {:.2}% from the full one",
+        apart * 100.0
+    );
+    quick
 }
 
 fn photo(name: &str) -> (RgbaImage, Vec<Vec2>) {
@@ -267,8 +282,11 @@ fn several_faces_are_all_found_largest_first() {
     assert!(!d.join("faces-3.pts").exists());
     let one = d.join("one.json");
     let o = landmarks(&picture, &one, &[]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("1 more face(s) found"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("--all looks for every face"));
     assert!(one.exists() && !d.join("one-2.json").exists());
+    // The largest face alone (as --landmarks auto finds it) is the same face.
+    let largest = finder::find_largest_face(&both).unwrap().unwrap();
+    assert!(nme(&mapping::to_ibug(&largest.mesh), &rg) <= 0.04);
 }
 
 /// A drawing's exact points in iBUG's layout, the brows along their

@@ -221,20 +221,56 @@ fn mesh_detection(pyr: &Pyramid, d: &detect::Detection) -> Result<Option<Found>>
 
 /// Every face in the picture, largest (widest eye span) first.
 pub fn find_faces(img: &RgbaImage) -> Result<Vec<Found>> {
-    use rayon::prelude::*;
     nets::load()?;
     let pyr = Pyramid::new(img);
+    let views = views(pyr.size());
+    let per_view = detect_views(&pyr, &views)?;
+    faces_in(&pyr, per_view)
+}
+
+/// The largest face in the picture, found in as few views as it takes:
+/// the whole picture upright, then the upright tiles as well, and only if
+/// neither gives a face that fits well ([`GOOD_FIT`]), every view
+/// ([`find_faces`]). A photo of one upright face needs one view of the 40.
+/// The stages are fixed, so the same picture gives the same points.
+pub fn find_largest_face(img: &RgbaImage) -> Result<Option<Found>> {
+    nets::load()?;
+    let pyr = Pyramid::new(img);
+    let views = views(pyr.size());
+    // The whole picture, then its upright tiles, then the turned views
+    // ([`views`] lists the upright ones first, a quarter of them).
+    let upright = views.len() / 4;
+    let mut per_view = detect_views(&pyr, &views[..1])?;
+    for end in [1, upright, views.len()] {
+        if per_view.len() < end {
+            per_view.extend(detect_views(&pyr, &views[per_view.len()..end])?);
+        }
+        let faces = faces_in(&pyr, per_view.clone())?;
+        let good = faces.first().is_some_and(|f| f.fit() >= GOOD_FIT);
+        if good || end == views.len() {
+            return Ok(faces.into_iter().next());
+        }
+    }
+    Ok(None)
+}
+
+/// The detections in each of `views`, in parallel (each on one thread) and
+/// collected in order, so the result does not depend on the thread count.
+fn detect_views(pyr: &Pyramid, views: &[Square]) -> Result<Vec<Vec<detect::Detection>>> {
+    use rayon::prelude::*;
     let n = nets::DETECTOR_SIDE;
-    // The views in parallel, each on one thread; collected in order, so
-    // the result does not depend on the thread count.
-    let per_view = views(pyr.size())
+    views
         .par_iter()
         .map(|view| {
             crate::cancel::check()?;
             let (boxes, logits) = nets::detect(pyr.crop(view, n, -1.0, 1.0, Border::Black))?;
             Ok(detect::decode(view, &boxes, &logits))
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect()
+}
+
+/// The faces the detections of every view show, largest first.
+fn faces_in(pyr: &Pyramid, per_view: Vec<Vec<detect::Detection>>) -> Result<Vec<Found>> {
     let merged = detect::merge(per_view.into_iter().flatten().collect());
     let mut found: Vec<Found> = Vec::new();
     for d in merged.iter().take(MAX_FACES) {
@@ -242,7 +278,7 @@ pub fn find_faces(img: &RgbaImage) -> Result<Vec<Found>> {
         if found.iter().any(|f| f.fit() >= GOOD_FIT && f.covers(d.centre)) {
             continue;
         }
-        let Some(f) = mesh_detection(&pyr, d)? else { continue };
+        let Some(f) = mesh_detection(pyr, d)? else { continue };
         // Detections of one face (from views of other scales or turns) mesh
         // to overlapping meshes (faces in a picture do not overlap so far
         // that one's eyes are inside the other): keep the one that fits best.
@@ -305,8 +341,7 @@ pub fn landmarks_of(img: &RgbaImage, image_file: &std::path::Path) -> Result<cra
     if let Some(l) = cached {
         return Ok(l);
     }
-    let faces = find_faces(img)?;
-    let Some(face) = faces.first() else {
+    let Some(face) = find_largest_face(img)? else {
         return Err(no_face(image_file));
     };
     let l = mapping::to_fdp(&face.mesh);
