@@ -4,20 +4,22 @@
 # into docs/sheets/ (small PNGs: 128 px tiles, quantised to 256 colours with
 # Pillow). Usage:
 #   tools/contact-sheets.sh BEFORE_BIN AFTER_BIN
-# The cartoon's files come from `cargo run --example cartoons`. A face's
+# The cartoon's files come from `cargo run --example cartoons` (built with
+# the release profile, or PROFILE=dev for a quicker build). A face's
 # fourth field names its rigid regions (docs/points.md), given to a binary
 # that knows --rigid.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 before=$1 after=$2
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-cargo run --quiet --release --example cartoons -- "$tmp/cartoons" > /dev/null
+cargo run --quiet --profile "${PROFILE:-release}" --example cartoons -- "$tmp/cartoons" > /dev/null
 mkdir -p docs/sheets
 faces=(
   "sample faces/sample.png faces/sample.json"
   "astronaut tests/photos/astronaut.jpg tests/photos/astronaut.pts"
   "grace_hopper tests/photos/grace_hopper.jpg tests/photos/grace_hopper.pts tests/photos/grace_hopper-glasses.json"
   "flat $tmp/cartoons/flat.png $tmp/cartoons/flat.json"
+  "line-art $tmp/cartoons/line-art.png $tmp/cartoons/line-art.json"
 )
 for f in "${faces[@]}"; do
   read -r name face points rigid <<< "$f"
