@@ -62,7 +62,7 @@ const INK: [u8; 4] = [24, 24, 24, 255];
 
 /// The line-art face's width against the sample's. (Narrower still, 0.9
 /// wide and 1.06 long, the finder's error on it rises to 7.4 % of the eye
-/// span: BENCHMARKS.md.)
+/// span: docs/benchmarks-history.md.)
 pub const LINE_ART_WIDTH: f32 = 0.95;
 
 /// The points of `l` as a head turned `deg` degrees about its vertical

@@ -23,7 +23,7 @@ pub struct Packet {
 }
 
 /// How hard libvpx works (its `--cpu-used` at the "good" deadline; 0 is
-/// slowest). 2 is measured in BENCHMARKS.md ("WebM").
+/// slowest). 2 is measured in docs/benchmarks-history.md ("WebM").
 pub const SPEED: c_int = 2;
 
 /// The functions of an opened libvpx.

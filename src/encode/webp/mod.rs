@@ -47,7 +47,7 @@ const MAX_DURATION_MS: i64 = 0xFF_FFFF;
 /// is 1 at quality 100, 2 at 95, 6 at 70, 31 at 0), so 3 at quality 100,
 /// 6 at 95, 18 at 70. Coding such a pixel again would cost bits and err
 /// about as much. Measured on three 512² clips fitted to 500 000 bytes
-/// (BENCHMARKS.md), mean PSNR rose with the factor from 0 to 4: from
+/// (docs/benchmarks-history.md), mean PSNR rose with the factor from 0 to 4: from
 /// 43.00 to 44.30 dB, 32.79 to 36.74 dB (where factor 0 dropped a frame
 /// rate) and 40.12 to 42.93 dB.
 fn tolerance(quality: f32) -> u8 {
