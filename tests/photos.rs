@@ -319,21 +319,8 @@ fn the_painted_interior_has_the_face_s_grain() {
 /// Each eye's lid gap in a pose: the largest distance from a point of
 /// the upper lid to the lower lid's line, as the pose places them.
 fn lid_gaps(s: &Subject, pose: &Pose) -> [f32; 2] {
-    let v = pose.vertices();
     let eyes = s.mesh().eyes();
-    let gap = |k: usize| {
-        let (upper, lower) = &eyes[k];
-        upper
-            .iter()
-            .map(|&u| {
-                lower
-                    .windows(2)
-                    .map(|w| common::segment_distance(v[u as usize], v[w[0] as usize], v[w[1] as usize]))
-                    .fold(f32::INFINITY, f32::min)
-            })
-            .fold(0.0, f32::max)
-    };
-    [gap(0), gap(1)]
+    [0, 1].map(|k| line_gap(pose.vertices(), &eyes[k].0, &eyes[k].1))
 }
 
 /// `blink` shuts both eyes and `wink` one: on the two photos, the sample
@@ -375,8 +362,13 @@ fn blink_shuts_both_eyes_and_wink_one() {
 /// vertex of the upper inner lip line to the lower one, as the pose places
 /// them.
 fn lip_gap(s: &Subject, pose: &Pose) -> f32 {
-    let v = pose.vertices();
     let (upper, lower) = s.mesh().inner_lips();
+    line_gap(pose.vertices(), upper, lower)
+}
+
+/// The largest distance from a vertex of the `upper` chain to the
+/// `lower` chain's polyline, as `v` places them.
+fn line_gap(v: &[Vec2], upper: &[u32], lower: &[u32]) -> f32 {
     upper
         .iter()
         .map(|&u| {
