@@ -566,5 +566,25 @@ fn the_studio_in_a_browser() {
     assert_eq!(layout["overlaps"], serde_json::json!([]), "{layout}");
     assert_eq!(layout["clipped"], serde_json::json!([]), "{layout}");
     assert!(layout["scrollWidth"].as_f64() <= layout["width"].as_f64(), "{layout}");
+
+    // The studio stopped (Ctrl-C): the page says so in words, not as the
+    // browser's "Failed to fetch".
+    let mut studio = studio;
+    let _ = common::Command::new("kill")
+        .arg("-INT")
+        .arg(studio.child.id().to_string())
+        .status();
+    let _ = studio.child.wait();
+    js(
+        &tab,
+        "document.querySelector('nav#expressions > button[data-name=laugh]').click()",
+    );
+    wait_for(
+        &tab,
+        "document.getElementById('error').textContent.includes('The studio has stopped') && mienStudio.stopped",
+        "the stopped message",
+    );
+    let shown = js(&tab, "document.getElementById('error').textContent");
+    assert!(!shown.as_str().unwrap().contains("Failed to fetch"), "{shown}");
     eprintln!("screenshots: {}", shot.parent().unwrap().display());
 }

@@ -230,7 +230,7 @@ pub fn find_faces(img: &RgbaImage) -> Result<Vec<Found>> {
 
 /// The largest face in the picture, found in as few views as it takes:
 /// the whole picture upright, then the upright tiles as well, and only if
-/// neither gives a face that fits well ([`GOOD_FIT`]), every view
+/// neither gives a face that fits well (`GOOD_FIT`), every view
 /// ([`find_faces`]). A photo of one upright face needs one view of the 40.
 /// The stages are fixed, so the same picture gives the same points.
 pub fn find_largest_face(img: &RgbaImage) -> Result<Option<Found>> {

@@ -29,6 +29,7 @@ const studio = window.mienStudio = {
   latencies: [],     // ms from the input event to its frame painted
   lastBlob: null,    // the PNG on screen
   errors: 0,
+  stopped: false,    // a request found the server gone
   pose: null,
   savedPng: null,    // the PNG "Save PNG" last downloaded
   previewBase64() { return base64Of(studio.lastBlob); },
@@ -51,11 +52,23 @@ function showError(msg) {
   const e = $('error');
   if (msg) { e.textContent = msg; e.hidden = false; studio.errors++; } else { e.hidden = true; e.textContent = ''; }
 }
+// A request the server never answered (it was stopped, Ctrl-C): the page
+// says so in words, not as the browser's "Failed to fetch".
+const STOPPED = 'The studio has stopped: its server no longer answers. Start `mien studio` again and reload this page.';
+async function call(url, options) {
+  try {
+    return await fetch(url, options);
+  } catch (e) {
+    studio.stopped = true;
+    showError(STOPPED);
+    throw new Error(STOPPED);
+  }
+}
 async function failure(r) {
   try { const j = await r.json(); return j.error || JSON.stringify(j); } catch { return `${r.status} ${r.statusText}`; }
 }
 async function postJson(path, body) {
-  const r = await fetch(api(path), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+  const r = await call(api(path), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
   if (!r.ok) throw new Error(await failure(r));
   return r.json();
 }
@@ -93,8 +106,8 @@ async function pump() {
   const job = pending; pending = null; inflight = true;
   try {
     const r = job.kind === 'pose'
-      ? await fetch(api('/api/still'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(job.arg) })
-      : await fetch(api(`/api/frame?i=${job.arg}`));
+      ? await call(api('/api/still'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(job.arg) })
+      : await call(api(`/api/frame?i=${job.arg}`));
     if (!r.ok) { showError(await failure(r)); return; }
     const blob = await r.blob();
     const url = URL.createObjectURL(blob);
@@ -240,8 +253,8 @@ function buildSave() {
     const name = `${mode === 'timeline' ? `frame-${$('scrub').value}` : poseName()}.png`;
     try {
       const r = mode === 'timeline'
-        ? await fetch(api(`/api/frame?i=${$('scrub').value}&exact=1`))
-        : await fetch(api('/api/still?exact=1'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(poseBody()) });
+        ? await call(api(`/api/frame?i=${$('scrub').value}&exact=1`))
+        : await call(api('/api/still?exact=1'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(poseBody()) });
       if (!r.ok) throw new Error(await failure(r));
       studio.savedPng = await r.blob();
       download(name, studio.savedPng);
@@ -398,7 +411,7 @@ function showFrame(i) {
 }
 async function pollTimeline(first) {
   try {
-    const r = await fetch(api('/api/timeline'));
+    const r = await call(api('/api/timeline'));
     const j = await r.json();
     if (!track || j.version !== track.version) {
       track = j;
@@ -458,7 +471,7 @@ function buildExport() {
       status('export-status', 'rendering…');
       for (;;) {
         await new Promise((ok) => setTimeout(ok, 150));
-        const s = await (await fetch(api('/api/export'))).json();
+        const s = await (await call(api('/api/export'))).json();
         if (s.id !== job.id) throw new Error('another export took its place');
         bar.value = s.frames;
         if (!s.done) continue;
@@ -480,7 +493,7 @@ function buildExport() {
 // --- start ----------------------------------------------------------------------
 async function start() {
   try {
-    const r = await fetch(api('/api/info'));
+    const r = await call(api('/api/info'));
     if (!r.ok) throw new Error(await failure(r));
     info = await r.json();
   } catch (e) { showError(`cannot reach the studio: ${e.message || e}`); return; }
