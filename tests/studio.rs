@@ -281,6 +281,26 @@ fn saved_profiles_and_points_round_trip() {
         preview,
         "the saved profile renders the preview's pixels"
     );
+    // The studio knows it by name at once, and again after a restart.
+    let listed = |s: &StudioProcess| {
+        let (_, info, _) = s.get("/api/info");
+        let info: serde_json::Value = serde_json::from_slice(&info).unwrap();
+        info["profiles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["name"] == "my-surprise")
+    };
+    assert!(listed(&s), "the saved profile is not among the studio's");
+    let (code, by_name, _) = s.post("/api/still?exact=1", r#"{"profile":"my-surprise"}"#);
+    assert_eq!(code, 200);
+    assert_eq!(
+        by_name, preview,
+        "the saved profile by name is the pose it was saved from"
+    );
+    let restarted = sample_studio(&["--save-profiles", profiles.to_str().unwrap()]);
+    assert!(listed(&restarted), "a restarted studio does not list the saved profile");
+    drop(restarted);
 
     // Points: move the chin down 6 px, save, and the file has it.
     let (_, info, _) = s.get("/api/info");

@@ -395,6 +395,25 @@ fn the_studio_in_a_browser() {
         pixels(&round) == pixels(&last),
         "the saved profile does not render the preview's pixels"
     );
+    // It is a button at once, and pressing it shows the same pose.
+    let saved_button = "nav#expressions > button[data-name=studio-test]";
+    wait_for(
+        &tab,
+        &format!("!!document.querySelector('{saved_button}')"),
+        "the saved profile's button",
+    );
+    js(
+        &tab,
+        "document.querySelector('nav#expressions > button[data-name=neutral]').click()",
+    );
+    wait_for(&tab, "mienStudio.idle()", "neutral shown");
+    let again = after_render(&tab, || {
+        js(&tab, &format!("document.querySelector('{saved_button}').click()"));
+    });
+    assert!(
+        pixels(&again) == pixels(&last),
+        "the saved profile's button shows another pose"
+    );
 
     // The point editor: drag the chin 12 CSS px down, save, undo.
     tab.click("#point-editor summary");

@@ -118,7 +118,9 @@ pub struct Options {
 
 /// Everything the server shares between requests.
 pub struct State {
-    pub profiles: Profiles,
+    /// The profiles, with those saved since the start added
+    /// ([`State::save_profile`]).
+    profiles: RwLock<Arc<Profiles>>,
     pub limits: Limits,
     /// The face being edited; replaced when the point editor's points pass.
     subject: RwLock<Arc<Subject>>,
@@ -139,7 +141,17 @@ impl State {
     /// Loads the face, the profiles and the timeline, and checks the save
     /// targets, before anything listens.
     pub fn load(o: &Options) -> Result<State> {
-        let profiles = commands::load_profiles(o.profiles.as_deref(), &o.limits)?;
+        let mut profiles = commands::load_profiles(o.profiles.as_deref(), &o.limits)?;
+        // Profiles saved by an earlier session into a whole profiles
+        // folder are the studio's too.
+        if let Some(dir) = o.save_profiles.as_ref().filter(|d| d.join("rig.toml").is_file()) {
+            let saved = Profiles::load_dir_within(dir, &o.limits)?;
+            for p in saved.expressions {
+                if !profiles.expressions.iter().any(|q| q.name == p.name) {
+                    profiles.expressions.push(p);
+                }
+            }
+        }
         let mut slot = o.timeline.as_ref().map(|t| TimelineSlot {
             file: t.clone(),
             stamp: None,
@@ -193,7 +205,7 @@ impl State {
             .tempdir()
             .map_err(|e| Error::io(std::env::temp_dir(), "cannot make the studio's scratch folder", e))?;
         Ok(State {
-            profiles,
+            profiles: RwLock::new(Arc::new(profiles)),
             limits: o.limits,
             subject: RwLock::new(Arc::new(subject)),
             face_file: files.face,
@@ -212,13 +224,18 @@ impl State {
         &self.token
     }
 
+    /// The profiles as they are now.
+    pub fn profiles(&self) -> Arc<Profiles> {
+        self.profiles.read().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
     pub fn subject(&self) -> Arc<Subject> {
         self.subject.read().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
     /// The pose's FAP vector, as `mien still` resolves it.
     pub fn faps(&self, pose: &PoseRequest) -> Result<FapVector> {
-        pose.pose().faps(&self.profiles)
+        pose.pose().faps(&self.profiles())
     }
 
     /// The still for `pose` and the share of the pose the fold guard let
@@ -227,13 +244,14 @@ impl State {
     pub fn still_png(&self, pose: &PoseRequest, exact: bool) -> Result<(Vec<u8>, f32)> {
         let faps = self.faps(pose)?;
         let subject = self.subject();
-        let (img, limited) = commands::still(&subject, &self.profiles, &faps)?;
+        let (img, limited) = commands::still(&subject, &self.profiles(), &faps)?;
         Ok((png_of(&img, exact)?, limited.scale))
     }
 
     /// What the page needs to draw itself.
     pub fn info(&self) -> Info {
         let subject = self.subject();
+        let profiles = self.profiles();
         let (width, height) = subject.image().dimensions();
         let profile = |p: &crate::motion::profile::Profile| ProfileInfo {
             name: p.name.clone(),
@@ -243,8 +261,8 @@ impl State {
         Info {
             width,
             height,
-            profiles: self.profiles.expressions.iter().map(profile).collect(),
-            visemes: self.profiles.visemes.iter().map(profile).collect(),
+            profiles: profiles.expressions.iter().map(profile).collect(),
+            visemes: profiles.visemes.iter().map(profile).collect(),
             faps: Fap::all().map(FapInfo::of).collect(),
             components: super::components::all(),
             points: self.points(),
@@ -360,6 +378,19 @@ impl State {
             }
             crate::encode::write::write_atomic(&target, text.as_bytes())?;
             saved = Some(target.display().to_string());
+            // The saved profile is one of the studio's from now on: a button
+            // on the page, and a name `/api/still` takes.
+            let mut profiles = (*self.profiles()).clone();
+            let saved_profile = crate::motion::profile::Profile {
+                name: name.to_string(),
+                description: description.to_string(),
+                faps,
+            };
+            match profiles.expressions.iter_mut().find(|p| p.name == name) {
+                Some(p) => *p = saved_profile,
+                None => profiles.expressions.push(saved_profile),
+            }
+            *self.profiles.write().unwrap_or_else(|e| e.into_inner()) = Arc::new(profiles);
         }
         Ok((text, saved))
     }
@@ -368,7 +399,7 @@ impl State {
     pub fn timeline(&self) -> Option<(u64, std::result::Result<Arc<LoadedTimeline>, String>)> {
         let slot = self.timeline.as_ref()?;
         let mut s = slot.lock().unwrap_or_else(|e| e.into_inner());
-        reload(&mut s, &self.profiles, &self.limits, false);
+        reload(&mut s, &self.profiles(), &self.limits, false);
         Some((s.version, s.loaded.clone()))
     }
 
@@ -393,7 +424,7 @@ impl State {
                 "",
             )
         })?;
-        let (img, _) = loaded.subject.render(&self.profiles.rig, faps);
+        let (img, _) = loaded.subject.render(&self.profiles().rig, faps);
         png_of(&img, exact)
     }
 
@@ -447,7 +478,7 @@ impl State {
         let side = preset.as_ref().map(|p| p.side());
         let tl = timeline::load(
             &tl_file,
-            &self.profiles,
+            &self.profiles(),
             &export_overrides(&out, side, self.limits, None),
         )?;
         let export = Arc::new(Export {
@@ -473,9 +504,9 @@ impl State {
                     Some(p) => {
                         let reload = |fps: f64| {
                             let o = export_overrides(&out, side, state.limits, Some(fps));
-                            timeline::load(&tl_file, &state.profiles, &o)
+                            timeline::load(&tl_file, &state.profiles(), &o)
                         };
-                        let fitted = commands::render_preset(p, &tl, &state.profiles, &reload, false)?;
+                        let fitted = commands::render_preset(p, &tl, &state.profiles(), &reload, false)?;
                         job.done_frames.store(job.total_frames, Ordering::Relaxed);
                         let mut line = commands::preset_line(p, &tl, fitted.as_ref());
                         for w in fitted.iter().flat_map(|f| &f.warnings) {
@@ -484,7 +515,7 @@ impl State {
                         line
                     }
                     None => {
-                        let summary = render::render(&tl, &state.profiles, job.as_ref())?;
+                        let summary = render::render(&tl, &state.profiles(), job.as_ref())?;
                         commands::summary_line(&tl, &summary)
                     }
                 };

@@ -234,11 +234,25 @@ function download(name, blob) {
 }
 function status(id, msg, bad) { const s = $(id); s.textContent = msg; s.classList.toggle('bad', !!bad); }
 function poseName() { return pose.viseme || pose.profile || 'pose'; }
+// A profile saved into --save-profiles is one of the studio's at once: its
+// button joins the expressions (the server knows it by name from now on).
+async function addSavedProfile(name) {
+  const r = await call(api('/api/info'));
+  if (!r.ok) return;
+  info.profiles = (await r.json()).profiles;
+  const p = info.profiles.find((q) => q.name === name);
+  if (!p || document.querySelector(`nav#expressions > button[data-name="${name}"]`)) return;
+  const b = el('button', { type: 'button', 'data-kind': 'profile', 'data-name': name, title: p.description, text: name });
+  b.addEventListener('click', () => choose('profile', name));
+  $('expressions').append(b);
+  pressed();
+}
 async function saveProfile(overwrite) {
   const name = $('profile-name').value.trim();
   try {
     const j = await postJson('/api/profile', { name, description: $('profile-description').value, pose: poseBody(), overwrite });
     if (!j.saved) download(`${name}.toml`, new Blob([j.toml], { type: 'application/toml' }));
+    else await addSavedProfile(name);
     status('save-status', j.saved ? `saved ${j.saved}` : `downloaded ${name}.toml (put it in a profiles folder's expressions/)`);
   } catch (e) {
     const msg = String(e.message || e);
