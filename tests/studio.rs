@@ -406,6 +406,33 @@ fn the_timeline_reloads_and_exports_like_mien_render() {
         .collect();
     here.sort();
     assert_eq!(here, ["clip.gif", "clip.toml", "frames"]);
+    // Downloads are named for what they show and what they were fitted
+    // for: a pose with a changed FAP, the timeline for a preset.
+    for (request, name) in [
+        (
+            r#"{"format":"gif","pose":{"profile":"smile","set":{"open_jaw":0.4}}}"#,
+            "smile+open_jaw0.4.gif",
+        ),
+        (r#"{"format":"gif","preset":"slack-emoji"}"#, "clip-slack-emoji.gif"),
+    ] {
+        let (code, body, _) = s.post("/api/export", request);
+        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
+            if st["done"] == true {
+                assert!(st["error"].is_null(), "{st}");
+                break;
+            }
+            assert!(Instant::now() < deadline, "export did not finish");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let (_, _, head) = s.get("/api/export/file");
+        assert!(
+            head.contains(&format!("attachment; filename=\"{name}\"")),
+            "{request}: {head}"
+        );
+    }
 }
 
 #[test]

@@ -43,6 +43,40 @@ fn one() -> f32 {
 }
 
 impl PoseRequest {
+    /// A file name for the pose: its profile or viseme, then what was
+    /// changed on it (`smile+open_jaw0.4`, `laugh+amount0.5`), cut short
+    /// past 100 characters.
+    pub fn file_stem(&self) -> String {
+        let num = crate::error::num;
+        let mut stem = self
+            .viseme
+            .clone()
+            .or_else(|| self.profile.clone())
+            .unwrap_or_else(|| "pose".into());
+        if self.amount != 1.0 {
+            stem += &format!("+amount{}", num(f64::from(self.amount)));
+        }
+        for (name, value) in &self.set {
+            stem += &format!("+{name}{}", num(*value));
+        }
+        let safe: String = stem
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || "+-_.".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        match safe.char_indices().nth(100) {
+            Some((cut, _)) => format!("{}+more", &safe[..cut]),
+            None => safe,
+        }
+    }
+}
+
+impl PoseRequest {
     /// The same pose as `mien still` takes it.
     pub fn pose(&self) -> commands::Pose {
         commands::Pose {
@@ -438,7 +472,7 @@ impl State {
     /// `format` (gif, apng, webp) or fitted to `preset`.
     pub fn start_export(self: &Arc<Self>, req: &ExportRequest) -> Result<Arc<Export>> {
         let (tl_file, stem) = match &req.pose {
-            Some(pose) => (self.pose_timeline(pose)?, "expression".to_string()),
+            Some(pose) => (self.pose_timeline(pose)?, pose.file_stem()),
             None => {
                 let Some(slot) = &self.timeline else {
                     return Err(Error::bad(
@@ -497,7 +531,12 @@ impl State {
             old.cancel.store(true, Ordering::Relaxed);
         }
         let (state, job) = (self.clone(), export.clone());
-        let name = format!("{stem}.{ext}");
+        // `hello-telegram.webm`, `smile+open_jaw0.4.gif`: what it shows and
+        // what it was fitted for.
+        let name = match &preset {
+            Some(p) => format!("{stem}-{}.{ext}", p.name),
+            None => format!("{stem}.{ext}"),
+        };
         std::thread::spawn(move || {
             let run = || -> Result<String> {
                 let line = match &preset {

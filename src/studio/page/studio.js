@@ -233,7 +233,15 @@ function download(name, blob) {
   setTimeout(() => URL.revokeObjectURL(a.href), 10000);
 }
 function status(id, msg, bad) { const s = $(id); s.textContent = msg; s.classList.toggle('bad', !!bad); }
-function poseName() { return pose.viseme || pose.profile || 'pose'; }
+// The pose as a file name, as the server names its exports:
+// `smile+open_jaw0.4`, `laugh+amount0.5`.
+function poseName() {
+  let name = pose.viseme || pose.profile || 'pose';
+  const short = (v) => String(Number(Number(v).toPrecision(6)));
+  if (pose.amount !== 1) name += `+amount${short(pose.amount)}`;
+  for (const k of Object.keys(pose.set).sort()) name += `+${k}${short(pose.set[k])}`;
+  return name.replace(/[^A-Za-z0-9+\-_.]/g, '_').slice(0, 100);
+}
 // A profile saved into --save-profiles is one of the studio's at once: its
 // button joins the expressions (the server knows it by name from now on).
 async function addSavedProfile(name) {
