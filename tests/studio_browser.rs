@@ -232,6 +232,31 @@ fn the_studio_in_a_browser() {
     assert_eq!(layout["groups"].as_array().unwrap().len(), 4);
     assert!(layout["scrollWidth"].as_f64() <= layout["width"].as_f64(), "{layout}");
 
+    // Each component slider marks its neutral value, says in its tooltip
+    // which FAPs it sets and what leaves the picture as it is, and reads in
+    // its own direction; the page says once whose left is meant.
+    let sliders = js(
+        &tab,
+        "[...document.querySelectorAll('#right .slider')].map(s => [s.querySelector('label').textContent, !!s.querySelector('.neutral'), s.title])",
+    );
+    let sliders = sliders.as_array().unwrap();
+    assert!(sliders.len() >= 16, "{sliders:?}");
+    for s in sliders {
+        let (label, tick, title) = (s[0].as_str().unwrap(), s[1].as_bool().unwrap(), s[2].as_str().unwrap());
+        assert!(tick, "{label}: no neutral mark");
+        assert!(
+            title.contains("leaves the picture as it is") && title.contains("sets F"),
+            "{label}: tooltip {title:?}"
+        );
+    }
+    let labels: Vec<&str> = sliders.iter().map(|s| s[0].as_str().unwrap()).collect();
+    assert!(
+        labels.contains(&"frown / smile (left)") && labels.contains(&"pucker / wide"),
+        "{labels:?}"
+    );
+    let note = js(&tab, "document.querySelector('#right .note').textContent");
+    assert!(note.as_str().unwrap().contains("subject's own"), "{note}");
+
     // Click "smile": the preview is `mien still --profile smile`, byte for byte and pixel for pixel.
     let smile = after_render(&tab, || {
         tab.click_element(

@@ -22,6 +22,10 @@ pub struct Component {
     pub step: f32,
     /// Named states on the scale (FCAD, docs/expressions.md).
     pub marks: Vec<(&'static str, f32)>,
+    /// The value that moves nothing (the picture as it is).
+    pub neutral: f32,
+    /// What the slider does, in words: its FAPs, their range and neutral.
+    pub tooltip: String,
 }
 
 fn of(group: Group, side: Option<Side>) -> Vec<&'static str> {
@@ -35,6 +39,25 @@ fn component(
     (min, max): (f32, f32),
     marks: &[(&'static str, f32)],
 ) -> Component {
+    let first = Fap::from_name(faps[0]).expect("a component's FAPs are in the table");
+    let neutral = first.neutral();
+    let named = |v: f32| {
+        marks
+            .iter()
+            .find(|m| (m.1 - v).abs() < 1e-6)
+            .map_or(String::new(), |m| format!(" ({})", m.0))
+    };
+    let numbers: Vec<String> = faps
+        .iter()
+        .filter_map(|f| Fap::from_name(f))
+        .map(|f| format!("F{}", f.number()))
+        .collect();
+    let tooltip = format!(
+        "{label}: sets {} ({}). From {min} on the left to {max} on the right; {neutral}{} leaves the picture as it is.",
+        numbers.join(", "),
+        faps.join(", "),
+        named(neutral)
+    );
     Component {
         group,
         label: label.to_string(),
@@ -43,6 +66,8 @@ fn component(
         max,
         step: 0.01,
         marks: marks.to_vec(),
+        neutral,
+        tooltip,
     }
 }
 
@@ -89,7 +114,7 @@ pub fn all() -> Vec<Component> {
     }
     v.push(component(
         "lips",
-        "wide / pucker",
+        "pucker / wide",
         of(Wide, None),
         (0.2, 1.5),
         &[("pucker", 0.3), ("light pucker", 0.7), ("middle", 1.0), ("wide", 1.3)],
@@ -99,7 +124,7 @@ pub fn all() -> Vec<Component> {
     for (side, name) in [(l, "left"), (r, "right")] {
         v.push(component(
             "lips",
-            &format!("smile / frown ({name})"),
+            &format!("frown / smile ({name})"),
             of(Smile, side),
             (0.4, 1.6),
             &smile,

@@ -166,21 +166,33 @@ function buildBar() {
 // --- sliders: components (right) and every FAP (left) --------------------
 const GROUPS = [['brows', 'Brows'], ['eyelids', 'Eyelids'], ['lips', 'Lips'], ['jaw', 'Jaw and mouth']];
 const fmt = (v) => (Math.round(v * 100) / 100).toFixed(2);
-function slider(id, label, min, max, step, marks, onInput) {
+function slider(id, label, min, max, step, marks, onInput, neutral, tooltip) {
   const input = el('input', { type: 'range', id, min, max, step });
   const out = el('output', { for: id });
-  const box = el('div', { class: 'slider' }, el('label', { for: id, text: label }), input, out);
+  const track = el('span', { class: 'track' }, input);
+  const box = el('div', { class: 'slider' }, el('label', { for: id, text: label }), track, out);
   if (marks && marks.length) {
     const list = el('datalist', { id: id + '-marks' });
     for (const [name, v] of marks) list.append(el('option', { value: v, label: name }));
     box.append(list); input.setAttribute('list', id + '-marks');
     input.title = marks.map(([n, v]) => `${n} ${v}`).join(' · ');
   }
+  if (neutral !== undefined) {
+    // Where the picture is as it is: a tick under the track.
+    const at = (neutral - min) / (max - min);
+    const tick = el('span', { class: 'neutral', title: `neutral ${neutral}` });
+    // Through the CSSOM: the page's CSP refuses style attributes.
+    tick.style.setProperty('--at', String(at));
+    track.append(tick);
+    box.dataset.neutral = neutral;
+  }
+  if (tooltip) { box.title = tooltip; input.title = tooltip; }
   input.addEventListener('input', () => { out.textContent = fmt(Number(input.value)); onInput(Number(input.value)); });
   return box;
 }
 function buildSliders() {
   const right = $('right');
+  right.append(el('p', { class: 'note', text: "Left and right are the subject's own: their left is on your right." }));
   for (const [key, title] of GROUPS) {
     const fs = el('fieldset', { id: `group-${key}` }, el('legend', { text: title }));
     info.components.forEach((c, i) => {
@@ -188,7 +200,7 @@ function buildSliders() {
       fs.append(slider(`c${i}`, c.label, c.min, c.max, c.step, c.marks, (v) => {
         for (const f of c.faps) pose.set[f] = v;
         syncControls(`c${i}`); renderPose();
-      }));
+      }, c.neutral, c.tooltip));
     });
     right.append(fs);
   }
@@ -196,10 +208,11 @@ function buildSliders() {
   info.faps.forEach((f, i) => {
     const [lo, hi] = f.range || [f.neutral - 1.5, f.neutral + 1.5];
     const pad = (hi - lo) * 0.25;
-    list.append(slider(`f${i}`, `F${f.number} ${f.name} (${f.unit})`, (lo - pad).toFixed(2), (hi + pad).toFixed(2), 0.01, null, (v) => {
+    const [min, max] = [(lo - pad).toFixed(2), (hi + pad).toFixed(2)];
+    list.append(slider(`f${i}`, `F${f.number} ${f.name} (${f.unit})`, min, max, 0.01, null, (v) => {
       pose.set[f.name] = v;
       syncControls(`f${i}`); renderPose();
-    }));
+    }, f.neutral, `FAP ${f.number}, ${f.name}: from ${min} to ${max}; ${f.neutral} leaves the picture as it is.`));
   });
 }
 // Puts every control at the pose's values (but the one being moved).
@@ -211,7 +224,7 @@ function syncControls(except) {
     const j = info.faps.findIndex((f) => f.name === c.faps[0]);
     const input = $(`c${i}`);
     input.value = v[j];
-    input.nextElementSibling.textContent = fmt(v[j]);
+    input.closest('.slider').querySelector('output').textContent = fmt(v[j]);
   });
   $('amount').value = pose.amount;
   $('amount-value').textContent = pose.amount.toFixed(2);
@@ -221,8 +234,8 @@ function showFapValues(v, except) {
     const input = $(`f${i}`);
     if (!input) return;
     if (`f${i}` !== except) input.value = v[i];
-    input.nextElementSibling.textContent = fmt(v[i]);
-    input.parentElement.classList.toggle('changed', Math.abs(v[i] - f.neutral) > 1e-6);
+    input.closest('.slider').querySelector('output').textContent = fmt(v[i]);
+    input.closest('.slider').classList.toggle('changed', Math.abs(v[i] - f.neutral) > 1e-6);
   });
 }
 
