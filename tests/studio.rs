@@ -636,3 +636,53 @@ fn a_flood_of_half_open_connections_locks_out_no_one() {
         "memory {start} KiB before the flood, {after} KiB after it"
     );
 }
+
+/// A clip longer than a preset allows: refused as it is, and exported
+/// played faster (or cut) when the page asks for it, as `--fit-duration`.
+#[test]
+fn a_clip_too_long_for_a_preset_exports_faster_or_cut_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let tl = dir.path().join("long.toml");
+    std::fs::write(
+        &tl,
+        format!(
+            "face = {:?}\nlandmarks = {:?}\nfps = 25\nduration = 3.1\nloop = true\n\
+             [[keys]]\nat = 0.0\nexpression = \"neutral\"\n[[keys]]\nat = 1.5\nexpression = \"smile\"\n\
+             [[keys]]\nat = 3.0\nexpression = \"neutral\"\n",
+            sample("sample.png"),
+            sample("sample.json")
+        ),
+    )
+    .unwrap();
+    let s = StudioProcess::start(&["--timeline", tl.to_str().unwrap()]);
+    let export = |request: &str| -> serde_json::Value {
+        let (code, body, _) = s.post("/api/export", request);
+        if code != 200 {
+            return serde_json::json!({ "refused": String::from_utf8_lossy(&body) });
+        }
+        let deadline = Instant::now() + Duration::from_secs(120);
+        loop {
+            let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
+            if st["done"] == true {
+                return st;
+            }
+            assert!(Instant::now() < deadline, "export did not finish");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    };
+    let plain = export(r#"{"preset":"signal"}"#);
+    let said = plain.to_string();
+    assert!(said.contains("3.10 s") && said.contains("allows 3"), "{said}");
+    for (how, note) in [("speed", "as fast"), ("cut", "cut at")] {
+        let st = export(&format!(r#"{{"preset":"signal","fit_duration":"{how}"}}"#));
+        assert!(st["error"].is_null(), "{how}: {st}");
+        assert!(st["line"].as_str().unwrap().contains(note), "{how}: {st}");
+        let (code, png, _) = s.get("/api/export/file");
+        assert_eq!(code, 200);
+        let (frames, _, _) = decode_apng(&png);
+        let end = frames.last().unwrap().1;
+        assert!((end - 3000).abs() <= 40, "{how}: plays {end} ms");
+    }
+    let bad = export(r#"{"preset":"signal","fit_duration":"stretch"}"#);
+    assert!(bad.to_string().contains("speed"), "{bad}");
+}

@@ -507,13 +507,26 @@ impl State {
                 ));
             }
         };
+        let fit = match req.fit_duration.as_deref() {
+            None | Some("") => None,
+            Some("speed") => Some(timeline::FitDuration::Speed),
+            Some("cut") => Some(timeline::FitDuration::Cut),
+            Some(other) => {
+                return Err(Error::bad(
+                    Place::new("export", other),
+                    "a clip too long for the preset is played faster (speed) or cut (cut)",
+                    "choose one of them, or none to be told the clip is too long",
+                ));
+            }
+        };
+        let fit = preset.as_ref().and_then(|p| p.seconds_max).zip(fit);
         let id = self.next_export.fetch_add(1, Ordering::Relaxed);
         let out = self.scratch.path().join(format!("export-{id}.{ext}"));
         let side = preset.as_ref().map(|p| p.side());
         let tl = timeline::load(
             &tl_file,
             &self.profiles(),
-            &export_overrides(&out, side, self.limits, None),
+            &export_overrides(&out, side, self.limits, None, fit),
         )?;
         let export = Arc::new(Export {
             id,
@@ -542,7 +555,7 @@ impl State {
                 let line = match &preset {
                     Some(p) => {
                         let reload = |fps: f64| {
-                            let o = export_overrides(&out, side, state.limits, Some(fps));
+                            let o = export_overrides(&out, side, state.limits, Some(fps), fit);
                             timeline::load(&tl_file, &state.profiles(), &o)
                         };
                         let fitted = commands::render_preset(p, &tl, &state.profiles(), &reload, false)?;
@@ -625,12 +638,19 @@ fn token() -> Result<String> {
 }
 
 /// An export's timeline options: its scratch output, the preset's canvas.
-fn export_overrides(out: &Path, size: Option<u32>, limits: Limits, fps: Option<f64>) -> timeline::Overrides {
+fn export_overrides(
+    out: &Path,
+    size: Option<u32>,
+    limits: Limits,
+    fps: Option<f64>,
+    fit_duration: Option<(f64, timeline::FitDuration)>,
+) -> timeline::Overrides {
     timeline::Overrides {
         output: Some(out.to_string_lossy().into_owned()),
         fps,
         size,
         limits,
+        fit_duration,
         ..Default::default()
     }
 }
@@ -812,4 +832,8 @@ pub struct ExportRequest {
     /// A loop into this pose; without it, the timeline.
     #[serde(default)]
     pub pose: Option<PoseRequest>,
+    /// For a preset, what to do with a clip longer than it allows:
+    /// "speed" (play it faster) or "cut" (`--fit-duration`); absent: refuse.
+    #[serde(default)]
+    pub fit_duration: Option<String>,
 }

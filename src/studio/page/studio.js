@@ -497,6 +497,7 @@ function buildExport() {
   $('export-go').addEventListener('click', async () => {
     const f = fmt.value;
     const body = f.startsWith('preset:') ? { preset: f.slice(7) } : { format: f };
+    if (body.preset && $('export-fit').value) body.fit_duration = $('export-fit').value;
     if (src.value === 'pose') body.pose = poseBody();
     const bar = $('export-progress');
     try {
