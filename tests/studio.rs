@@ -8,6 +8,25 @@ mod common;
 use common::*;
 use std::time::{Duration, Instant};
 
+/// Starts an export (`request`, the page's JSON) and waits for it: the
+/// export's final status, or `{"refused": message}` when it is refused
+/// before it starts.
+fn export(s: &StudioProcess, request: &str) -> serde_json::Value {
+    let (code, body, _) = s.post("/api/export", request);
+    if code != 200 {
+        return serde_json::json!({ "refused": String::from_utf8_lossy(&body) });
+    }
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
+        if st["done"] == true {
+            return st;
+        }
+        assert!(Instant::now() < deadline, "export did not finish");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 fn sample_studio(extra: &[&str]) -> StudioProcess {
     let (face, lm) = (sample("sample.png"), sample("sample.json"));
     let mut args = vec!["--face", face.as_str(), "--landmarks", lm.as_str()];
@@ -379,19 +398,9 @@ fn the_timeline_reloads_and_exports_like_mien_render() {
     assert_eq!(fixed["frames"], 15);
 
     // Export: the same bytes as `mien render` to a GIF.
-    let (code, body, _) = s.post("/api/export", r#"{"format":"gif"}"#);
-    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
-        if st["done"] == true {
-            assert!(st["error"].is_null(), "{st}");
-            assert_eq!(st["frames"], 15);
-            break;
-        }
-        assert!(Instant::now() < deadline, "export did not finish");
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let st = export(&s, r#"{"format":"gif"}"#);
+    assert!(st["error"].is_null() && st["refused"].is_null(), "{st}");
+    assert_eq!(st["frames"], 15);
     let (code, gif, head) = s.get("/api/export/file");
     assert_eq!(code, 200);
     assert!(head.contains("attachment; filename=\"clip.gif\""), "{head}");
@@ -415,18 +424,8 @@ fn the_timeline_reloads_and_exports_like_mien_render() {
         ),
         (r#"{"format":"gif","preset":"slack-emoji"}"#, "clip-slack-emoji.gif"),
     ] {
-        let (code, body, _) = s.post("/api/export", request);
-        assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
-        let deadline = Instant::now() + Duration::from_secs(60);
-        loop {
-            let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
-            if st["done"] == true {
-                assert!(st["error"].is_null(), "{st}");
-                break;
-            }
-            assert!(Instant::now() < deadline, "export did not finish");
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        let st = export(&s, request);
+        assert!(st["error"].is_null() && st["refused"].is_null(), "{request}: {st}");
         let (_, _, head) = s.get("/api/export/file");
         assert!(
             head.contains(&format!("attachment; filename=\"{name}\"")),
@@ -655,21 +654,7 @@ fn a_clip_too_long_for_a_preset_exports_faster_or_cut_when_asked() {
     )
     .unwrap();
     let s = StudioProcess::start(&["--timeline", tl.to_str().unwrap()]);
-    let export = |request: &str| -> serde_json::Value {
-        let (code, body, _) = s.post("/api/export", request);
-        if code != 200 {
-            return serde_json::json!({ "refused": String::from_utf8_lossy(&body) });
-        }
-        let deadline = Instant::now() + Duration::from_secs(120);
-        loop {
-            let st: serde_json::Value = serde_json::from_slice(&s.get("/api/export").1).unwrap();
-            if st["done"] == true {
-                return st;
-            }
-            assert!(Instant::now() < deadline, "export did not finish");
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    };
+    let export = |request: &str| export(&s, request);
     let plain = export(r#"{"preset":"signal"}"#);
     let said = plain.to_string();
     assert!(said.contains("3.10 s") && said.contains("allows 3"), "{said}");
