@@ -108,24 +108,10 @@ pub fn seam_warning(tl: &Timeline, subject: &Subject, profiles: &Profiles, faps:
     )
 }
 
-/// The warning for a clip a platform will loop whatever the timeline says
-/// (every sticker preset), whose end does not flow into its start.
-pub fn sticker_seam_warning(
-    tl: &Timeline,
-    subject: &Subject,
-    profiles: &Profiles,
-    faps: &[FapVector],
-) -> Option<String> {
-    jump_warning(
-        tl,
-        subject,
-        profiles,
-        faps,
-        "stickers always loop: end on the expression the clip starts with",
-    )
-}
-
-fn jump_warning(
+/// The warning for a clip that loops (whatever its timeline says, for a
+/// sticker) and whose end does not flow into its start; `what_to_do`
+/// ends it.
+pub fn jump_warning(
     tl: &Timeline,
     subject: &Subject,
     profiles: &Profiles,

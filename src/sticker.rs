@@ -751,10 +751,15 @@ pub fn fit(
     let mut tried = Vec::new();
     // One face for every rate: the size is the preset's throughout.
     let subject = crate::render::load_subject(tl)?;
-    let warnings: Vec<String> =
-        crate::render::sticker_seam_warning(tl, &subject, profiles, &crate::render::frame_faps(tl))
-            .into_iter()
-            .collect();
+    let warnings: Vec<String> = crate::render::jump_warning(
+        tl,
+        &subject,
+        profiles,
+        &crate::render::frame_faps(tl),
+        "stickers always loop: end on the expression the clip starts with",
+    )
+    .into_iter()
+    .collect();
     for (k, &fps) in rates.iter().enumerate() {
         let at = if fps == tl.fps().get() {
             None

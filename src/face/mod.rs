@@ -289,6 +289,15 @@ impl Face {
     pub fn lip_seam(&self) -> f32 {
         SEAM.min(0.05 * self.fapu.lips)
     }
+    /// The gap the picture draws between inner lip points `upper` and
+    /// `lower` (their height apart along the face's up axis), where it is
+    /// wider than the line where lips touch ([`LIP_CONTACT`] × MW): a
+    /// mouth parted or showing its teeth there. `None` where the lips are
+    /// drawn together.
+    pub fn parted_gap(&self, upper: u8, lower: u8) -> Option<f32> {
+        let gap = (self.landmarks.get(upper) - self.landmarks.get(lower)).dot(self.axes.up);
+        (gap > LIP_CONTACT * self.fapu.mw).then_some(gap)
+    }
     /// The validated points.
     pub fn landmarks(&self) -> &Landmarks {
         &self.landmarks

@@ -496,18 +496,15 @@ const INNER: [(Fap, u8, u8, Option<u8>, f32); 6] = [
 /// mid point beside each side point in full, and the outer middle (53, 61)
 /// with the inner middle.
 fn close_lips(r: &Rig, own: &mut Moves) {
-    let Rig { face, v, u, l, up, .. } = *r;
-    let (seam, contact) = (face.lip_seam(), crate::face::LIP_CONTACT * u.mw);
+    let Rig { face, v, up, .. } = *r;
+    let seam = face.lip_seam();
     for (fap, id, facing, partner, sign) in INNER {
         let d = v.delta(fap);
-        if d <= 0.0 {
+        // The upper point over the lower one.
+        let (upper, lower) = if sign < 0.0 { (id, facing) } else { (facing, id) };
+        let Some(drawn_gap) = face.parted_gap(upper, lower).filter(|_| d > 0.0) else {
             continue;
-        }
-        // The upper point's height over the lower's.
-        let drawn_gap = (l.get(id) - l.get(facing)).dot(up) * -sign;
-        if drawn_gap <= contact {
-            continue;
-        }
+        };
         let m = up * (sign * d.min(1.0) * 0.5 * (drawn_gap - seam));
         own.add(id, m);
         let outer = match id {

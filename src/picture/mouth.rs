@@ -18,7 +18,7 @@ use image::RgbaImage;
 
 use crate::face::{Face, N_POINTS};
 use crate::picture::Bounds;
-use crate::picture::draw::{bbox, blend, luma, signed_distance};
+use crate::picture::draw::{Polyline, bbox, blend, luma, signed_distance};
 use crate::picture::mesh::Mesh;
 use crate::picture::warp::{self, Source};
 
@@ -625,16 +625,12 @@ pub fn reach(face: &Face, mesh: &Mesh, points: &[Vec2; N_POINTS], vertices: &[Ve
 /// gap is wider than the line where lips touch, `LIP_CONTACT`).
 pub fn closure(face: &Face, points: &[Vec2; N_POINTS]) -> f32 {
     let up = face.axes.up;
-    let l = &face.landmarks;
-    let contact = crate::face::LIP_CONTACT * face.fapu.mw;
     [(57, 65), (56, 64), (58, 66)]
         .iter()
         .filter_map(|&(a, b)| {
-            let drawn = (l.get(a) - l.get(b)).dot(up);
-            (drawn > contact).then(|| {
-                let now = (points[a as usize - 1] - points[b as usize - 1]).dot(up);
-                ((drawn - now) / drawn).clamp(0.0, 1.0)
-            })
+            let drawn = face.parted_gap(a, b)?;
+            let now = (points[a as usize - 1] - points[b as usize - 1]).dot(up);
+            Some(((drawn - now) / drawn).clamp(0.0, 1.0))
         })
         .fold(0.0, f32::max)
 }
@@ -673,6 +669,7 @@ fn paint_contact(
         .zip(&mesh.lower_inner)
         .map(|(&a, &b)| (vertices[a as usize] + vertices[b as usize]) * 0.5)
         .collect();
+    let line = Polyline::new(&seam);
     let (w, h) = frame.dimensions();
     let area = Bounds::of_points(&seam, CONTACT_HALF_WIDTH + 1.0, w, h).meet(clip);
     if area.is_empty() {
@@ -682,10 +679,7 @@ fn paint_contact(
     for y in area.y0..area.y1 {
         for x in area.x0..area.x1 {
             let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-            let d = seam
-                .windows(2)
-                .map(|s| segment_distance(c, s[0], s[1]))
-                .fold(f32::INFINITY, f32::min);
+            let Some((d, _, _)) = line.nearest(c) else { return };
             let t = (1.0 - d / CONTACT_HALF_WIDTH).max(0.0);
             if t > 0.0 {
                 let px = frame.get_pixel_mut(x, y);
@@ -701,13 +695,6 @@ fn paint_contact(
             }
         }
     }
-}
-
-/// Distance from `p` to the segment `a`–`b`.
-fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
 }
 
 /// What [`paint`] reads of a pose: the points its opening, axes, jaw and

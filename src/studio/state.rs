@@ -74,9 +74,7 @@ impl PoseRequest {
             None => safe,
         }
     }
-}
 
-impl PoseRequest {
     /// The same pose as `mien still` takes it.
     pub fn pose(&self) -> commands::Pose {
         commands::Pose {

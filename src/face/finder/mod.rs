@@ -239,19 +239,15 @@ pub fn find_largest_face(img: &RgbaImage) -> Result<Option<Found>> {
     let views = views(pyr.size());
     // The whole picture, then its upright tiles, then the turned views
     // ([`views`] lists the upright ones first, a quarter of them).
-    let upright = views.len() / 4;
-    let mut per_view = detect_views(&pyr, &views[..1])?;
-    for end in [1, upright, views.len()] {
-        if per_view.len() < end {
-            per_view.extend(detect_views(&pyr, &views[per_view.len()..end])?);
-        }
+    let mut per_view = Vec::new();
+    for end in [1, views.len() / 4, views.len()] {
+        per_view.extend(detect_views(&pyr, &views[per_view.len()..end])?);
         let faces = faces_in(&pyr, per_view.clone())?;
-        let good = faces.first().is_some_and(|f| f.fit() >= GOOD_FIT);
-        if good || end == views.len() {
+        if end == views.len() || faces.first().is_some_and(|f| f.fit() >= GOOD_FIT) {
             return Ok(faces.into_iter().next());
         }
     }
-    Ok(None)
+    Ok(None) // not reached: the last stage takes every view
 }
 
 /// The detections in each of `views`, in parallel (each on one thread) and
